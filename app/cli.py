@@ -1,0 +1,99 @@
+"""Command-line interface: ``python -m app parse FORMULA`` and friends.
+
+>>> main(["parse", "G !obs & F[0,50] green"])  # doctest: +NORMALIZE_WHITESPACE
+ascii:    G !obs & F[0,50] green
+unicode:  □ ¬obs ∧ ◇[0,50] green
+latex:    \\square \\neg \\mathsf{obs} \\land \\lozenge_{[0,50]} \\mathsf{green}
+nnf:      G !obs & F[0,50] green
+props:    green, obs
+constant: 50
+size:     6
+depth:    1
+untimed:  false
+0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from grammar import FormulaError, parse
+from grammar.facts import facts
+from grammar.normal_forms import nnf
+from grammar.printers import STYLES, to_ascii, to_string
+
+PAPER_FORMULA = "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
+
+EPILOG = f"""examples:
+  python -m app parse "{PAPER_FORMULA}"
+  python -m app parse --json '$\\lozenge_{{[0,50]}} \\mathsf{{green}}$'
+  echo 'p U[1,2) q' | python -m app parse -
+"""
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="python -m app",
+        description="MITL planning service: command-line entry point.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sub = ap.add_subparsers(dest="command", required=True)
+    p = sub.add_parser(
+        "parse",
+        help="parse an MITL formula and print it in every style, its NNF and facts",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("formula", help="the formula (ASCII, Unicode or LaTeX), or - to read stdin")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
+    p.add_argument("--max-length", type=int, default=10_000, help="length limit (characters)")
+    p.add_argument("--max-depth", type=int, default=200, help="nesting depth limit")
+    return ap
+
+
+def _cmd_parse(args: argparse.Namespace) -> int:
+    text = sys.stdin.read() if args.formula == "-" else args.formula
+    try:
+        f = parse(text, max_length=args.max_length, max_depth=args.max_depth)
+    except FormulaError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    info = facts(f)
+    out: dict[str, str] = {style: to_string(f, style) for style in STYLES}
+    out["nnf"] = to_ascii(nnf(f))
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    **out,
+                    "propositions": list(info.propositions),
+                    "largest_constant": str(info.largest_constant),
+                    "size": info.size,
+                    "temporal_depth": info.temporal_depth,
+                    "untimed": info.untimed,
+                },
+                ensure_ascii=False,
+                indent=2,
+            )
+        )
+        return 0
+    for key, value in out.items():
+        print(f"{key + ':':<9} {value}")
+    print(f"{'props:':<9} {', '.join(info.propositions)}")
+    print(f"{'constant:':<9} {info.largest_constant}")
+    print(f"{'size:':<9} {info.size}")
+    print(f"{'depth:':<9} {info.temporal_depth}")
+    print(f"{'untimed:':<9} {str(info.untimed).lower()}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit status."""
+    args = _parser().parse_args(argv)
+    if args.command == "parse":
+        return _cmd_parse(args)
+    raise AssertionError(args.command)  # pragma: no cover

@@ -1,0 +1,318 @@
+"""The MITL abstract syntax tree: intervals and formula nodes.
+
+Every node is a frozen, slotted dataclass, so formulas are immutable values
+that compare and hash structurally and can be shared freely.
+
+The *core* language is what the semantics and the automata construction are
+defined on: ``true``/``false``, atomic propositions, negation, conjunction,
+disjunction, next, weak next, until and release. The *derived* operators
+(``->``, ``<->``, ``F``, ``G``) stay what the user wrote, so printing gives
+back the formula as it was entered; :func:`grammar.normal_forms.core`
+rewrites them down to the core.
+
+>>> from fractions import Fraction
+>>> f = Eventually(Interval(Fraction(0), Fraction(50), True, True), Prop("green"))
+>>> f.interval.contains(Fraction(50))
+True
+>>> f.interval.contains(Fraction(51))
+False
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from fractions import Fraction
+from typing import TypeAlias
+
+from grammar.errors import IntervalError
+
+__all__ = [
+    "FORMULA_TYPES",
+    "FULL",
+    "Always",
+    "And",
+    "BinaryNode",
+    "BoolConst",
+    "Eventually",
+    "Formula",
+    "Iff",
+    "Implies",
+    "Interval",
+    "Next",
+    "Not",
+    "Or",
+    "Prop",
+    "Release",
+    "TemporalBinary",
+    "TemporalUnary",
+    "Until",
+    "WeakNext",
+    "children",
+    "format_number",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class Interval:
+    """A non-punctual interval of non-negative delays with exact bounds.
+
+    ``hi`` is ``None`` for an unbounded interval, whose upper end is then
+    open. MITL is non-punctual: ``0 <= lo < hi``.
+
+    >>> Interval(Fraction(2), Fraction(5), False, True).contains(Fraction(2))
+    False
+    >>> Interval(Fraction(3), Fraction(3), True, True)
+    Traceback (most recent call last):
+    ...
+    grammar.errors.IntervalError: punctual interval [3,3]: MITL needs lower bound < upper bound
+    """
+
+    lo: Fraction = Fraction(0)
+    hi: Fraction | None = None
+    lo_closed: bool = True
+    hi_closed: bool = False
+
+    def __post_init__(self) -> None:
+        # Normalise the types so that Interval(0, 5) == Interval(Fraction(0), Fraction(5)).
+        object.__setattr__(self, "lo", Fraction(self.lo))
+        if self.hi is not None:
+            object.__setattr__(self, "hi", Fraction(self.hi))
+        problem = self.problem()
+        if problem is not None:
+            raise IntervalError(problem)
+
+    def problem(self) -> str | None:
+        """Why this interval is not a valid MITL interval, or ``None``."""
+        text = self.ascii()
+        if self.lo < 0:
+            return f"negative lower bound in {text}: delays are non-negative"
+        if self.hi is None:
+            if self.hi_closed:
+                return f"unbounded interval {text} cannot be closed at infinity"
+            return None
+        if self.hi < 0:
+            return f"negative upper bound in {text}: delays are non-negative"
+        if self.hi == self.lo:
+            return f"punctual interval {text}: MITL needs lower bound < upper bound"
+        if self.hi < self.lo:
+            return (
+                f"empty interval {text}: lower bound {_num(self.lo)} "
+                f"exceeds upper bound {_num(self.hi)}"
+            )
+        return None
+
+    @property
+    def bounded(self) -> bool:
+        """True when the upper bound is finite."""
+        return self.hi is not None
+
+    @property
+    def is_full(self) -> bool:
+        """True for ``[0, inf)``, the interval of an operator written without one."""
+        return self.lo == 0 and self.lo_closed and self.hi is None
+
+    @property
+    def contains_zero(self) -> bool:
+        """True when a delay of 0 lies in the interval."""
+        return self.lo == 0 and self.lo_closed
+
+    def contains(self, t: Fraction | int) -> bool:
+        """Whether the delay ``t`` lies in the interval."""
+        if t < self.lo or (t == self.lo and not self.lo_closed):
+            return False
+        if self.hi is None:
+            return True
+        return t < self.hi or (t == self.hi and self.hi_closed)
+
+    def below(self, t: Fraction | int) -> bool:
+        """Whether ``t`` is before the interval (too early to be in it)."""
+        return t < self.lo or (t == self.lo and not self.lo_closed)
+
+    def above(self, t: Fraction | int) -> bool:
+        """Whether ``t`` is past the interval (too late to be in it, ever)."""
+        if self.hi is None:
+            return False
+        return t > self.hi or (t == self.hi and not self.hi_closed)
+
+    def constants(self) -> tuple[Fraction, ...]:
+        """The finite bounds of the interval."""
+        return (self.lo,) if self.hi is None else (self.lo, self.hi)
+
+    def ascii(self) -> str:
+        """The interval in ASCII, e.g. ``[0,inf)``."""
+        left = "[" if self.lo_closed else "("
+        if self.hi is None:
+            return f"{left}{_num(self.lo)},inf)"
+        right = "]" if self.hi_closed else ")"
+        return f"{left}{_num(self.lo)},{_num(self.hi)}{right}"
+
+
+def format_number(x: Fraction) -> str:
+    """The exact decimal spelling of ``x``, or ``p/q`` when it has none.
+
+    >>> format_number(Fraction(1, 10)), format_number(Fraction(50)), format_number(Fraction(1, 3))
+    ('0.1', '50', '1/3')
+    """
+    if x.denominator == 1:
+        return str(x.numerator)
+    d, twos, fives = x.denominator, 0, 0
+    while d % 2 == 0:
+        d, twos = d // 2, twos + 1
+    while d % 5 == 0:
+        d, fives = d // 5, fives + 1
+    if d != 1:
+        return f"{x.numerator}/{x.denominator}"
+    places = max(twos, fives)
+    scaled = abs(x.numerator) * (10**places // x.denominator)
+    digits = str(scaled).rjust(places + 1, "0")
+    sign = "-" if x < 0 else ""
+    return f"{sign}{digits[:-places]}.{digits[-places:]}"
+
+
+_num = format_number
+
+FULL = Interval()
+"""``[0, inf)``: the interval of an operator written without one."""
+
+
+# --------------------------------------------------------------------------- core
+
+
+@dataclass(frozen=True, slots=True)
+class BoolConst:
+    """``true`` or ``false``."""
+
+    value: bool
+
+
+@dataclass(frozen=True, slots=True)
+class Prop:
+    """An atomic proposition, e.g. a region label such as ``green``."""
+
+    name: str
+
+
+@dataclass(frozen=True, slots=True)
+class Not:
+    """Negation ``!arg``."""
+
+    arg: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class And:
+    """Conjunction ``left & right``."""
+
+    left: Formula
+    right: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class Or:
+    """Disjunction ``left | right``."""
+
+    left: Formula
+    right: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class Next:
+    """``X_I arg``: the next delay lies in ``I`` and ``arg`` holds at the next position."""
+
+    interval: Interval
+    arg: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class WeakNext:
+    """``WX_I arg``: the next delay is not in ``I``, or ``arg`` holds next (dual of X)."""
+
+    interval: Interval
+    arg: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class Until:
+    """``left U_I right`` (non-strict: ``left`` is required before the witness only)."""
+
+    interval: Interval
+    left: Formula
+    right: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class Release:
+    """``left R_I right``, the dual of until: ``!(!left U_I !right)``."""
+
+    interval: Interval
+    left: Formula
+    right: Formula
+
+
+# ------------------------------------------------------------------------ derived
+
+
+@dataclass(frozen=True, slots=True)
+class Implies:
+    """``left -> right``, derived: ``!left | right``."""
+
+    left: Formula
+    right: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class Iff:
+    """``left <-> right``, derived: ``(left -> right) & (right -> left)``."""
+
+    left: Formula
+    right: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class Eventually:
+    """``F_I arg``, derived: ``true U_I arg``."""
+
+    interval: Interval
+    arg: Formula
+
+
+@dataclass(frozen=True, slots=True)
+class Always:
+    """``G_I arg``, derived: ``!F_I !arg``, i.e. ``false R_I arg``."""
+
+    interval: Interval
+    arg: Formula
+
+
+Formula: TypeAlias = (
+    BoolConst | Prop | Not | And | Or | Next | WeakNext | Until | Release
+    | Implies | Iff | Eventually | Always
+)
+"""Any MITL formula node."""
+
+FORMULA_TYPES = (
+    BoolConst, Prop, Not, And, Or, Next, WeakNext, Until, Release, Implies, Iff, Eventually, Always
+)
+"""Every formula node type, for ``isinstance`` checks."""
+
+TemporalUnary = (Next, WeakNext, Eventually, Always)
+"""Node types with an interval and one operand ``arg``."""
+
+TemporalBinary = (Until, Release)
+"""Node types with an interval and two operands ``left``, ``right``."""
+
+BinaryNode = (And, Or, Implies, Iff)
+"""Boolean node types with two operands ``left``, ``right``."""
+
+
+def children(f: Formula) -> tuple[Formula, ...]:
+    """The direct subformulas of ``f``, left to right.
+
+    >>> children(And(Prop("a"), Not(Prop("b"))))
+    (Prop(name='a'), Not(arg=Prop(name='b')))
+    """
+    if isinstance(f, (BoolConst, Prop)):
+        return ()
+    if isinstance(f, (Not, Next, WeakNext, Eventually, Always)):
+        return (f.arg,)
+    return (f.left, f.right)

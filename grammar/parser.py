@@ -1,0 +1,386 @@
+r"""Parse MITL text (ASCII, Unicode or LaTeX) into the AST of :mod:`grammar.ast`.
+
+The grammar is the data file ``mitl.lark`` beside this module, compiled once
+into an LALR parser whose transformer runs inline: the AST is built during the
+parse, without recursion, so very long or very deep input never overflows the
+Python stack. Limits on length and nesting depth are checked on the way and
+answered with :class:`~grammar.errors.FormulaTooLongError` and
+:class:`~grammar.errors.FormulaTooDeepError`.
+
+>>> paper = r'$\phi=(\square_{[0,\infty)}\neg\mathsf{``obs"})\land\lozenge_{[0,50]}(' \
+...     r'\mathsf{``green"}\land\lozenge_{[0,20]}\mathsf{``blue"})$'
+>>> parse(paper) == parse("G[0,inf) !obs & F[0,50] (green & F[0,20] blue)")
+True
+>>> f = parse("p U[1,2) q")
+>>> f.interval.ascii(), f.left, f.right
+('[1,2)', Prop(name='p'), Prop(name='q'))
+"""
+
+from __future__ import annotations
+
+import re
+from contextvars import ContextVar
+from dataclasses import dataclass
+from fractions import Fraction
+from functools import cache
+from importlib import resources
+from typing import Any
+
+from lark import Lark, Token, Transformer
+from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
+
+from grammar import ast
+from grammar.errors import (
+    FormulaError,
+    FormulaSyntaxError,
+    FormulaTooDeepError,
+    FormulaTooLongError,
+    IntervalError,
+    excerpt,
+)
+
+__all__ = ["DEFAULT_MAX_DEPTH", "DEFAULT_MAX_LENGTH", "parse"]
+
+DEFAULT_MAX_LENGTH = 10_000
+"""Default limit on the length of a formula, in characters."""
+
+DEFAULT_MAX_DEPTH = 200
+"""Default limit on nesting depth: operators and parentheses, counted from the root."""
+
+
+@dataclass(frozen=True, slots=True)
+class _Limits:
+    text: str
+    max_depth: int
+
+
+@dataclass(frozen=True, slots=True)
+class _Built:
+    """A node under construction, with its nesting depth and a position for messages."""
+
+    node: ast.Formula
+    depth: int
+
+
+_limits: ContextVar[_Limits] = ContextVar("_limits")
+
+# What each terminal looks like, for "expected ..." lists and messages.
+_DISPLAY: dict[str, str] = {
+    "NOT": "'!'",
+    "AND": "'&'",
+    "OR": "'|'",
+    "IMPLIES": "'->'",
+    "IFF": "'<->'",
+    "NEXT": "'X'",
+    "KW_X": "'X'",
+    "WEAKNEXT": "'WX'",
+    "KW_WX": "'WX'",
+    "EVENTUALLY": "'F'",
+    "KW_F": "'F'",
+    "ALWAYS": "'G'",
+    "KW_G": "'G'",
+    "UNTIL": "'U'",
+    "KW_U": "'U'",
+    "RELEASE": "'R'",
+    "KW_R": "'R'",
+    "TRUE": "'true'",
+    "KW_TRUE": "'true'",
+    "FALSE": "'false'",
+    "KW_FALSE": "'false'",
+    "LPAR": "'('",
+    "RPAR": "')'",
+    "LBRACKET": "'['",
+    "RBRACKET": "']'",
+    "LBRACE": "'{'",
+    "RBRACE": "'}'",
+    "COMMA": "','",
+    "SUB": "'_'",
+    "INF": "'inf'",
+    "KW_INF": "'inf'",
+    "NUMBER": "a number",
+    "NAME": "a proposition",
+    "QUOTED": "a proposition",
+    "MATHSF": "a proposition",
+    "DOLLAR": "'$'",
+    "PHI": "'\\phi'",
+    "EQUALS": "'='",
+    "$END": "end of input",
+}
+
+
+_WRAPPERS = frozenset({"DOLLAR", "PHI", "EQUALS"})
+_ORDER = list(dict.fromkeys(_DISPLAY.values()))
+
+
+def _display_expected(names: set[str] | frozenset[str] | list[str]) -> tuple[str, ...]:
+    """Readable, de-duplicated, stably ordered names for the terminals in ``names``."""
+    shown = {_DISPLAY.get(n, n) for n in names if n not in _WRAPPERS} or {
+        _DISPLAY.get(n, n) for n in names
+    }
+    return tuple(sorted(shown, key=lambda d: (_ORDER.index(d) if d in _ORDER else len(_ORDER), d)))
+
+
+def _position(tok: Token) -> tuple[int, int]:
+    return (tok.line or 1, tok.column or 1)
+
+
+def _error(cls: type[FormulaError], message: str, line: int, column: int) -> FormulaError:
+    text = _limits.get().text
+    return cls(message, line=line, column=column, excerpt=excerpt(text, line, column))
+
+
+def _check_depth(depth: int, tok: Token | None) -> int:
+    limits = _limits.get()
+    if depth > limits.max_depth:
+        line, column = _position(tok) if tok is not None else (1, 1)
+        raise _error(
+            FormulaTooDeepError,
+            f"formula nests deeper than the limit of {limits.max_depth} "
+            "(operators and parentheses)",
+            line,
+            column,
+        )
+    return depth
+
+
+def _number(tok: Token) -> Fraction:
+    return Fraction(str(tok))
+
+
+_MATHSF = re.compile(
+    r"\\[a-z]+\s*\{\s*(?:``(?P<q1>[^\"]+)\"|\"(?P<q2>[^\"]+)\"|(?P<plain>[^}]+?))\s*\}"
+)
+
+
+def _prop_name(tok: Token) -> str:
+    text = str(tok)
+    if tok.type == "NAME":
+        return text
+    if tok.type == "QUOTED":
+        return text[1:-1]
+    m = _MATHSF.fullmatch(text)
+    if m is None:  # pragma: no cover - the terminal's regex guarantees the shape
+        raise _error(FormulaSyntaxError, f"malformed proposition {text!r}", *_position(tok))
+    if m.group("plain") is not None:
+        return m.group("plain").replace("\\_", "_")
+    return m.group("q1") if m.group("q1") is not None else m.group("q2")
+
+
+class _Builder(Transformer[Token, Any]):
+    """Callbacks of the LALR parser: each builds one AST node from its children."""
+
+    # -- helpers
+    @staticmethod
+    def _op(children: list[Any]) -> Token | None:
+        for c in children:
+            if isinstance(c, Token):
+                return c
+        return None
+
+    @staticmethod
+    def _parts(children: list[Any]) -> tuple[ast.Interval, list[_Built]]:
+        interval = ast.FULL
+        operands: list[_Built] = []
+        for c in children:
+            if isinstance(c, ast.Interval):
+                interval = c
+            elif isinstance(c, _Built):
+                operands.append(c)
+        return interval, operands
+
+    def _make(self, children: list[Any], build: Any) -> _Built:
+        interval, operands = self._parts(children)
+        depth = _check_depth(1 + max(o.depth for o in operands), self._op(children))
+        nodes = [o.node for o in operands]
+        if build in (ast.Next, ast.WeakNext, ast.Eventually, ast.Always, ast.Until, ast.Release):
+            return _Built(build(interval, *nodes), depth)
+        return _Built(build(*nodes), depth)
+
+    # -- start
+    def start(self, children: list[Any]) -> ast.Formula:
+        for c in children:
+            if isinstance(c, _Built):
+                return c.node
+        raise AssertionError("no formula")  # pragma: no cover
+
+    # -- Boolean connectives
+    def iff(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Iff)
+
+    def implies(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Implies)
+
+    def disj(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Or)
+
+    def conj(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.And)
+
+    def neg(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Not)
+
+    # -- temporal operators
+    def until(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Until)
+
+    def release(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Release)
+
+    def next(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Next)
+
+    def weaknext(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.WeakNext)
+
+    def eventually(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Eventually)
+
+    def always(self, c: list[Any]) -> _Built:
+        return self._make(c, ast.Always)
+
+    # -- atoms
+    def true(self, c: list[Any]) -> _Built:
+        return _Built(ast.BoolConst(True), 1)
+
+    def false(self, c: list[Any]) -> _Built:
+        return _Built(ast.BoolConst(False), 1)
+
+    def name(self, c: list[Token]) -> _Built:
+        return _Built(ast.Prop(_prop_name(c[0])), 1)
+
+    quoted = name
+    mathsf = name
+
+    def group(self, c: list[Any]) -> _Built:
+        inner = c[1]
+        assert isinstance(inner, _Built)
+        return _Built(inner.node, _check_depth(inner.depth + 1, c[0]))
+
+    # -- intervals
+    def bound(self, c: list[Token]) -> Fraction | None:
+        tok = c[0]
+        return _number(tok) if tok.type == "NUMBER" else None
+
+    def interval(self, c: list[Any]) -> ast.Interval:
+        toks = [x for x in c if isinstance(x, Token) and x.type not in ("SUB", "LBRACE", "RBRACE")]
+        opening, lo_tok, closing = toks[0], toks[1], toks[-1]
+        hi_values = [x for x in c if not isinstance(x, Token)]
+        hi: Fraction | None = hi_values[0] if hi_values else None
+        try:
+            return ast.Interval(
+                _number(lo_tok), hi, opening.type == "LBRACKET", closing.type == "RBRACKET"
+            )
+        except IntervalError as exc:
+            raise _error(IntervalError, exc.message, *_position(opening)) from None
+
+
+@cache
+def _parser() -> Lark:
+    text = resources.files("grammar").joinpath("mitl.lark").read_text(encoding="utf-8")
+    return Lark(
+        text, parser="lalr", lexer="contextual", transformer=_Builder(), maybe_placeholders=False
+    )
+
+
+_COMMAND = re.compile(r"\\[A-Za-z]+")
+
+
+def _syntax_error(exc: UnexpectedInput, text: str) -> FormulaSyntaxError:
+    line, column = exc.line or 1, exc.column or 1
+    if isinstance(exc, UnexpectedCharacters):
+        expected = _display_expected(exc.allowed or set())
+        pos = exc.pos_in_stream or 0
+        cmd = _COMMAND.match(text, pos)
+        if cmd is not None:
+            message = f"unknown command {_quote(cmd.group())}"
+        elif text[pos] == "-" and expected == ("a number",):
+            message = "negative bound in an interval: delays are non-negative"
+        else:
+            message = f"unexpected character {_quote(text[pos])}"
+    else:
+        assert isinstance(exc, UnexpectedToken)
+        expected = _display_expected(exc.expected or set())
+        tok = exc.token
+        if tok.type == "$END":
+            line, column = _end_position(text)
+            if expected == ("')'",):
+                message = "unbalanced parentheses: missing ')'"
+            else:
+                message = "unexpected end of input"
+        elif tok.type == "RPAR" and _unmatched_close(text, tok.start_pos or 0):
+            message = "unbalanced parentheses: ')' without a matching '('"
+        elif tok.type in ("NAME", "QUOTED", "MATHSF"):
+            message = f"unexpected proposition {_quote(str(tok))}"
+        else:
+            message = f"unexpected {_quote(str(tok))}"
+    if expected:
+        message += "; expected " + (
+            expected[0] if len(expected) == 1 else "one of " + ", ".join(expected)
+        )
+    return FormulaSyntaxError(
+        message, line=line, column=column, excerpt=excerpt(text, line, column), expected=expected
+    )
+
+
+def _quote(s: str) -> str:
+    """``s`` in single quotes, backslashes as they are (LaTeX reads better that way)."""
+    return "'" + s.replace("\n", "\\n") + "'"
+
+
+def _unmatched_close(text: str, pos: int) -> bool:
+    before = text[:pos]
+    return before.count("(") <= before.count(")")
+
+
+def _end_position(text: str) -> tuple[int, int]:
+    stripped = text.rstrip()
+    lines = stripped.split("\n")
+    return len(lines), len(lines[-1]) + 1
+
+
+def parse(
+    text: str,
+    *,
+    max_length: int = DEFAULT_MAX_LENGTH,
+    max_depth: int = DEFAULT_MAX_DEPTH,
+) -> ast.Formula:
+    """Parse an MITL formula written in ASCII, Unicode or LaTeX.
+
+    Raises :class:`~grammar.errors.FormulaError` (a subclass of it) when the
+    text is not a formula; the error carries line, column and an excerpt.
+
+    >>> parse("!p -> q")
+    Implies(left=Not(arg=Prop(name='p')), right=Prop(name='q'))
+    """
+    if not isinstance(text, str):
+        raise FormulaError(f"a formula is a string, not {type(text).__name__}")
+    if len(text) > max_length:
+        line = text.count("\n", 0, max_length) + 1
+        column = max_length - (text.rfind("\n", 0, max_length) + 1) + 1
+        raise FormulaTooLongError(
+            f"formula is {len(text)} characters long, over the limit of {max_length}",
+            line=line,
+            column=column,
+            excerpt=excerpt(text, line, column),
+        )
+    if not text.strip() or _only_wrapping(text):
+        raise FormulaSyntaxError(
+            "empty formula", line=1, column=1, excerpt=excerpt(text, 1, 1), expected=("a formula",)
+        )
+    token = _limits.set(_Limits(text, max_depth))
+    try:
+        result = _parser().parse(text)
+    except UnexpectedInput as exc:
+        raise _syntax_error(exc, text) from None
+    finally:
+        _limits.reset(token)
+    if not isinstance(result, ast.FORMULA_TYPES):  # pragma: no cover - start() returns a node
+        raise AssertionError(f"parser returned {type(result).__name__}")
+    return result
+
+
+def _only_wrapping(text: str) -> bool:
+    return _WRAPPING_ONLY.fullmatch(text) is not None
+
+
+_WRAPPING_ONLY = re.compile(r"\s*\$?\s*(?:(?:\\phi|\\varphi|φ|ϕ)\s*(?:=|:=))?\s*\$?\s*")

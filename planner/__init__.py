@@ -1,0 +1,1 @@
+"""MITL semantics, timed automata, workspace partition and WTS, product search."""
