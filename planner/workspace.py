@@ -1,0 +1,385 @@
+"""The workspace partition of the paper: a grid of equal cells of side ``D = 2 L̂ + 2 l0``.
+
+``L̂`` bounds the distance from the object's centre to any point of the coupled
+object-agents system and ``l0 > 0`` is a margin. A cell is the half-open box
+``[c - D/2, c + D/2)`` around its centre ``c``. Neighbours are the face-adjacent
+cells (centres at distance ``D``). Two readings of the grid:
+
+* **3-D** (``cells = (nx, ny, nz)``): cubes, as in the paper's definition;
+* **planar** (``cells = (nx, ny)``): x-y squares, the object's height held at
+  ``height``; Definition 1 and every containment check are done in x-y.
+
+Regions are numbered from 1 in the paper's *boustrophedon* order (consecutive
+ids are adjacent: row 1 left to right, row 2 right to left, ...) or in plain
+*row-major* order; the id is stable and appears in every answer.
+
+>>> ws = Workspace(cells=(4, 4), l_hat=Fraction(3, 2), l0=Fraction(1, 2))
+>>> ws.side, [ws.region(i).center[:2] for i in (1, 4, 5, 8)]
+(Fraction(4, 1), [(Fraction(2, 1), Fraction(2, 1)), (Fraction(14, 1), Fraction(2, 1)), \
+(Fraction(14, 1), Fraction(6, 1)), (Fraction(2, 1), Fraction(6, 1))])
+>>> ws.neighbours(1)
+(2, 8)
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Literal
+
+from grammar.ast import format_number
+from planner.errors import InitialPoseError, WorkspaceError
+from planner.numbers import exact
+
+__all__ = [
+    "DEFAULT_MAX_REGIONS",
+    "Box",
+    "Numbering",
+    "Region",
+    "Workspace",
+]
+
+Numbering = Literal["boustrophedon", "row-major"]
+
+DEFAULT_MAX_REGIONS = 100_000
+"""Default limit on the number of cells of a grid."""
+
+Point = tuple[Fraction, ...]
+
+
+def _num(x: object, what: str) -> Fraction:
+    return exact(x, what, error=WorkspaceError, allow_float=True)
+
+
+def _fmt(p: Sequence[Fraction]) -> str:
+    return "(" + ", ".join(format_number(v) if "/" not in format_number(v) else f"{float(v):.6g}"
+                           for v in p) + ")"
+
+
+@dataclass(frozen=True, slots=True)
+class Box:
+    """An axis-aligned box ``[lower, upper]`` used to label regions (2 or 3 coordinates)."""
+
+    lower: Point
+    upper: Point
+
+    def __post_init__(self) -> None:
+        if len(self.lower) != len(self.upper) or len(self.lower) not in (2, 3):
+            raise WorkspaceError("a box has 2 or 3 coordinates in both corners")
+        object.__setattr__(self, "lower", tuple(_num(v, "box corner") for v in self.lower))
+        object.__setattr__(self, "upper", tuple(_num(v, "box corner") for v in self.upper))
+        for k, (a, b) in enumerate(zip(self.lower, self.upper, strict=True)):
+            if not a < b:
+                raise WorkspaceError(
+                    f"box corner {_fmt(self.lower)} is not below {_fmt(self.upper)} on axis {k}"
+                )
+
+
+@dataclass(frozen=True, slots=True)
+class Region:
+    """One cell of the partition.
+
+    ``index`` is the 0-based grid index (x fastest); ``center`` is always 3-D
+    (a planar region's z is the held height); ``lower``/``upper`` bound the
+    half-open cell on the partitioned axes only.
+    """
+
+    id: int
+    index: tuple[int, ...]
+    center: tuple[Fraction, Fraction, Fraction]
+    lower: Point
+    upper: Point
+    labels: frozenset[str]
+
+    def contains(self, point: Sequence[Fraction]) -> bool:
+        """Whether ``point`` lies in the half-open cell (only the partitioned axes count)."""
+        return all(lo <= v < hi for lo, v, hi in zip(self.lower, point, self.upper, strict=False))
+
+
+@dataclass(frozen=True)
+class Workspace:
+    """A partitioned workspace: the grid, its numbering and the labels of its regions.
+
+    ``origin`` is the lower corner of the grid (3 coordinates; default 0);
+    ``labels`` maps region ids to their atomic propositions (see
+    :meth:`labelled` for labels by box or point). ``height`` is the object's
+    height for a planar grid (default ``origin_z + L̂ + l0``, the paper's centre
+    height); it is ignored in 3-D.
+    """
+
+    cells: tuple[int, ...]
+    l_hat: Fraction
+    l0: Fraction
+    origin: tuple[Fraction, Fraction, Fraction] = (Fraction(0), Fraction(0), Fraction(0))
+    numbering: Numbering = "boustrophedon"
+    labels: Mapping[int, frozenset[str]] = field(default_factory=dict)
+    height: Fraction | None = None
+    max_regions: int = DEFAULT_MAX_REGIONS
+    _regions: tuple[Region, ...] = field(init=False, repr=False, compare=False)
+    _by_index: dict[tuple[int, ...], int] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        cells = tuple(self.cells)
+        if len(cells) not in (2, 3):
+            raise WorkspaceError(f"cells: give 2 (planar) or 3 (3-D) counts, not {len(cells)}")
+        for k, n in enumerate(cells):
+            if not isinstance(n, int) or isinstance(n, bool) or n < 1:
+                raise WorkspaceError(f"cells[{k}]: a positive whole number of cells, not {n!r}")
+        total = math.prod(cells)
+        if total > self.max_regions:
+            raise WorkspaceError(
+                f"cells: the grid has {total} cells, over the limit of {self.max_regions}"
+            )
+        object.__setattr__(self, "cells", cells)
+        object.__setattr__(self, "l_hat", _num(self.l_hat, "l_hat"))
+        object.__setattr__(self, "l0", _num(self.l0, "l0"))
+        if self.l_hat < 0:
+            raise WorkspaceError(f"l_hat: must be >= 0, not {format_number(self.l_hat)}")
+        if self.l0 <= 0:
+            raise WorkspaceError(f"l0: must be > 0, not {format_number(self.l0)}")
+        if len(self.origin) != 3:
+            raise WorkspaceError("origin: give 3 coordinates (x, y, z)")
+        origin = tuple(_num(v, f"origin[{k}]") for k, v in enumerate(self.origin))
+        object.__setattr__(self, "origin", origin)
+        if self.numbering not in ("boustrophedon", "row-major"):
+            raise WorkspaceError(
+                f"numbering: 'boustrophedon' or 'row-major', not {self.numbering!r}"
+            )
+        height = (
+            origin[2] + self.l_hat + self.l0 if self.height is None
+            else _num(self.height, "height")
+        )
+        object.__setattr__(self, "height", height)
+        labels: dict[int, frozenset[str]] = {}
+        for rid, names in dict(self.labels).items():
+            if not isinstance(rid, int) or not 1 <= rid <= total:
+                raise WorkspaceError(f"labels: region {rid!r} is not a region id 1..{total}")
+            labels[rid] = _names(names, f"labels[{rid}]")
+        object.__setattr__(self, "labels", labels)
+        self._build()
+
+    # ------------------------------------------------------------------ construction
+
+    @classmethod
+    def from_bounds(
+        cls,
+        bounds: Sequence[tuple[object, object]],
+        l_hat: object,
+        l0: object,
+        **kwargs: object,
+    ) -> Workspace:
+        """The grid filling ``bounds`` (2 or 3 ``(min, max)`` pairs) exactly with cells of side D."""
+        lh, l0_ = _num(l_hat, "l_hat"), _num(l0, "l0")
+        side = 2 * lh + 2 * l0_
+        if side <= 0:
+            raise WorkspaceError("l0: must be > 0")
+        cells: list[int] = []
+        origin = [Fraction(0), Fraction(0), Fraction(0)]
+        if len(bounds) not in (2, 3):
+            raise WorkspaceError(f"bounds: give 2 or 3 (min, max) pairs, not {len(bounds)}")
+        for k, (lo_raw, hi_raw) in enumerate(bounds):
+            lo, hi = _num(lo_raw, f"bounds[{k}][0]"), _num(hi_raw, f"bounds[{k}][1]")
+            n = (hi - lo) / side
+            if n <= 0 or n.denominator != 1:
+                raise WorkspaceError(
+                    f"bounds[{k}]: the extent {format_number(hi - lo)} m is not a positive "
+                    f"whole number of cells of side D = 2 l_hat + 2 l0 = {format_number(side)} m"
+                )
+            cells.append(int(n))
+            origin[k] = lo
+        return cls(cells=tuple(cells), l_hat=lh, l0=l0_,
+                   origin=(origin[0], origin[1], origin[2]), **kwargs)  # type: ignore[arg-type]
+
+    def _build(self) -> None:
+        side = self.side
+        regions: list[Region] = []
+        by_index: dict[tuple[int, ...], int] = {}
+        for rid, index in enumerate(_order(self.cells, self.numbering), start=1):
+            lower = tuple(self.origin[k] + index[k] * side for k in range(self.dim))
+            upper = tuple(v + side for v in lower)
+            mid = [v + side / 2 for v in lower]
+            z = mid[2] if self.dim == 3 else self.height
+            assert z is not None
+            center = (mid[0], mid[1], z)
+            regions.append(
+                Region(rid, index, center, lower, upper, self.labels.get(rid, frozenset()))
+            )
+            by_index[index] = rid
+        object.__setattr__(self, "_regions", tuple(regions))
+        object.__setattr__(self, "_by_index", by_index)
+
+    def labelled(
+        self,
+        by_region: Mapping[int, Iterable[str]] | None = None,
+        boxes: Iterable[tuple[str, Box]] = (),
+        points: Iterable[tuple[str, Sequence[object]]] = (),
+    ) -> Workspace:
+        """A copy with more labels: by region id, by box, or by point.
+
+        A box labels every region whose cell it overlaps with positive area
+        (volume in 3-D); a point labels the region whose cell contains it.
+        """
+        labels: dict[int, set[str]] = {rid: set(v) for rid, v in self.labels.items()}
+        for rid, names in (by_region or {}).items():
+            if not isinstance(rid, int) or not 1 <= rid <= len(self._regions):
+                raise WorkspaceError(
+                    f"labels: region {rid!r} is not a region id 1..{len(self._regions)}"
+                )
+            labels.setdefault(rid, set()).update(_names(names, f"labels[{rid}]"))
+        for name, box in boxes:
+            hit = self.regions_overlapping(box)
+            if not hit:
+                raise WorkspaceError(
+                    f"box for {name!r} from {_fmt(box.lower)} to {_fmt(box.upper)} "
+                    "overlaps no region of the grid"
+                )
+            for rid in hit:
+                labels.setdefault(rid, set()).add(_name(name, "box label"))
+        for name, raw in points:
+            point = tuple(_num(v, f"point for {name!r}") for v in raw)
+            region = self.region_at(point)
+            if region is None:
+                raise WorkspaceError(f"point {_fmt(point)} for {name!r} is outside the grid")
+            labels.setdefault(region.id, set()).add(_name(name, "point label"))
+        return Workspace(
+            cells=self.cells, l_hat=self.l_hat, l0=self.l0, origin=self.origin,
+            numbering=self.numbering, height=self.height, max_regions=self.max_regions,
+            labels={rid: frozenset(v) for rid, v in labels.items() if v},
+        )
+
+    # ------------------------------------------------------------------ queries
+
+    @property
+    def dim(self) -> int:
+        """2 for a planar grid, 3 for a 3-D grid."""
+        return len(self.cells)
+
+    @property
+    def planar(self) -> bool:
+        """True for a planar grid (x-y squares, height held)."""
+        return self.dim == 2
+
+    @property
+    def side(self) -> Fraction:
+        """The cell side ``D = 2 L̂ + 2 l0``."""
+        return 2 * self.l_hat + 2 * self.l0
+
+    @property
+    def regions(self) -> tuple[Region, ...]:
+        """Every region, in id order (``regions[i].id == i + 1``)."""
+        return self._regions
+
+    def region(self, rid: int) -> Region:
+        """The region with id ``rid``."""
+        if not isinstance(rid, int) or not 1 <= rid <= len(self._regions):
+            raise WorkspaceError(f"region {rid!r} is not a region id 1..{len(self._regions)}")
+        return self._regions[rid - 1]
+
+    def propositions(self) -> frozenset[str]:
+        """Every proposition that labels some region."""
+        out: frozenset[str] = frozenset()
+        for names in self.labels.values():
+            out |= names
+        return out
+
+    def neighbours(self, rid: int) -> tuple[int, ...]:
+        """The ids of the face-adjacent regions, sorted."""
+        index = self.region(rid).index
+        out = []
+        for k in range(self.dim):
+            for step in (-1, 1):
+                j = list(index)
+                j[k] += step
+                other = self._by_index.get(tuple(j))
+                if other is not None:
+                    out.append(other)
+        return tuple(sorted(out))
+
+    def region_at(self, point: Sequence[object]) -> Region | None:
+        """The region whose half-open cell contains ``point`` (x-y only when planar)."""
+        p = [_num(v, "point") for v in point]
+        if len(p) < self.dim:
+            raise WorkspaceError(f"point: give at least {self.dim} coordinates")
+        index = []
+        for k in range(self.dim):
+            i = math.floor((p[k] - self.origin[k]) / self.side)
+            if not 0 <= i < self.cells[k]:
+                return None
+            index.append(i)
+        return self._regions[self._by_index[tuple(index)] - 1]
+
+    def regions_overlapping(self, box: Box) -> tuple[int, ...]:
+        """Ids of the regions whose cell overlaps ``box`` with positive measure."""
+        if len(box.lower) < self.dim:
+            raise WorkspaceError(f"box: give {self.dim} coordinates for this grid")
+        return tuple(
+            r.id for r in self._regions
+            if all(max(r.lower[k], box.lower[k]) < min(r.upper[k], box.upper[k])
+                   for k in range(self.dim))
+        )
+
+    def check_initial(self, position: Sequence[object], region: int | None = None) -> Region:
+        """The region the object starts in, checked against Definition 1.
+
+        The object is in region ``π`` when its distance to the centre of ``π``
+        is below ``l0`` (then the ball of radius L̂ around it, holding the whole
+        coupled system, is inside ``π``). Planar grids measure in x-y. Raises
+        :class:`InitialPoseError` naming the failed condition and by how much.
+        """
+        p = tuple(_num(v, f"initial position[{k}]") for k, v in enumerate(position))
+        if len(p) != 3:
+            raise InitialPoseError("initial position: give 3 coordinates (x, y, z) in m")
+        target = self.region(region) if region is not None else self.region_at(p)
+        if target is None:
+            raise InitialPoseError(f"initial position {_fmt(p)} m is outside the grid")
+        c = target.center
+        diff = [p[k] - c[k] for k in range(self.dim)]
+        dist2 = sum((d * d for d in diff), Fraction(0))
+        if dist2 >= self.l0 * self.l0:
+            dist = math.sqrt(dist2)
+            where = "in x-y (planar grid)" if self.planar else "in 3-D"
+            per_axis = ", ".join(f"{'xyz'[k]}: {float(d):+.4g}" for k, d in enumerate(diff))
+            hint = ""
+            if not self.planar and abs(diff[2]) >= self.l0:
+                hint = (
+                    f"; the height differs by {float(diff[2]):+.4g} m: use a planar grid "
+                    "(x-y cells, height held) or start at the centre's height"
+                )
+            raise InitialPoseError(
+                f"initial position {_fmt(p)} m is not in region {target.id} (Definition 1): "
+                f"its distance {dist:.4g} m {where} to the centre {_fmt(c)} must be below "
+                f"l0 = {format_number(self.l0)} m, exceeded by {dist - float(self.l0):.4g} m "
+                f"(offset {per_axis}){hint}"
+            )
+        return target
+
+
+def _order(cells: tuple[int, ...], numbering: Numbering) -> list[tuple[int, ...]]:
+    """Grid indices (x fastest) in id order."""
+    nx, ny = cells[0], cells[1]
+    nz = cells[2] if len(cells) == 3 else 1
+    out: list[tuple[int, ...]] = []
+    for t in range(nx * ny * nz):
+        z, rem = divmod(t, nx * ny)
+        row, col = divmod(rem, nx)
+        if numbering == "row-major":
+            x, y = col, row
+        else:  # reflected (snake) order: every step moves to a face neighbour
+            y = row if z % 2 == 0 else ny - 1 - row
+            x = col if (z * ny + row) % 2 == 0 else nx - 1 - col
+        out.append((x, y, z) if len(cells) == 3 else (x, y))
+    return out
+
+
+def _name(name: object, what: str) -> str:
+    if not isinstance(name, str) or not name.strip():
+        raise WorkspaceError(f"{what}: {name!r} is not a proposition name")
+    return name
+
+
+def _names(names: Iterable[str] | str, what: str) -> frozenset[str]:
+    if isinstance(names, str):
+        raise WorkspaceError(f"{what}: give a list of names, not the string {names!r}")
+    return frozenset(_name(n, what) for n in names)
