@@ -9,8 +9,11 @@ from __future__ import annotations
 __all__ = [
     "AutomatonFormatError",
     "BudgetExceededError",
+    "InitialPoseError",
     "PlannerError",
+    "TBAFormatError",
     "WordError",
+    "WorkspaceError",
 ]
 
 
@@ -33,3 +36,15 @@ class BudgetExceededError(PlannerError):
 
 class AutomatonFormatError(PlannerError, ValueError):
     """An exported automaton that cannot be read back: says which line and why."""
+
+
+class TBAFormatError(PlannerError, ValueError):
+    """A timed Büchi automaton that is not well formed (unknown location, clock, set, ...)."""
+
+
+class WorkspaceError(PlannerError, ValueError):
+    """A workspace, partition or WTS that is not well formed; the message names the field."""
+
+
+class InitialPoseError(WorkspaceError):
+    """The initial object pose is not in its region in the sense of the paper's Definition 1."""

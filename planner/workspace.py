@@ -170,7 +170,7 @@ class Workspace:
         l0: object,
         **kwargs: object,
     ) -> Workspace:
-        """The grid filling ``bounds`` (2 or 3 ``(min, max)`` pairs) exactly with cells of side D."""
+        """The grid filling ``bounds`` (2 or 3 ``(min, max)`` pairs) with whole cells of side D."""
         lh, l0_ = _num(l_hat, "l_hat"), _num(l0, "l0")
         side = 2 * lh + 2 * l0_
         if side <= 0:
