@@ -28,6 +28,9 @@ from grammar.printers import STYLES, to_ascii, to_string
 PAPER_FORMULA = "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
 
 EPILOG = f"""examples:
+  python -m app serve                       # the HTTP service on 127.0.0.1:8000
+  python -m app serve --host 0.0.0.0 --port 9000
+  python -m app openapi > openapi.yaml      # regenerate the committed OpenAPI document
   python -m app parse "{PAPER_FORMULA}"
   python -m app parse --json '$\\lozenge_{{[0,50]}} \\mathsf{{green}}$'
   echo 'p U[1,2) q' | python -m app parse -
@@ -52,6 +55,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.add_argument("--max-length", type=int, default=10_000, help="length limit (characters)")
     p.add_argument("--max-depth", type=int, default=200, help="nesting depth limit")
+    s = sub.add_parser("serve", help="run the HTTP service (uvicorn app.main:app)",
+                       epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+    s.add_argument("--host", help="interface to listen on (default: setting MITL_HOST)")
+    s.add_argument("--port", type=int, help="port (default: setting MITL_PORT)")
+    o = sub.add_parser("openapi", help="print the OpenAPI document of the service as YAML")
+    o.add_argument("--json", action="store_true", help="print JSON instead of YAML")
     return ap
 
 
@@ -91,9 +100,29 @@ def _cmd_parse(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_serve(args: argparse.Namespace) -> int:
+    import uvicorn
+
+    from app.core.config import get_settings
+
+    settings = get_settings()
+    uvicorn.run(
+        "app.main:app", host=args.host or settings.host, port=args.port or settings.port,
+        log_level="info",
+    )
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status."""
     args = _parser().parse_args(argv)
     if args.command == "parse":
         return _cmd_parse(args)
+    if args.command == "serve":
+        return _cmd_serve(args)
+    if args.command == "openapi":
+        from app.openapi_doc import openapi_json, openapi_yaml
+
+        print(openapi_json() if args.json else openapi_yaml(), end="")
+        return 0
     raise AssertionError(args.command)  # pragma: no cover

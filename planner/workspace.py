@@ -31,7 +31,7 @@ from typing import Literal
 
 from grammar.ast import format_number
 from planner.errors import InitialPoseError, WorkspaceError
-from planner.numbers import exact
+from planner.exact import exact
 
 __all__ = [
     "DEFAULT_MAX_REGIONS",

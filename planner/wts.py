@@ -27,7 +27,7 @@ import networkx as nx
 
 from grammar.ast import format_number
 from planner.errors import WorkspaceError
-from planner.numbers import exact
+from planner.exact import exact
 from planner.workspace import Workspace
 
 __all__ = ["WTS", "build_wts", "fraction_gcd"]

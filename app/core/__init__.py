@@ -1,0 +1,1 @@
+"""Settings and cross-cutting pieces of the service."""

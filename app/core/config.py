@@ -1,0 +1,57 @@
+"""The service's settings: one pydantic-settings class, read from the environment.
+
+Every setting can be given as an environment variable prefixed ``MITL_``
+(``MITL_PORT=9000``, ``MITL_API_KEY=secret``) or in a ``.env`` file.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+
+class Settings(BaseSettings):
+    """Host, port, limits, budgets, data directory, queue backend and API key."""
+
+    model_config = SettingsConfigDict(env_prefix="MITL_", env_file=".env", extra="ignore")
+
+    host: str = Field("127.0.0.1", description="Interface the server listens on.")
+    port: int = Field(8000, ge=1, le=65535, description="TCP port of the server.")
+    api_key: str | None = Field(
+        None, description="When set, every /v1 route needs it (Bearer or X-API-Key)."
+    )
+
+    max_body_bytes: int = Field(1_000_000, ge=1, description="Largest request body (bytes).")
+    max_formula_length: int = Field(10_000, ge=1, description="Longest formula (characters).")
+    max_formula_depth: int = Field(200, ge=1, description="Deepest formula nesting.")
+    max_grid_cells: int = Field(100_000, ge=1, description="Largest workspace grid (cells).")
+    max_simulation_seconds: float = Field(
+        3_600.0, gt=0, description="Longest simulated time of one simulation (s)."
+    )
+
+    max_tba_locations: int = Field(20_000, ge=1, description="Budget: explicit TBA locations.")
+    max_tba_clocks: int = Field(32, ge=1, description="Budget: clocks of one TBA.")
+    plan_max_states: int = Field(2_000_000, ge=1, description="Budget: product states per plan.")
+    plan_time_budget_s: float = Field(60.0, gt=0, description="Budget: seconds per plan.")
+    planning_workers: int = Field(2, ge=1, description="Processes that compute plans.")
+
+    data_dir: Path = Field(Path("data"), description="Where jobs and results are stored.")
+    queue_backend: Literal["embedded", "rq"] = Field(
+        "embedded", description="Job backend: embedded SQLite queue, or RQ on Redis."
+    )
+    redis_url: str = Field("redis://127.0.0.1:6379/0", description="Redis for the RQ backend.")
+    queue_bound: int = Field(1_000, ge=1, description="Most jobs waiting at once (then 429).")
+    job_workers: int = Field(2, ge=0, description="Worker processes the server itself starts.")
+    job_time_limit_s: float = Field(1_800.0, gt=0, description="A job running longer is killed.")
+    job_max_attempts: int = Field(3, ge=1, description="Attempts before a job is failed.")
+    retention_s: float = Field(7 * 24 * 3600.0, gt=0, description="How long results are kept.")
+
+
+@lru_cache
+def get_settings() -> Settings:
+    """The settings of this process (read once)."""
+    return Settings()

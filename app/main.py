@@ -1,0 +1,116 @@
+"""The FastAPI application: ``uvicorn app.main:app`` serves it."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Awaitable, Callable
+
+from fastapi import FastAPI, Request, Response
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from app import __version__
+from app.api import problems
+from app.api.routes import formulas, health
+from app.core.config import get_settings
+from app.core.metrics import LATENCY, REQUESTS
+
+DESCRIPTION = """\
+Plan and simulate cooperative manipulation tasks written in Metric Interval Temporal Logic.
+
+Units: lengths in metres, angles in radians (roll-pitch-yaw, ZYX), times in seconds.
+Errors are RFC 9457 problem details (`application/problem+json`) with a stable `type`.
+"""
+
+
+class BodyLimit:
+    """Answer 413 (as a problem) to a request whose body is larger than ``limit`` bytes."""
+
+    def __init__(self, app: ASGIApp, limit: int) -> None:
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        headers = dict(scope.get("headers") or [])
+        declared = headers.get(b"content-length")
+        if declared is not None and declared.isdigit() and int(declared) > self.limit:
+            await self._refuse(scope, receive, send)
+            return
+        seen = 0
+        chunks: list[bytes] = []
+        more = True
+        while more:
+            message = await receive()
+            if message["type"] != "http.request":
+                break
+            body = message.get("body", b"")
+            seen += len(body)
+            if seen > self.limit:
+                await self._refuse(scope, receive, send)
+                return
+            chunks.append(body)
+            more = message.get("more_body", False)
+        data = b"".join(chunks)
+        sent = False
+
+        async def replay() -> Message:
+            nonlocal sent
+            if not sent:
+                sent = True
+                return {"type": "http.request", "body": data, "more_body": False}
+            return await receive()
+
+        await self.app(scope, replay, send)
+
+    async def _refuse(self, scope: Scope, receive: Receive, send: Send) -> None:
+        response = problems.problem_response(
+            None, 413, "payload-too-large",
+            f"the request body is over the limit of {self.limit} bytes",
+        )
+        await response(scope, receive, send)
+
+
+def _summaries_from_docstrings(app: FastAPI) -> None:
+    """Each operation's summary is the first line of its route's docstring."""
+    from fastapi.routing import APIRoute
+
+    for route in app.routes:
+        if isinstance(route, APIRoute) and route.summary is None and route.description:
+            route.summary = route.description.strip().splitlines()[0].rstrip(".")
+
+
+def create_app() -> FastAPI:
+    """Build the application with the current settings."""
+    settings = get_settings()
+    app = FastAPI(
+        title="mitl-planner",
+        version=__version__,
+        description=DESCRIPTION,
+        openapi_tags=[
+            {"name": "formulas", "description": "Parse MITL formulas."},
+            {"name": "health", "description": "Liveness, readiness, metrics."},
+        ],
+    )
+    problems.install(app)
+    app.include_router(health.router)
+    app.include_router(formulas.router)
+    _summaries_from_docstrings(app)
+
+    @app.middleware("http")
+    async def _metrics(
+        request: Request, call_next: Callable[[Request], Awaitable[Response]]
+    ) -> Response:
+        started = time.perf_counter()
+        response = await call_next(request)
+        route = request.scope.get("route")
+        path = getattr(route, "path", "unmatched")
+        LATENCY.labels(request.method, path).observe(time.perf_counter() - started)
+        REQUESTS.labels(request.method, path, str(response.status_code)).inc()
+        return response
+
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    return app
+
+
+app = create_app()

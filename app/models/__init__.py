@@ -1,0 +1,1 @@
+"""Wire models: the request and response bodies of the API (pydantic)."""
