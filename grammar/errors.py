@@ -39,6 +39,16 @@ def excerpt(text: str, line: int, column: int, width: int = 72) -> str:
     return f"{src}\n{' ' * (col - start)}^"
 
 
+def _restore(cls: type[BaseException], args: tuple[object, ...], state: dict[str, object]) -> (
+    BaseException
+):
+    """Rebuild a pickled error without calling its keyword-only constructor."""
+    obj = cls.__new__(cls)
+    BaseException.__init__(obj, *args)
+    obj.__dict__.update(state)
+    return obj
+
+
 class FormulaError(ValueError):
     """Root of every error raised for a formula that cannot be accepted.
 
@@ -58,6 +68,10 @@ class FormulaError(ValueError):
         self.line = line
         self.column = column
         self.excerpt = excerpt
+
+    def __reduce__(self) -> tuple[object, ...]:
+        # Picklable (errors cross process boundaries in the service's worker pools).
+        return (_restore, (type(self), self.args, self.__dict__))
 
     def __str__(self) -> str:
         where = f" at line {self.line}, column {self.column}" if self.line is not None else ""

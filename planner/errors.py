@@ -9,12 +9,22 @@ from __future__ import annotations
 __all__ = [
     "AutomatonFormatError",
     "BudgetExceededError",
+    "FormatNotSupportedError",
     "InitialPoseError",
     "PlannerError",
     "TBAFormatError",
     "WordError",
     "WorkspaceError",
 ]
+
+
+def _restore(cls: type[BaseException], args: tuple[object, ...], state: dict[str, object]) -> (
+    BaseException
+):
+    obj = cls.__new__(cls)
+    BaseException.__init__(obj, *args)
+    obj.__dict__.update(state)
+    return obj
 
 
 class PlannerError(Exception):
@@ -33,6 +43,10 @@ class BudgetExceededError(PlannerError):
         self.budget = budget
         self.limit = limit
 
+    def __reduce__(self) -> tuple[object, ...]:
+        # Picklable across process boundaries (the service plans in worker processes).
+        return (_restore, (type(self), self.args, self.__dict__))
+
 
 class AutomatonFormatError(PlannerError, ValueError):
     """An exported automaton that cannot be read back: says which line and why."""
@@ -48,3 +62,8 @@ class WorkspaceError(PlannerError, ValueError):
 
 class InitialPoseError(WorkspaceError):
     """The initial object pose is not in its region in the sense of the paper's Definition 1."""
+
+
+class FormatNotSupportedError(AutomatonFormatError):
+    """An export or reader that cannot handle the request: an unknown format name, a reader
+    for a write-only format, or an automaton the format cannot express (clocks in HOA)."""
