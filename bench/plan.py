@@ -1,0 +1,209 @@
+"""Planner benchmark: two workload families, each beside an in-process baseline.
+
+* W1, untimed recurrence on an N x N grid (4-connected, unit moves, start at
+  (0,0), a at (N-1,0), b at (N-1,N-1), c at (0,N-1), obstacle o on column N//2
+  for rows 1..N-2): ``G F a & G F b & G F c & G !o``, objective prefix + 10 x
+  cycle. Expected costs: prefix 3(N-1), cycle 4(N-1).
+* W2, nested deadlines on the same grid without the obstacle:
+  ``F[0,T] (a & F[0,T] (b & F[0,T] c))`` with T = 4N (feasible) and T = N/2
+  (infeasible).
+
+The baseline is the algorithm of P_MAS_TG, a Python LTL planner: build the whole
+product explicitly as a networkx graph, then run one Dijkstra per accepting
+product state (prefix from the start, cycle back to the state). It uses the same
+automaton as the planner, so the ratio measures the search alone.
+
+Run: ``python bench/plan.py [--quick] [--repeats R] [--budget S]``. Prints tables and
+writes ``bench/results/plan.json``. Figures are medians over R runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import statistics
+import sys
+import time
+from fractions import Fraction
+from pathlib import Path
+from typing import Any
+
+import networkx as nx
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from grammar import parse
+from grammar.ast import format_number
+from planner.plan import PlanOptions, plan
+from planner.translate import translate
+from planner.workspace import Workspace
+from planner.wts import WTS, build_wts
+
+W1 = "G F a & G F b & G F c & G !o"
+
+
+def grid(n: int, obstacle: bool) -> WTS:
+    """The benchmark grid: row-major ids, unit cells, unit moves."""
+
+    def rid(x: int, y: int) -> int:
+        return 1 + x + n * y
+
+    labels: dict[int, set[str]] = {rid(n - 1, 0): {"a"}, rid(n - 1, n - 1): {"b"},
+                                   rid(0, n - 1): {"c"}}
+    if obstacle:
+        for y in range(1, n - 1):
+            labels.setdefault(rid(n // 2, y), set()).add("o")
+    ws = Workspace(cells=(n, n), l_hat=Fraction(0), l0=Fraction(1, 2), numbering="row-major",
+                   labels={k: frozenset(v) for k, v in labels.items()}, max_regions=10**6)
+    return build_wts(ws, 1)
+
+
+def baseline(wts: WTS, formula: str, alpha: int) -> tuple[Fraction, Fraction, int] | None:
+    """P_MAS_TG's algorithm on the same automaton: explicit product, Dijkstra per accepting state.
+
+    Acceptance is state-based after degeneralising with the set of acceptance
+    sets seen (as the planner does), so the answers are comparable.
+    """
+    net = translate(parse(formula))
+    full = (1 << net.num_acceptance_sets) - 1
+    g: nx.DiGraph[Any] = nx.DiGraph()
+    [q0] = net.initial()
+    start = ("start",)
+    todo = []
+    for r0 in wts.initial:
+        for q, sets in net.step(q0, wts.labels(r0), Fraction(0)):
+            level = 0
+            for k in sets:
+                level |= 1 << k
+            node = (r0, q, level)
+            g.add_edge(start, node, weight=0)
+            todo.append(node)
+    seen = set(todo)
+    while todo:
+        node = todo.pop()
+        region, q, level = node
+        base = 0 if level == full else level
+        for target, d in wts.successors(region):
+            for q2, sets in net.step(q, wts.labels(target), d):
+                lv = base
+                for k in sets:
+                    lv |= 1 << k
+                nxt = (target, q2, lv)
+                g.add_edge(node, nxt, weight=float(d))
+                if nxt not in seen:
+                    seen.add(nxt)
+                    todo.append(nxt)
+    accepting = [v for v in g.nodes if v != start and v[2] == full]
+    prefix_len = nx.single_source_dijkstra_path_length(g, start)
+    best: tuple[float, float, float] | None = None
+    for a in accepting:
+        if a not in prefix_len:
+            continue
+        dist = nx.single_source_dijkstra_path_length(g, a)
+        cycle = min((dist[u] + g.edges[u, a]["weight"] for u in g.predecessors(a)
+                     if u in dist and u != start), default=None)
+        if cycle is None:
+            continue
+        total = prefix_len[a] + alpha * cycle
+        if best is None or total < best[0]:
+            best = (total, prefix_len[a], cycle)
+    if best is None:
+        return None
+    return Fraction(best[1]), Fraction(best[2]), g.number_of_nodes()
+
+
+def timed(fn: Any, repeats: int) -> tuple[float, Any]:
+    times, out = [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times), out
+
+
+def run_w1(
+    sizes: list[int], repeats: int, budget: float, with_baseline: bool
+) -> list[dict[str, Any]]:
+    rows = []
+    print("W1: G F a & G F b & G F c & G !o, alpha = 10")
+    print(f"{'N':>4} {'prefix':>7} {'cycle':>6} {'states':>8} {'plan s':>8} {'states/s':>9} "
+          f"{'baseline s':>11} {'ratio':>7}")
+    for n in sizes:
+        wts = grid(n, True)
+        options = PlanOptions(alpha=Fraction(10), max_seconds=budget)
+        sec, result = timed(lambda wts=wts, options=options: plan(wts, parse(W1), options), repeats)
+        o = result.objective
+        assert (o.prefix_cost, o.cycle_cost) == (3 * (n - 1), 4 * (n - 1)), o
+        row: dict[str, Any] = {
+            "N": n, "prefix": float(o.prefix_cost), "cycle": float(o.cycle_cost),
+            "product_states": result.statistics.product_states, "plan_s": sec,
+            "states_per_s": result.statistics.product_states / sec,
+        }
+        base_txt, ratio_txt = "-", "-"
+        if with_baseline and n <= 40:
+            bsec, bres = timed(lambda wts=wts: baseline(wts, W1, 10), 1)
+            assert bres is not None and (bres[0], bres[1]) == (o.prefix_cost, o.cycle_cost)
+            row["baseline_s"], row["ratio"] = bsec, bsec / sec
+            base_txt, ratio_txt = f"{bsec:.3f}", f"{bsec / sec:.1f}x"
+        rows.append(row)
+        print(f"{n:>4} {row['prefix']:>7.0f} {row['cycle']:>6.0f} {row['product_states']:>8} "
+              f"{sec:>8.3f} {row['states_per_s']:>9.0f} {base_txt:>11} {ratio_txt:>7}")
+    return rows
+
+
+def run_w2(
+    sizes: list[int], repeats: int, budget: float, with_baseline: bool
+) -> list[dict[str, Any]]:
+    rows = []
+    print("W2: F[0,T] (a & F[0,T] (b & F[0,T] c)), T = 4N (feasible) and N/2 (infeasible)")
+    print(f"{'N':>4} {'T':>5} {'status':>10} {'value':>6} {'states':>8} {'plan s':>8} "
+          f"{'states/s':>9} {'baseline s':>11} {'ratio':>7}")
+    for n in sizes:
+        wts = grid(n, False)
+        for t in (Fraction(4 * n), Fraction(n, 2)):
+            x = format_number(t)
+            f = f"F[0,{x}] (a & F[0,{x}] (b & F[0,{x}] c))"
+            options = PlanOptions(max_seconds=budget)
+            sec, result = timed(lambda wts=wts, f=f, options=options: plan(wts, parse(f), options),
+                                repeats)
+            value = None if result.objective is None else float(result.objective.value)
+            row: dict[str, Any] = {
+                "N": n, "T": float(t), "status": result.status, "value": value,
+                "product_states": result.statistics.product_states, "plan_s": sec,
+                "states_per_s": result.statistics.product_states / sec,
+            }
+            base_txt, ratio_txt = "-", "-"
+            if with_baseline and n <= 20:
+                bsec, _ = timed(lambda wts=wts, f=f: baseline(wts, f, 1), 1)
+                row["baseline_s"], row["ratio"] = bsec, bsec / sec
+                base_txt, ratio_txt = f"{bsec:.3f}", f"{bsec / sec:.1f}x"
+            rows.append(row)
+            print(f"{n:>4} {float(t):>5g} {result.status:>10} "
+                  f"{'-' if value is None else f'{value:g}':>6} {row['product_states']:>8} "
+                  f"{sec:>8.3f} {row['states_per_s']:>9.0f} {base_txt:>11} {ratio_txt:>7}")
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="small sizes only")
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--budget", type=float, default=60.0, help="seconds per plan")
+    ap.add_argument("--no-baseline", action="store_true")
+    args = ap.parse_args()
+    w1 = [5, 10, 20] if args.quick else [5, 10, 20, 40, 80]
+    w2 = [5, 10] if args.quick else [5, 10, 20, 40]
+    out = {
+        "benchmark": "plan", "python": platform.python_version(), "repeats": args.repeats,
+        "W1": run_w1(w1, args.repeats, args.budget, not args.no_baseline),
+        "W2": run_w2(w2, args.repeats, args.budget, not args.no_baseline),
+    }
+    path = Path(__file__).resolve().parent / "results" / "plan.json"
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(json.dumps(out, indent=2) + "\n")
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,329 @@
+"""Optimal accepting lassos in an explored product graph.
+
+Two objectives:
+
+* :func:`best_alpha_lasso` minimises ``prefix cost + α · cycle cost``, the
+  prefix ending at an accepting node and the cycle returning to it (as LTL
+  planners over a degeneralised product compute it);
+* :func:`best_completion_lasso` minimises the *completion time*: the earliest
+  time of a node that satisfies ``done`` and from which an accepting cycle is
+  reachable; then the period of the cycle; then the time from that node to it.
+
+Ties are broken deterministically: among equally cheap paths, the one whose
+sequence of region ids is smallest at the first difference is taken.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from fractions import Fraction
+
+from planner.product import ProductGraph
+
+__all__ = ["Lasso", "best_alpha_lasso", "best_completion_lasso", "live_nodes", "scc_ids"]
+
+
+@dataclass(frozen=True, slots=True)
+class Lasso:
+    """Product nodes ``prefix`` (from a source to the cycle's node) and ``cycle`` (back to it).
+
+    ``cycle[-1] == prefix[-1]``; ``completion`` is the time of the node that
+    satisfied ``done`` (completion objective only).
+    """
+
+    prefix: tuple[int, ...]
+    cycle: tuple[int, ...]
+    prefix_cost: Fraction
+    cycle_cost: Fraction
+    completion: Fraction | None = None
+
+
+def scc_ids(g: ProductGraph) -> tuple[list[int], list[bool]]:
+    """Tarjan's strongly connected components, iteratively.
+
+    Returns the component id of each node and, per component, whether it holds
+    a cycle (more than one node, or a self-loop).
+    """
+    n = g.num_nodes
+    index = [-1] * n
+    low = [0] * n
+    on_stack = [False] * n
+    comp = [-1] * n
+    stack: list[int] = []
+    cyclic: list[bool] = []
+    counter = 0
+    for root in range(n):
+        if index[root] != -1:
+            continue
+        work: list[tuple[int, int]] = [(root, 0)]
+        index[root] = low[root] = counter
+        counter += 1
+        stack.append(root)
+        on_stack[root] = True
+        while work:
+            v, i = work[-1]
+            out = g.succ[v]
+            if i < len(out):
+                work[-1] = (v, i + 1)
+                w = out[i][0]
+                if index[w] == -1:
+                    index[w] = low[w] = counter
+                    counter += 1
+                    stack.append(w)
+                    on_stack[w] = True
+                    work.append((w, 0))
+                elif on_stack[w]:
+                    low[v] = min(low[v], index[w])
+                continue
+            work.pop()
+            if work:
+                u = work[-1][0]
+                low[u] = min(low[u], low[v])
+            if low[v] == index[v]:
+                c = len(cyclic)
+                members = []
+                while True:
+                    w = stack.pop()
+                    on_stack[w] = False
+                    comp[w] = c
+                    members.append(w)
+                    if w == v:
+                        break
+                self_loop = any(w == v for w, _, _ in g.succ[v])
+                cyclic.append(len(members) > 1 or self_loop)
+    return comp, cyclic
+
+
+def _cycle_nodes(g: ProductGraph) -> tuple[list[int], list[int], list[bool]]:
+    comp, cyclic = scc_ids(g)
+    heads = [v for v in range(g.num_nodes) if g.accepting(v) and cyclic[comp[v]]]
+    return heads, comp, cyclic
+
+
+def live_nodes(g: ProductGraph, heads: Iterable[int]) -> list[bool]:
+    """Nodes from which one of ``heads`` (accepting nodes on cycles) is reachable."""
+    pred = g.predecessors()
+    live = [False] * g.num_nodes
+    todo = list(heads)
+    for v in todo:
+        live[v] = True
+    while todo:
+        v = todo.pop()
+        for u in pred[v]:
+            if not live[u]:
+                live[u] = True
+                todo.append(u)
+    return live
+
+
+def _order_key(g: ProductGraph, v: int) -> tuple[int, int]:
+    return (g.region(v), v)
+
+
+def _dijkstra(
+    g: ProductGraph,
+    start: int,
+    allowed: Callable[[int], bool],
+    limit: int | None,
+    target: int | None,
+) -> tuple[dict[int, int], dict[int, list[int]], int | None, list[int]]:
+    """Distances from ``start`` (tight predecessors kept); with ``target``, also the
+    cheapest return to it (``target == start``: the shortest cycle) and the
+    nodes whose edge into it achieves that cost."""
+    dist: dict[int, int] = {start: 0}
+    pred: dict[int, list[int]] = {start: []}
+    back: int | None = None
+    back_pred: list[int] = []
+    heap: list[tuple[int, int]] = [(0, start)]
+    settled: set[int] = set()
+    while heap:
+        d, v = heapq.heappop(heap)
+        if v in settled:
+            continue
+        if (back is not None and d > back) or (limit is not None and d > limit):
+            break
+        settled.add(v)
+        for w, c, _ in g.succ[v]:
+            nd = d + c
+            if limit is not None and nd > limit:
+                continue
+            if w == target:
+                if back is None or nd < back:
+                    back, back_pred = nd, [v]
+                elif nd == back:
+                    back_pred.append(v)
+                if w == start:
+                    continue
+            if not allowed(w):
+                continue
+            old = dist.get(w)
+            if old is None or nd < old:
+                dist[w], pred[w] = nd, [v]
+                heapq.heappush(heap, (nd, w))
+            elif nd == old:
+                pred[w].append(v)
+    return dist, pred, back, back_pred
+
+
+def _lex_path(
+    g: ProductGraph,
+    dist: Callable[[int], int | None],
+    pred: dict[int, list[int]],
+    starts: list[int],
+    end_preds: list[int],
+    end: int,
+    end_cost: int,
+) -> list[int]:
+    """The lexicographically smallest (by region ids) cheapest path from a start to ``end``.
+
+    ``end_preds`` are the tight predecessors of ``end`` (whose own distance
+    entry may be 0 when it is also the start: a cycle).
+    """
+    on_path: set[int] = set()
+    todo = list(end_preds)
+    while todo:
+        v = todo.pop()
+        if v in on_path:
+            continue
+        on_path.add(v)
+        todo.extend(pred.get(v, ()))
+    first = min((s for s in starts if s in on_path), key=lambda s: _order_key(g, s))
+    path = [first]
+    v = first
+    while True:
+        options: list[tuple[tuple[int, int], int, bool]] = []
+        dv = dist(v)
+        assert dv is not None
+        for w, c, _ in g.succ[v]:
+            nd = dv + c
+            if w == end and v in end_preds and nd == end_cost:
+                options.append(((g.region(w), -1), w, True))
+            elif w in on_path and w != end and dist(w) == nd and v in pred.get(w, ()):
+                options.append((_order_key(g, w), w, False))
+        _, w, closing = min(options)
+        path.append(w)
+        if closing:
+            return path
+        v = w
+
+
+def _prefix_to(g: ProductGraph, v: int, pred_all: list[list[int]]) -> list[int]:
+    tight: dict[int, list[int]] = {}
+
+    def tight_preds(w: int) -> list[int]:
+        out = tight.get(w)
+        if out is None:
+            out = []
+            for u in pred_all[w]:
+                for x, c, _ in g.succ[u]:
+                    if x == w and g.dist[u] + c == g.dist[w]:
+                        out.append(u)
+                        break
+            tight[w] = out
+        return out
+
+    if g.dist[v] == 0 and v in g.sources:
+        return [v]
+    # Collect the tight DAG backwards from v, then walk it forwards.
+    pred: dict[int, list[int]] = {}
+    todo = [v]
+    while todo:
+        w = todo.pop()
+        if w in pred:
+            continue
+        pred[w] = tight_preds(w)
+        todo.extend(pred[w])
+    starts = [s for s in g.sources if s in pred]
+    return _lex_path(g, g.dist.__getitem__, pred, starts, pred[v], v, g.dist[v])
+
+
+def _shortest_cycle(
+    g: ProductGraph, a: int, comp: list[int], limit: int | None
+) -> tuple[int, list[int]] | None:
+    c = comp[a]
+    dist, pred, back, back_pred = _dijkstra(g, a, lambda w: comp[w] == c, limit, a)
+    if back is None:
+        return None
+    return back, _lex_path(g, dist.get, pred, [a], back_pred, a, back)
+
+
+def _seq(g: ProductGraph, nodes: Iterable[int]) -> tuple[int, ...]:
+    return tuple(g.region(v) for v in nodes)
+
+
+def best_alpha_lasso(g: ProductGraph, alpha: Fraction) -> Lasso | None:
+    """The lasso minimising ``prefix + α · cycle`` (``None`` when there is none)."""
+    heads, comp, _ = _cycle_nodes(g)
+    if not heads:
+        return None
+    gmin = min(c for out in g.succ for _, c, _ in out)
+    pred_all = g.predecessors()
+    best: tuple[Fraction, int, tuple[int, ...]] | None = None
+    best_lasso: Lasso | None = None
+    for a in sorted(heads, key=lambda v: (g.dist[v], _order_key(g, v))):
+        if best is not None and g.dist[a] + alpha * gmin > best[0]:
+            break
+        limit = None if best is None or alpha == 0 else math.floor((best[0] - g.dist[a]) / alpha)
+        found = _shortest_cycle(g, a, comp, limit)
+        if found is None:
+            continue
+        cost, cycle = found
+        total = g.dist[a] + alpha * cost
+        if best is not None and (total, g.dist[a]) > best[:2]:
+            continue
+        prefix = _prefix_to(g, a, pred_all)
+        seq = _seq(g, prefix + cycle[1:])
+        if best is None or (total, g.dist[a], seq) < best:
+            best = (total, g.dist[a], seq)
+            best_lasso = Lasso(tuple(prefix), tuple(cycle[1:]), g.seconds_of(g.dist[a]),
+                               g.seconds_of(cost))
+    return best_lasso
+
+
+def best_completion_lasso(g: ProductGraph, done: Callable[[int], bool]) -> Lasso | None:
+    """The lasso with the earliest completion time, then the shortest period."""
+    heads, comp, _ = _cycle_nodes(g)
+    if not heads:
+        return None
+    live = live_nodes(g, heads)
+    head_set = set(heads)
+    order = sorted((v for v in range(g.num_nodes) if live[v]), key=lambda v: g.dist[v])
+    t_done: int | None = None
+    firsts: list[int] = []
+    for v in order:
+        if t_done is not None and g.dist[v] > t_done:
+            break
+        if done(v):
+            t_done = g.dist[v]
+            firsts.append(v)
+    if t_done is None:
+        return None
+    pred_all = g.predecessors()
+    best: tuple[int, int, tuple[int, ...]] | None = None
+    best_lasso: Lasso | None = None
+    for s in sorted(firsts, key=lambda v: _order_key(g, v)):
+        dist, pred, _, _ = _dijkstra(g, s, lambda w: True, None, None)
+        reach = sorted((v for v in dist if v in head_set),
+                       key=lambda v: (dist[v], _order_key(g, v)))
+        for a in reach:
+            limit = None if best is None else best[0]
+            found = _shortest_cycle(g, a, comp, limit)
+            if found is None:
+                continue
+            cost, cycle = found
+            key = (cost, dist[a])
+            if best is not None and key > best[:2]:
+                continue
+            head = _prefix_to(g, s, pred_all)
+            link = [s] if a == s else _lex_path(g, dist.get, pred, [s], pred[a], a, dist[a])
+            prefix = head + link[1:]
+            seq = _seq(g, prefix + cycle[1:])
+            if best is None or (*key, seq) < best:
+                best = (cost, dist[a], seq)
+                best_lasso = Lasso(tuple(prefix), tuple(cycle[1:]),
+                                   g.seconds_of(g.dist[s] + dist[a]), g.seconds_of(cost),
+                                   completion=g.seconds_of(t_done))
+    return best_lasso

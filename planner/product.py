@@ -1,0 +1,183 @@
+"""The product of a WTS and a formula's component network, explored on the fly.
+
+A product node is ``(region, network state, level)``. The *level* degeneralises
+the network's generalized Büchi acceptance exactly: it is the set (a bit mask)
+of acceptance sets met since the last accepting edge; an edge whose sets
+complete the mask is *accepting*, and its target gets the level ``ALL`` ("just
+accepted"). So a cycle through a node of level ``ALL`` always contains an
+accepting edge, and every accepting cycle of the network product has a copy
+of the same cost here (with a counter instead of a set, cycles that meet the
+sets out of order would cost up to k times more).
+
+Time is exact on the lattice of the WTS durations (design note, section 5): a
+node's distance is the time at which the run reaches it, kept as a whole number
+of *ticks* of ``1 / tick_scale`` seconds (the lcm of the durations'
+denominators), so the search does integer arithmetic only. :func:`explore` runs
+Dijkstra from the initial nodes over the whole reachable product, within a
+budget of nodes and seconds, and keeps the explicit graph for the lasso search.
+
+>>> from grammar import parse
+>>> from planner.translate import translate
+>>> from planner.workspace import Workspace
+>>> from planner.wts import build_wts
+>>> ws = Workspace(cells=(3, 1), l_hat=1, l0=1, labels={3: {"goal"}})
+>>> g = explore(build_wts(ws, 2), translate(parse("F goal")))
+>>> g.num_nodes > 0, g.seconds_of(min(g.dist[v] for v in g.nodes_at_region(3)))
+(True, Fraction(4, 1))
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+from planner.errors import BudgetExceededError
+from planner.translate import NetState, Network
+from planner.wts import WTS
+
+__all__ = ["ProductBudget", "ProductGraph", "explore"]
+
+
+@dataclass(frozen=True, slots=True)
+class ProductBudget:
+    """Limits of one product exploration: nodes stored and wall-clock seconds."""
+
+    max_nodes: int = 2_000_000
+    max_seconds: float = 60.0
+
+
+@dataclass
+class ProductGraph:
+    """The explored product: nodes, their exact distances, and the explicit edges.
+
+    ``key[v] = (region, state, level)``; ``succ[v]`` lists ``(w, ticks,
+    accepting)`` in a deterministic order; ``dist[v]`` is the earliest time (in
+    ticks) at which some run reaches ``v``; ``sources`` are the initial nodes.
+    """
+
+    wts: WTS
+    network: Network
+    all_sets: int
+    tick_scale: int
+    key: list[tuple[int, NetState, int]] = field(default_factory=list)
+    index: dict[tuple[int, NetState, int], int] = field(default_factory=dict)
+    succ: list[list[tuple[int, int, bool]]] = field(default_factory=list)
+    dist: list[int] = field(default_factory=list)
+    sources: list[int] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def seconds_of(self, ticks: int) -> Fraction:
+        """A tick count as exact seconds."""
+        return Fraction(ticks, self.tick_scale)
+
+    @property
+    def num_nodes(self) -> int:
+        """Nodes stored."""
+        return len(self.key)
+
+    @property
+    def num_edges(self) -> int:
+        """Edges stored."""
+        return sum(len(s) for s in self.succ)
+
+    def region(self, v: int) -> int:
+        """The region of node ``v``."""
+        return self.key[v][0]
+
+    def accepting(self, v: int) -> bool:
+        """Whether ``v`` was entered by an accepting edge (its level is ``ALL``)."""
+        return self.key[v][2] == self.all_sets
+
+    def nodes_at_region(self, region: int) -> Iterator[int]:
+        """The nodes whose region is ``region``."""
+        return (v for v, k in enumerate(self.key) if k[0] == region)
+
+    def predecessors(self) -> list[list[int]]:
+        """For each node, the nodes with an edge into it (built on demand)."""
+        pred: list[list[int]] = [[] for _ in self.key]
+        for v, out in enumerate(self.succ):
+            for w, _, _ in out:
+                pred[w].append(v)
+        return pred
+
+    def _node(self, k: tuple[int, NetState, int], budget: ProductBudget) -> int:
+        v = self.index.get(k)
+        if v is None:
+            if len(self.key) >= budget.max_nodes:
+                raise BudgetExceededError(
+                    f"the product search stored {budget.max_nodes} states without finishing",
+                    budget="max_states", limit=budget.max_nodes,
+                )
+            v = len(self.key)
+            self.index[k] = v
+            self.key.append(k)
+            self.succ.append([])
+            self.dist.append(_INF)
+        return v
+
+    def level_after(self, level: int, sets: frozenset[int]) -> tuple[int, bool]:
+        """The level after an edge meeting ``sets``, and whether the edge is accepting."""
+        base = 0 if level == self.all_sets else level
+        for k in sets:
+            base |= 1 << k
+        return base, base == self.all_sets
+
+
+_INF = 1 << 62
+
+
+def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> ProductGraph:
+    """Explore the whole reachable product of ``wts`` and ``network`` with Dijkstra.
+
+    Raises :class:`~planner.errors.BudgetExceededError` when the nodes or the
+    seconds of ``budget`` run out.
+    """
+    budget = budget or ProductBudget()
+    started = time.monotonic()
+    scale = math.lcm(*(d.denominator for d in wts.durations()))
+    g = ProductGraph(wts, network, (1 << network.num_acceptance_sets) - 1, scale)
+    moves = {
+        r: [(t, d, int(d * scale), wts.labels(t)) for t, d in wts.successors(r)]
+        for r in wts.graph.nodes
+    }
+    heap: list[tuple[int, int]] = []
+    [q0] = network.initial()
+    for r0 in wts.initial:
+        for q, sets in network.step(q0, wts.labels(r0), Fraction(0)):
+            level, _ = g.level_after(0, sets)
+            v = g._node((r0, q, level), budget)
+            if g.dist[v] != 0:
+                g.dist[v] = 0
+                g.sources.append(v)
+                heapq.heappush(heap, (0, v))
+    settled: set[int] = set()
+    pops = 0
+    while heap:
+        d, v = heapq.heappop(heap)
+        if v in settled or d > g.dist[v]:
+            continue
+        settled.add(v)
+        pops += 1
+        if pops % 512 == 0 and time.monotonic() - started > budget.max_seconds:
+            raise BudgetExceededError(
+                f"the product search took more than {budget.max_seconds:g} s "
+                f"({len(g.key)} states stored)",
+                budget="max_seconds", limit=budget.max_seconds,
+            )
+        region, q, level = g.key[v]
+        out = g.succ[v]
+        for target, duration, ticks, letter in moves[region]:
+            for q2, sets in network.step(q, letter, duration):
+                level2, acc = g.level_after(level, sets)
+                w = g._node((target, q2, level2), budget)
+                out.append((w, ticks, acc))
+                nd = d + ticks
+                if nd < g.dist[w]:
+                    g.dist[w] = nd
+                    heapq.heappush(heap, (nd, w))
+    g.seconds = time.monotonic() - started
+    return g

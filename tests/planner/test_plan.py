@@ -1,0 +1,145 @@
+"""The planner end to end: the paper's example, infeasible tasks, warnings, budgets, W1/W2."""
+
+from __future__ import annotations
+
+from fractions import Fraction
+
+import pytest
+
+from grammar import parse
+from planner.errors import BudgetExceededError, PlannerError
+from planner.plan import PlanOptions, plan
+from planner.run import TimedRun, Visit
+from planner.semantics import holds
+from planner.workspace import Workspace
+from planner.wts import WTS, build_wts
+
+PAPER_FORMULA = "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
+PAPER_LABELS = {5: {"blue"}, 14: {"green"}, 6: {"obs"}, 10: {"obs"}}
+
+
+def paper_wts() -> WTS:
+    ws = Workspace(cells=(4, 4), l_hat="1.5", l0="0.5", labels=PAPER_LABELS)
+    return build_wts(ws, "5")
+
+
+def test_paper_example_is_time_optimal() -> None:
+    result = plan(paper_wts(), parse(PAPER_FORMULA))
+    assert result.status == "feasible" and result.certified and result.shape == "deadline"
+    assert result.objective is not None
+    assert result.objective.kind == "completion" and result.objective.value == 40
+    run = result.run
+    assert run is not None
+    # one of the two time-optimal plans; the tie-break (smaller region ids first) picks 11
+    assert [v.region for v in run.prefix] == [1, 8, 9, 16, 15, 14, 11, 12, 5]
+    assert [v.time for v in run.prefix] == [5 * k for k in range(9)]
+    assert [(v.region, v.time) for v in run.cycle] == [(4, 45), (5, 50)]
+    assert run.period == 10
+    green = next(v.time for v in run.prefix if "green" in v.labels)
+    assert green == 25
+    assert run.prefix[0].center == (2, 2, 2)
+    assert not result.warnings
+
+
+def test_paper_example_is_deterministic() -> None:
+    a = plan(paper_wts(), parse(PAPER_FORMULA))
+    b = plan(paper_wts(), parse(PAPER_FORMULA))
+    assert a.run == b.run and a.objective == b.objective
+
+
+def test_the_papers_own_run_is_accepted_by_the_evaluator() -> None:
+    wts = paper_wts()
+    regions = [1, 2, 3, 4, 5, 12, 13, 14, 11, 12, 5]
+
+    def visit(r: int, t: int) -> Visit:
+        return Visit(r, Fraction(t), wts.labels(r), wts.graph.nodes[r]["center"])
+
+    run = TimedRun(
+        prefix=tuple(visit(r, 5 * k) for k, r in enumerate(regions)),
+        cycle=(visit(12, 55), visit(5, 60)),
+        period=Fraction(10),
+    )
+    assert holds(parse(PAPER_FORMULA), run.word())
+    # but not with a 30 s deadline: green is only reached at 35 s
+    assert not holds(parse("G !obs & F[0,30] (green & F[0,20] blue)"), run.word())
+
+
+def test_weighted_objective_on_the_paper_example() -> None:
+    result = plan(paper_wts(), parse(PAPER_FORMULA), PlanOptions(objective="weighted",
+                                                                alpha=Fraction(1)))
+    assert result.status == "feasible" and result.objective is not None
+    assert result.objective.kind == "weighted"
+    assert result.objective.value == result.objective.prefix_cost + result.objective.cycle_cost
+
+
+def test_deadline_shorter_than_the_distance_is_infeasible() -> None:
+    result = plan(paper_wts(), parse("G !obs & F[0,20] green"))  # green is 25 s away
+    assert result.status == "infeasible" and result.run is None
+    assert result.explanation and "explored" in result.explanation
+
+
+def test_goal_walled_in_by_obstacles_is_infeasible() -> None:
+    labels = {5: {"goal"}, 4: {"obs"}, 6: {"obs"}, 12: {"obs"}}
+    ws = Workspace(cells=(4, 4), l_hat=1, l0=1, labels=labels)
+    result = plan(build_wts(ws, 1), parse("G !obs & F goal"))
+    assert result.status == "infeasible"
+    ok = plan(build_wts(ws, 1), parse("F goal"))
+    assert ok.status == "feasible"
+
+
+def test_unknown_proposition_is_warned_about() -> None:
+    result = plan(paper_wts(), parse("G !obs & F[0,50] gren"))
+    assert result.status == "infeasible"
+    assert any("'gren' labels no region" in w for w in result.warnings)
+
+
+def test_interval_without_a_lattice_point_is_warned_about() -> None:
+    result = plan(paper_wts(), parse("F(0,5) green"))
+    assert result.status == "infeasible"
+    assert any("contains no multiple of the time step 5 s" in w for w in result.warnings)
+
+
+def test_budget_is_enforced() -> None:
+    with pytest.raises(BudgetExceededError) as info:
+        plan(paper_wts(), parse(PAPER_FORMULA), PlanOptions(max_states=10))
+    assert info.value.budget == "max_states"
+
+
+def test_completion_needs_the_deadline_shape() -> None:
+    with pytest.raises(PlannerError, match="deadline shape"):
+        plan(paper_wts(), parse("G F green"), PlanOptions(objective="completion"))
+
+
+def _grid(n: int, obstacle: bool) -> WTS:
+    def rid(x: int, y: int) -> int:
+        return 1 + x + n * y
+
+    labels: dict[int, set[str]] = {rid(n - 1, 0): {"a"}, rid(n - 1, n - 1): {"b"},
+                                   rid(0, n - 1): {"c"}}
+    if obstacle:
+        for y in range(1, n - 1):
+            labels.setdefault(rid(n // 2, y), set()).add("o")
+    ws = Workspace(cells=(n, n), l_hat=0, l0=Fraction(1, 2), numbering="row-major",
+                   labels=labels)
+    return build_wts(ws, 1)
+
+
+@pytest.mark.parametrize("n", [5, 8])
+def test_w1_recurrence_costs(n: int) -> None:
+    result = plan(_grid(n, True), parse("G F a & G F b & G F c & G !o"),
+                  PlanOptions(alpha=Fraction(10)))
+    assert result.status == "feasible" and result.objective is not None
+    assert result.objective.kind == "weighted"
+    assert (result.objective.prefix_cost, result.objective.cycle_cost) == (3 * (n - 1),
+                                                                          4 * (n - 1))
+
+
+@pytest.mark.parametrize("n", [5, 6])
+def test_w2_nested_deadlines(n: int) -> None:
+    f = f"F[0,{4 * n}] (a & F[0,{4 * n}] (b & F[0,{4 * n}] c))"
+    result = plan(_grid(n, False), parse(f))
+    assert result.status == "feasible" and result.objective is not None
+    assert result.objective.value == 3 * (n - 1)
+    half = n // 2
+    tight = f"F[0,{half}] (a & F[0,{half}] (b & F[0,{half}] c))"
+    assert plan(_grid(n, False), parse(tight)).status == "infeasible"
