@@ -1,0 +1,444 @@
+"""Execution of a timed run: one integration of the closed loop per transition.
+
+:func:`execute` takes the planner's :class:`~planner.run.TimedRun` (its prefix, then
+``cycles`` copies of its cycle), the :class:`~planner.workspace.Workspace` and the coupled
+system, and integrates plant + :class:`~sim.controller.PPCController` transition by
+transition: at each switch ``t_j`` the desired segment and both funnels restart
+(``rho_s`` first, then ``rho_v0 = 2 |e_v(t_j)| + 0.1``), and the solver restarts from the
+state reached.
+
+Numerics. With the paper's gains the loop is very stiff near the funnel boundary (the
+position error rides within ~1e-8 m of ``rho_s`` at the fastest part of a segment), so the
+default is Radau (rtol 1e-6, atol 1e-9) on ``(x_O, x_O_dot)`` with the analytic closed-loop
+Jacobian (see :class:`~sim.closed_loop.ClosedLoop`). Outside the funnel the law is
+undefined: the right-hand side returns ``nan`` there and the solver retries with a smaller
+step.
+``1 - max |xi|`` is watched at every accepted step (a terminal event, located by bisection
+on the step's interpolant). Causes of a failure:
+
+* *infeasible start*: the errors at a switch are outside the new funnels;
+* *genuine*: the solver stalled (step below ``min_step``, or SciPy's own failure) or the
+  event fired, and either ``1 - max |xi|`` was below ``boundary_tolerance`` (1e-12) at
+  the last accepted step, or the solver stalled with it below ``boundary_band`` (1e-6:
+  the error pressed against its bound while the input needed to hold it explodes), or the
+  transition needs ``|eps_s| ~ max |x_d_dot| / g_s`` above 30 (no feedforward), i.e.
+  ``|xi_s|`` closer to 1 than a double resolves, or a pitch reached the roll-pitch-yaw
+  guard. The continuous-time law never leaves its funnel, but it cannot hold it at double
+  precision when ``g_s`` is too small for the speed of ``p_d`` or a transition is too
+  short;
+* *numerical*: any other solver failure or crossing (tighten the tolerances).
+
+Nothing is clipped.
+
+Planar workspaces (2 cell counts): the desired height is the object's initial height (the
+paper's example holds ``z = 0.44`` m while the region centres sit at ``z = 2``).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.integrate import BDF, LSODA, Radau
+from scipy.linalg import lapack
+
+from grammar import parse
+from grammar.ast import Formula
+from planner.run import TimedRun, Visit
+from planner.workspace import Workspace
+from sim.closed_loop import ClosedLoop, FastDynamics
+from sim.controller import ControllerOptions, Funnel, FunnelStartError, Gains, PPCController
+from sim.errors import ParameterError, SimulationError
+from sim.kinematics import FloatArray
+from sim.params import CoupledSystem, paper_rod_system
+from sim.plant import CoupledPlant
+from sim.results import DOF_NAMES, Cause, Failure
+from sim.trajectory import PROFILES, Profile, Segment
+from sim.verify import ExecutionResult, build_result
+
+__all__ = [
+    "ExecutionResult",
+    "Progress",
+    "SolverSettings",
+    "TransitionRecord",
+    "execute",
+    "transitions_of",
+]
+
+Progress = Callable[[float], None]
+"""Called with the fraction (0..1) of the simulated time done."""
+
+
+class LapackRadau(Radau):
+    """:class:`scipy.integrate.Radau` with its dense LU calls made straight to LAPACK.
+
+    Same method and results; only the factorization and solve wrappers differ: SciPy's
+    ``lu_factor``/``lu_solve`` check and convert their arguments on every call, which costs
+    more than the 12x12 solves themselves (about a quarter of the run time here).
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+
+        def lu(a: FloatArray) -> tuple[Any, Any]:
+            self.nlu += 1
+            getrf = lapack.zgetrf if np.iscomplexobj(a) else lapack.dgetrf
+            factors, piv, info = getrf(a, overwrite_a=True)
+            if info < 0:  # pragma: no cover - argument errors only
+                raise SimulationError(f"LAPACK getrf failed with info = {info}")
+            return factors, piv
+
+        def solve_lu(factors: tuple[Any, Any], b: FloatArray) -> FloatArray:
+            lu_, piv = factors
+            getrs = lapack.zgetrs if np.iscomplexobj(lu_) else lapack.dgetrs
+            x, _info = getrs(lu_, piv, b)
+            return np.asarray(x)
+
+        if not isinstance(getattr(self, "J", None), np.ndarray):  # pragma: no cover - sparse
+            return
+        self.lu = lu
+        self.solve_lu = solve_lu
+
+
+_SOLVERS: dict[str, Any] = {"Radau": LapackRadau, "BDF": BDF, "LSODA": LSODA}
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Integrator settings: ``method`` (``Radau``, ``BDF`` or ``LSODA``), tolerances,
+    ``max_step`` (s), ``first_step`` (s) after each switch, ``jacobian`` (``"fused"``,
+    ``"plant"`` or ``"finite-difference"``, see :class:`~sim.closed_loop.ClosedLoop`),
+    ``boundary_tolerance`` (a stall or crossing with ``1 - max |xi|`` below it counts as a
+    genuine exit), ``boundary_band`` (so does a stall within it), ``min_step`` (s) and
+    ``max_steps`` (per transition): a solver below the one or past the other has stalled."""
+
+    method: str = "Radau"
+    rtol: float = 1e-6
+    atol: float = 1e-9
+    max_step: float = math.inf
+    first_step: float | None = 1e-5
+    jacobian: str = "fused"
+    boundary_tolerance: float = 1e-12
+    boundary_band: float = 1e-6
+    min_step: float = 1e-10
+    max_steps: int = 200_000
+
+    def __post_init__(self) -> None:
+        if self.method not in _SOLVERS:
+            raise ParameterError("solver.method", f"must be one of {sorted(_SOLVERS)}")
+        for name in ("rtol", "atol", "max_step", "boundary_tolerance", "boundary_band",
+                     "min_step"):
+            v = float(getattr(self, name))
+            if not v > 0.0:
+                raise ParameterError(f"solver.{name}", f"must be > 0, got {v}")
+        if self.jacobian not in ("fused", "plant", "finite-difference"):
+            raise ParameterError("solver.jacobian", "must be fused, plant or finite-difference")
+        if self.first_step is not None and not self.first_step > 0.0:
+            raise ParameterError("solver.first_step", "must be > 0 or None")
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain-JSON view (an infinite ``max_step`` as ``None``)."""
+        return {"method": self.method, "rtol": self.rtol, "atol": self.atol,
+                "max_step": self.max_step if math.isfinite(self.max_step) else None,
+                "first_step": self.first_step, "jacobian": self.jacobian,
+                "min_step": self.min_step, "max_steps": self.max_steps,
+                "boundary_tolerance": self.boundary_tolerance,
+                "boundary_band": self.boundary_band}
+
+
+@dataclass
+class TransitionRecord:
+    """One executed transition ``source -> target`` over ``[t0, t1]`` (s)."""
+
+    index: int
+    source: int
+    target: int
+    t0: float
+    t1: float
+    funnel: Funnel
+    t_end: float = math.nan
+    x_end: FloatArray = field(default_factory=lambda: np.full(12, np.nan))
+    steps: int = 0
+    nfev: int = 0
+    njev: int = 0
+    nlu: int = 0
+    nan_evaluations: int = 0
+    wall_time: float = 0.0
+    completed: bool = False
+
+    def stats(self) -> dict[str, object]:
+        """Solver statistics as plain data."""
+        return {"steps": self.steps, "nfev": self.nfev, "njev": self.njev, "nlu": self.nlu,
+                "outside_evaluations": self.nan_evaluations, "wall_time": self.wall_time}
+
+
+def transitions_of(run: TimedRun, cycles: int) -> list[Visit]:
+    """The visits executed: the prefix, then ``cycles`` copies of the cycle (``cycles >= 1``)."""
+    if cycles < 1:
+        raise ParameterError("cycles", f"must be >= 1, got {cycles}")
+    visits = list(run.prefix)
+    for k in range(cycles):
+        visits.extend(
+            Visit(v.region, v.time + k * run.period, v.labels, v.center) for v in run.cycle
+        )
+    return visits
+
+
+def _failure(loop: ClosedLoop, rec: TransitionRecord, t: float, x: FloatArray, cause: Cause,
+             message: str, solver: SolverSettings) -> Failure:
+    xi = loop.ctrl.xi(t, x, loop.funnel)
+    rho = np.concatenate([loop.funnel.rho_s(t), loop.funnel.rho_v(t)])
+    e = xi * rho
+    finite = np.where(np.isfinite(xi), np.abs(xi), -1.0)
+    k = int(np.argmax(finite))
+    return Failure(
+        transition=rec.index, time=t, cause=cause, dof=DOF_NAMES[k],
+        xi=tuple(float(v) for v in xi), e=tuple(float(v) for v in e),
+        rho=tuple(float(v) for v in rho), message=message,
+        solver={**solver.as_dict(), **rec.stats()},
+    )
+
+
+def _cause(loop: ClosedLoop, gap: float, solver: SolverSettings,
+           x: FloatArray | None = None, t: float | None = None) -> tuple[Cause, str]:
+    """Classify a stall (``x``, ``t`` given) or a crossing with ``1 - max |xi| = gap`` at the
+    last accepted step."""
+    if gap < solver.boundary_tolerance:
+        return "genuine", "the error reached its funnel boundary"
+    if x is not None and loop.pitch_margin(x) < 1e-3:
+        return "genuine", ("a pitch reached the roll-pitch-yaw guard "
+                           f"({math.degrees(loop.fast.limit):g} deg): kinematic singularity")
+    demand = loop.demand()
+    if demand > EPS_REPRESENTABLE:
+        return "genuine", (
+            f"following p_d needs |eps_s| ~ {demand:.3g} (peak |x_d_dot| / g_s without "
+            f"feedforward), i.e. |xi_s| within exp(-{demand:.3g}) of 1, beyond double "
+            "precision: the funnel cannot be held; raise g_s, slow the transition down "
+            "or use feedforward")
+    if x is not None and t is not None and gap < solver.boundary_band:
+        w = loop.ctrl.net_wrench(t, x, loop.funnel)
+        size = "" if w is None else f" (|net force| = {float(np.linalg.norm(w[:3])):.3g} N)"
+        return "genuine", (
+            "the error is pressed against its funnel and the input needed to hold it grows "
+            f"without bound{size}: the agents cannot follow this transition with these gains")
+    return "numerical", "the solver failed away from the funnel boundary; tighten tolerances"
+
+
+EPS_REPRESENTABLE = 30.0
+"""Largest ``|eps|`` a double resolves (``1 - |xi| ~ 2 exp(-|eps|) ~ 2e-13``)."""
+
+
+def _integrate(
+    loop: ClosedLoop, rec: TransitionRecord, x0: FloatArray, solver: SolverSettings,
+    on_step: Callable[[float], None],
+) -> tuple[list[float], list[FloatArray], list[Any], Failure | None]:
+    """Step the solver from ``rec.t0`` to ``rec.t1``; steps, interpolants and any failure."""
+    cls = _SOLVERS[solver.method]
+    kwargs: dict[str, Any] = {"rtol": solver.rtol, "atol": solver.atol,
+                              "max_step": solver.max_step}
+    if solver.first_step is not None:
+        kwargs["first_step"] = min(solver.first_step, rec.t1 - rec.t0)
+    if solver.jacobian != "finite-difference":
+        kwargs["jac"] = loop.jac
+    ode = cls(loop.rhs, rec.t0, x0, rec.t1, **kwargs)
+    ts, ys, dense = [rec.t0], [x0.copy()], []
+    stall: tuple[float, FloatArray, str] | None = None
+    exit_: tuple[float, FloatArray, float] | None = None
+    while ode.status == "running":
+        message = ode.step()
+        if ode.status == "failed":
+            stall = (ts[-1], ys[-1], str(message))
+            break
+        t_new, y_new = float(ode.t), np.array(ode.y)
+        dense.append(ode.dense_output())
+        if not loop.gap(t_new, y_new) > 0.0:  # terminal event: 1 - max |xi| reached 0
+            t_exit = _event_time(loop, dense[-1], ts[-1], t_new)
+            exit_ = (t_exit, np.asarray(dense[-1](t_exit)), loop.gap(ts[-1], ys[-1]))
+            ts.append(t_exit)
+            ys.append(exit_[1])
+            break
+        ts.append(t_new)
+        ys.append(y_new)
+        on_step(t_new)
+        if ode.status == "running" and ode.step_size is not None and (
+                ode.step_size < solver.min_step or len(ts) > solver.max_steps):
+            stall = (t_new, y_new, f"step size {ode.step_size:.3g} s below min_step "
+                     f"{solver.min_step:g} s" if ode.step_size < solver.min_step
+                     else f"more than max_steps = {solver.max_steps} steps")
+            break
+    # The fused dynamics never look at the end-effector frames: check their Euler angles at
+    # every accepted step (vectorised, once) and cut the transition at the first bad one.
+    ok = loop.ctrl.poses_ok(np.array(ys))
+    if not np.all(ok):
+        k = int(np.argmin(ok))
+        ts, ys, dense = ts[: k + 1], ys[: k + 1], dense[:k]
+        stall, exit_ = (ts[k], ys[k], "kinematic singularity: an end effector or the object "
+                        "is past the pitch guard"), None
+    rec.nfev, rec.njev, rec.nlu = int(ode.nfev), int(ode.njev), int(ode.nlu)
+    rec.steps = len(ts) - 1
+    rec.nan_evaluations = loop.outside
+    failure = None
+    if stall is not None:
+        t_last, y_last, message = stall
+        gap = loop.gap(t_last, y_last)
+        cause, why = _cause(loop, gap, solver, y_last, t_last)
+        if message.startswith("kinematic singularity"):
+            cause, why = "genuine", "the pose left the range of the roll-pitch-yaw angles"
+        failure = _failure(loop, rec, t_last, y_last, cause,
+                           f"solver stalled at t = {t_last:.9g} s with 1 - max|xi| = {gap:.3g} "
+                           f"({message}): {why}", solver)
+    elif exit_ is not None:
+        t_exit, y_exit, before = exit_
+        cause, why = _cause(loop, before, solver)
+        failure = _failure(loop, rec, t_exit, y_exit, cause,
+                           f"funnel exit: 1 - max|xi| reached 0 at t = {t_exit:.9g} s (it was "
+                           f"{before:.3g} at the last accepted step, t = {ts[-2]:.9g} s): "
+                           f"{why}", solver)
+    return ts, ys, dense, failure
+
+
+def _event_time(loop: ClosedLoop, interp: Any, t_a: float, t_b: float) -> float:
+    """The first zero of ``1 - max |xi|`` on the step ``[t_a, t_b]`` (bisection, 60 halvings)."""
+    lo, hi = t_a, t_b
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if loop.gap(mid, np.asarray(interp(mid))) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return hi
+
+
+def _centre(
+    workspace: Workspace, region: int, height: float | None
+) -> tuple[float, float, float]:
+    c = workspace.region(region).center
+    z = float(c[2]) if height is None else height
+    return (float(c[0]), float(c[1]), z)
+
+
+def execute(
+    run: TimedRun,
+    workspace: Workspace,
+    *,
+    system: CoupledSystem | None = None,
+    initial_state: FloatArray | None = None,
+    gains: Gains | None = None,
+    options: ControllerOptions | None = None,
+    solver: SolverSettings | None = None,
+    cycles: int = 1,
+    formula: Formula | str | None = None,
+    obstacles: frozenset[str] | set[str] = frozenset({"obs"}),
+    profile: Profile = "quintic",
+    eta_d: tuple[float, float, float] = (0.0, 0.0, 0.0),
+    sample_rate: float = 100.0,
+    progress: Progress | None = None,
+) -> ExecutionResult:
+    """Execute ``run`` (its prefix, then ``cycles`` copies of its cycle) in ``workspace``.
+
+    ``system`` defaults to :func:`~sim.params.paper_rod_system` (seed 0), ``initial_state``
+    (12: m, rad, m/s, rad/s) to the object at rest at the centre of the first region (at the
+    workspace height in 3-D). ``formula`` (MITL text or AST) is checked on the lasso word of
+    the execution; ``obstacles`` are the propositions whose regions the system must never
+    touch. Samples are taken at ``sample_rate`` (Hz). ``progress`` receives the fraction of
+    simulated time done.
+
+    Raises :class:`~sim.controller.FunnelStartError` when the initial pose is outside the
+    first funnels (e.g. the paper's ``p_O(0) = (1.6, 2, 0.44)`` against a 3-D centre at
+    ``z = 2``); a failure later in the run is reported in the result instead.
+    """
+    wall0 = time.perf_counter()
+    if profile not in PROFILES:
+        raise ParameterError("profile", f"must be one of {PROFILES}, got {profile!r}")
+    if not (math.isfinite(sample_rate) and sample_rate > 0.0):
+        raise ParameterError("sample_rate", f"must be > 0 Hz, got {sample_rate}")
+    system = system or paper_rod_system()
+    gains, options = gains or Gains(), options or ControllerOptions()
+    solver = solver or SolverSettings()
+    plant = CoupledPlant(system)
+    fast = FastDynamics(plant)
+    ctrl = PPCController(system.grasps, system.load_shares, gains, options,
+                         l0=float(workspace.l0), pitch_limit=plant.pitch_limit)
+    visits = transitions_of(run, cycles)
+    if initial_state is None:
+        start = _centre(workspace, visits[0].region, None)
+        x = np.array([*start, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    else:
+        x = np.array(initial_state, dtype=np.float64)
+        if x.shape != (12,) or not np.all(np.isfinite(x)):
+            raise ParameterError("initial_state", "must be 12 finite numbers")
+    height = float(x[2]) if workspace.planar else None
+    if isinstance(formula, str):
+        formula = parse(formula)
+    t_total = float(visits[-1].time)
+    records: list[TransitionRecord] = []
+    steps: list[tuple[float, FloatArray, int]] = []
+    pieces: list[tuple[list[float], list[Any], int]] = []
+    failure: Failure | None = None
+    last = [0.0]
+
+    def on_step(t: float) -> None:
+        if progress is not None and (t - last[0] >= 0.005 * t_total or t >= t_total):
+            last[0] = t
+            progress(min(1.0, t / t_total))
+
+    for j in range(len(visits) - 1):
+        v0, v1 = visits[j], visits[j + 1]
+        t0, t1 = float(v0.time), float(v1.time)
+        seg = Segment(_centre(workspace, v0.region, height),
+                      _centre(workspace, v1.region, height), t0, t1 - t0, eta_d, profile)
+        try:
+            funnel = ctrl.start(t0, x, seg)
+        except FunnelStartError as exc:
+            if j == 0:
+                raise FunnelStartError(t0, np.array(exc.xi_s), x[:6] - seg(t0)[0],
+                                       ctrl.rho_s0, _start_hint(workspace, x)) from None
+            dummy = Funnel(t0, seg, ctrl.rho_s0, gains.vector("rho_s_inf"),
+                           gains.vector("l_s"), np.ones(6), gains.vector("rho_v_inf"),
+                           gains.vector("l_v"), np.array(exc.xi_s), np.zeros(6))
+            rec = TransitionRecord(j, v0.region, v1.region, t0, t1, dummy)
+            failure = _failure(ClosedLoop(plant, fast, ctrl, dummy, solver.jacobian), rec, t0, x,
+                               "infeasible start", str(exc), solver)
+            break
+        rec = TransitionRecord(j, v0.region, v1.region, t0, t1, funnel)
+        records.append(rec)
+        loop = ClosedLoop(plant, fast, ctrl, funnel, solver.jacobian)
+        tic = time.perf_counter()
+        try:
+            ts, ys, dense, failure = _integrate(loop, rec, x, solver, on_step)
+        except SimulationError as exc:
+            rec.wall_time = time.perf_counter() - tic
+            failure = _failure(loop, rec, t0, x, "numerical", f"{type(exc).__name__}: {exc}",
+                               solver)
+            break
+        rec.wall_time = time.perf_counter() - tic
+        steps.extend((t, y, j) for t, y in zip(ts, ys, strict=True))
+        if dense:
+            pieces.append((ts[: len(dense) + 1], dense, j))
+        rec.t_end, rec.x_end = ts[-1], ys[-1]
+        x = ys[-1]
+        if failure is not None:
+            break
+        rec.completed = True
+    if progress is not None:
+        progress(1.0 if failure is None else min(1.0, (records[-1].t_end if records else 0.0)
+                                                 / t_total))
+    return build_result(
+        run=run, workspace=workspace, system=system, controller=ctrl, solver=solver,
+        visits=visits, records=records, steps=steps, pieces=pieces, failure=failure,
+        formula=formula, obstacles=frozenset(obstacles), sample_rate=sample_rate,
+        cycles=cycles, profile=profile, wall_start=wall0, initial_state=np.asarray(
+            initial_state if initial_state is not None else steps[0][1] if steps else x),
+    )
+
+
+def _start_hint(workspace: Workspace, x: FloatArray) -> str:
+    if workspace.planar:
+        return ""
+    return (f"; the region centres are at z = {float(workspace.height or 0):g} m in this 3-D "
+            f"grid while the object starts at z = {x[2]:g} m: use a planar grid (x-y cells, "
+            "height held) or start at the centres' height")

@@ -1,0 +1,180 @@
+"""Plain data of an execution: traces, verdicts, failures, and their JSON form.
+
+Everything here converts to plain JSON through :func:`plain`: only ``str``, ``int``,
+``float``, ``bool``, ``list``, ``dict`` and ``None``; a non-finite float (which the
+simulation never produces on purpose) becomes ``None``, so ``NaN`` never appears.
+
+>>> plain({"a": np.array([1.0, np.inf]), "b": (np.float64(2.5), np.int64(3))})
+{'a': [1.0, None], 'b': [2.5, 3]}
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from importlib import metadata
+from typing import Literal
+
+import numpy as np
+
+from sim.kinematics import FloatArray
+
+__all__ = [
+    "DOF_NAMES",
+    "Cause",
+    "Failure",
+    "Trace",
+    "Verdict",
+    "plain",
+    "project_version",
+]
+
+Cause = Literal["infeasible start", "numerical", "genuine"]
+
+DOF_NAMES = tuple(f"{kind}.{axis}" for kind in ("e_s", "e_v")
+                  for axis in ("x", "y", "z", "roll", "pitch", "yaw"))
+"""Names of the 12 normalized errors ``[xi_s; xi_v]``, in order."""
+
+
+def plain(value: object) -> object:
+    """``value`` as plain JSON data (numpy arrays to lists, non-finite floats to ``None``)."""
+    if isinstance(value, dict):
+        return {str(k): plain(v) for k, v in value.items()}
+    if isinstance(value, np.ndarray):
+        if value.dtype.kind in "iub":
+            return value.tolist()
+        if value.dtype.kind == "f":
+            if np.all(np.isfinite(value)):
+                return value.tolist()
+            return [plain(v) for v in value.tolist()]
+        return plain(value.tolist())
+    if isinstance(value, list | tuple):
+        return [plain(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if value is None or isinstance(value, str):
+        return value
+    raise TypeError(f"not plain data: {type(value).__name__}")
+
+
+def dumps(value: object) -> str:
+    """Compact JSON text of :func:`plain` data (``allow_nan=False``)."""
+    return json.dumps(plain(value), allow_nan=False, separators=(",", ":"))
+
+
+def project_version() -> str:
+    """The installed ``mitl-planner`` version, or ``"unknown"``."""
+    try:
+        return metadata.version("mitl-planner")
+    except metadata.PackageNotFoundError:
+        return "unknown"
+
+
+@dataclass(frozen=True)
+class Verdict:
+    """One checked property: ``holds``, its ``margin`` (in ``unit``; positive when it holds,
+    ``None`` when it does not apply), the worst instant ``at`` (s) and a ``detail``."""
+
+    name: str
+    holds: bool
+    margin: float | None
+    unit: str
+    at: float | None = None
+    detail: str = ""
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain-JSON view."""
+        out = plain({"name": self.name, "holds": self.holds, "margin": self.margin,
+                     "unit": self.unit, "at": self.at, "detail": self.detail})
+        assert isinstance(out, dict)
+        return out
+
+
+@dataclass(frozen=True)
+class Failure:
+    """Why an execution stopped early.
+
+    ``cause``: ``"infeasible start"`` (the errors at a switch are outside the new funnels),
+    ``"genuine"`` (an error reached its funnel boundary: ``1 - max |xi|`` hit 0, or the
+    solver stalled with it below ``boundary_tolerance``), or ``"numerical"`` (the solver
+    failed away from the boundary). ``dof`` names the worst normalized error; ``xi``, ``e``,
+    ``rho`` are the 12 values ``[s; v]`` at ``time`` (s).
+    """
+
+    transition: int
+    time: float
+    cause: Cause
+    dof: str | None
+    xi: tuple[float, ...]
+    e: tuple[float, ...]
+    rho: tuple[float, ...]
+    message: str
+    solver: dict[str, object] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain-JSON view."""
+        out = plain({"transition": self.transition, "time": self.time, "cause": self.cause,
+                     "dof": self.dof, "xi": list(self.xi), "e": list(self.e),
+                     "rho": list(self.rho), "message": self.message, "solver": self.solver})
+        assert isinstance(out, dict)
+        return out
+
+
+@dataclass
+class Trace:
+    """Signals along the run at times ``t`` (n): object pose, desired pose, errors, funnels,
+    inputs. ``transition`` (n) is the index of the transition each row belongs to.
+
+    Shapes: ``x`` (n, 12) ``[p_O, eta_O, p_O_dot, eta_O_dot]``; ``x_d``, ``e_s``, ``rho_s``,
+    ``xi_s``, ``e_v``, ``rho_v``, ``xi_v`` (n, 6); ``u`` (n, N, 6) the paper's ``u_i``;
+    ``torque`` (n, N, 3) the physical torques ``tau_i`` (N m); ``region`` (n) the id of the
+    region holding ``p_O`` (0 outside the grid).
+    """
+
+    t: FloatArray
+    transition: np.ndarray
+    x: FloatArray
+    x_d: FloatArray
+    e_s: FloatArray
+    rho_s: FloatArray
+    xi_s: FloatArray
+    e_v: FloatArray
+    rho_v: FloatArray
+    xi_v: FloatArray
+    u: FloatArray
+    torque: FloatArray
+    region: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    def select(self, mask: np.ndarray) -> Trace:
+        """The rows where ``mask`` is true."""
+        return Trace(**{k: getattr(self, k)[mask] for k in self.__dataclass_fields__})
+
+    @staticmethod
+    def concat(parts: list[Trace]) -> Trace:
+        """Rows of ``parts`` in order."""
+        keys = Trace.__dataclass_fields__
+        return Trace(**{k: np.concatenate([getattr(p, k) for p in parts]) for k in keys})
+
+    def as_dict(self, agents: int) -> dict[str, object]:
+        """Columns as plain lists: ``t``, ``p_O``, ``eta_O``, ``p_d``, ``eta_d``, ``e_s``,
+        ``rho_s``, ``xi_s``, ``e_v``, ``rho_v``, ``xi_v``, ``u`` (one list per agent),
+        ``region`` and ``transition``."""
+        out = plain({
+            "t": self.t, "p_O": self.x[:, :3], "eta_O": self.x[:, 3:6],
+            "p_d": self.x_d[:, :3], "eta_d": self.x_d[:, 3:],
+            "e_s": self.e_s, "rho_s": self.rho_s, "xi_s": self.xi_s,
+            "e_v": self.e_v, "rho_v": self.rho_v, "xi_v": self.xi_v,
+            "u": [self.u[:, i, :] for i in range(agents)],
+            "region": self.region, "transition": self.transition,
+        })
+        assert isinstance(out, dict)
+        return out

@@ -1,0 +1,419 @@
+"""Verdicts on an execution, per transition and for the whole run, with margins.
+
+For transition ``j: pi_j -> pi_j'`` over ``[t_j, t_j + dt]`` (checked at the solver's steps and
+at the samples, so the 10-30 ms spikes after a switch are not missed):
+
+* ``funnel_s`` / ``funnel_v``: ``|e_k| < rho_k`` on every DOF; margin ``1 - max |xi|``;
+* ``tube``: the distance ``||p_O - p_d|| < l0`` itself (a per-axis funnel only bounds it by
+  ``sqrt(3) l0``); margin in m; measured in x-y on a planar grid, like Definition 1;
+* ``containment``: the ball ``B(p_O, L_hat)`` inside ``pi_j u pi_j'`` (x-y when planar);
+  margin = distance from ``p_O`` to the boundary of the union minus ``L_hat`` (m);
+* ``arrival``: Definition 1 for ``pi_j'`` at ``t_j + dt``: ``min(l0 - d(p_O, p_c), ball
+  margin)`` (m);
+* ``obstacles``: the ball never touches a region labelled with an obstacle proposition;
+  margin = distance to the nearest such cell minus ``L_hat`` (m);
+* ``wrench_limits`` (when limits are given): ``max ||f_i||`` and ``max ||tau_i||`` within the
+  limits; margin = smallest ``1 - peak / limit``.
+
+The MITL verdict reads the regions reached at the switch times (Definition 1), followed by
+the plan's cycle, as a lasso word, and evaluates the formula exactly on it: ``"satisfied"``,
+``"violated"``, or ``"undetermined"`` when the run stopped early or a switch found the
+system in no region.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from scipy.integrate import OdeSolution
+
+from grammar.ast import Formula
+from grammar.printers import to_ascii
+from planner.run import TimedRun, Visit
+from planner.semantics import holds
+from planner.words import LassoWord
+from planner.workspace import Workspace
+from sim.controller import PPCController
+from sim.kinematics import FloatArray, net_wrench
+from sim.params import CoupledSystem
+from sim.results import Failure, Trace, Verdict, dumps, plain, project_version
+
+if TYPE_CHECKING:
+    from sim.execute import SolverSettings, TransitionRecord
+
+__all__ = ["ExecutionResult", "Geometry", "build_result", "sample_times"]
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The workspace as float arrays: ``dim`` partitioned axes, region boxes by id."""
+
+    dim: int
+    l_hat: float
+    l0: float
+    lower: FloatArray  # (R, dim)
+    upper: FloatArray  # (R, dim)
+    centre: FloatArray  # (R, 3)
+    origin: FloatArray  # (dim,)
+    side: float
+    ids: dict[tuple[int, ...], int]
+
+    @staticmethod
+    def of(ws: Workspace) -> Geometry:
+        """Floats of ``ws``."""
+        regs = ws.regions
+        return Geometry(
+            dim=ws.dim, l_hat=float(ws.l_hat), l0=float(ws.l0),
+            lower=np.array([[float(v) for v in r.lower] for r in regs]),
+            upper=np.array([[float(v) for v in r.upper] for r in regs]),
+            centre=np.array([[float(v) for v in r.center] for r in regs]),
+            origin=np.array([float(v) for v in ws.origin[: ws.dim]]),
+            side=float(ws.side), ids={r.index: r.id for r in regs},
+        )
+
+    def region_ids(self, p: FloatArray) -> np.ndarray:
+        """Id of the cell holding each row of ``p`` (n, 3); 0 outside the grid."""
+        idx = np.floor((p[:, : self.dim] - self.origin) / self.side).astype(int)
+        return np.array([self.ids.get(tuple(int(v) for v in row), 0) for row in idx])
+
+    def box_margin(self, p: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
+        """Distance from each row of ``p`` to the boundary of the box, minus ``L_hat`` (m)."""
+        q = p[:, : self.dim]
+        return np.asarray(np.minimum(q - lower, upper - q).min(axis=1) - self.l_hat)
+
+    def union(self, a: int, b: int) -> tuple[FloatArray, FloatArray]:
+        """Bounding box of two regions (their union when they are adjacent or equal)."""
+        return (np.minimum(self.lower[a - 1], self.lower[b - 1]),
+                np.maximum(self.upper[a - 1], self.upper[b - 1]))
+
+    def distance(self, p: FloatArray, rid: int) -> FloatArray:
+        """Distance from each row of ``p`` to region ``rid``'s cell (0 inside), m."""
+        q = p[:, : self.dim]
+        d = np.maximum(np.maximum(self.lower[rid - 1] - q, q - self.upper[rid - 1]), 0.0)
+        return np.asarray(np.sqrt((d * d).sum(axis=1)))
+
+    def definition1(self, p: FloatArray, rid: int) -> float:
+        """Margin (m) of Definition 1 for region ``rid`` at the point ``p`` (3)."""
+        q = p[None, :]
+        dist = float(np.linalg.norm(p[: self.dim] - self.centre[rid - 1, : self.dim]))
+        ball = float(self.box_margin(q, self.lower[rid - 1], self.upper[rid - 1])[0])
+        return min(self.l0 - dist, ball)
+
+
+def sample_times(t0: float, t1: float, rate: float, *, include_end: bool) -> FloatArray:
+    """Multiples of ``1 / rate`` (s) in ``[t0, t1)`` (and ``t1`` itself if ``include_end``)."""
+    k0, k1 = math.ceil(t0 * rate - 1e-9), math.floor(t1 * rate + 1e-9)
+    t = np.arange(k0, k1 + 1) / rate
+    keep = (t >= t0 - 1e-12) & (t < t1 - 1e-12)
+    t = t[keep]
+    if include_end and (t.size == 0 or t[-1] < t1):
+        t = np.append(t, t1)
+    return np.clip(t, t0, t1)
+
+
+def _trace(ctrl: PPCController, geo: Geometry, records: list[TransitionRecord],
+           t: FloatArray, x: FloatArray, j: np.ndarray) -> Trace:
+    n_a = ctrl.n
+    parts = []
+    for rec in records:
+        m = j == rec.index
+        if not np.any(m):
+            continue
+        sig = ctrl.signals_many(t[m], x[m], rec.funnel)
+        parts.append(Trace(
+            t=t[m], transition=j[m], x=x[m], x_d=sig["x_d"], e_s=sig["e_s"],
+            rho_s=sig["rho_s"], xi_s=sig["xi_s"], e_v=sig["e_v"], rho_v=sig["rho_v"],
+            xi_v=sig["xi_v"], u=sig["u"], torque=sig["torque"],
+            region=geo.region_ids(x[m, :3]),
+        ))
+    if parts:
+        # Rows outside the funnel (where the law is undefined) can only come from the
+        # interpolant of a failing step; the failure itself reports that exit.
+        out = Trace.concat(parts)
+        inside = np.asarray(np.isfinite(out.u).all(axis=(1, 2)))
+        return out if inside.all() else out.select(inside)
+    z6 = np.zeros((0, 6))
+    return Trace(np.zeros(0), np.zeros(0, int), np.zeros((0, 12)), z6, z6, z6, z6, z6, z6,
+                 z6, np.zeros((0, n_a, 6)), np.zeros((0, n_a, 3)), np.zeros(0, int))
+
+
+def _worst(values: FloatArray, t: FloatArray) -> tuple[float, float]:
+    k = int(np.argmin(values))
+    return float(values[k]), float(t[k])
+
+
+def _transition_verdicts(
+    tr: Trace, rec: TransitionRecord, geo: Geometry, obstacle_ids: list[int],
+    ctrl: PPCController,
+) -> list[Verdict]:
+    out = []
+    for name, xi in (("funnel_s", tr.xi_s), ("funnel_v", tr.xi_v)):
+        gap = 1.0 - np.abs(xi).max(axis=1)
+        m, at = _worst(gap, tr.t)
+        k = int(np.argmax(np.abs(xi[int(np.argmin(gap))])))
+        out.append(Verdict(name, bool(np.all(gap > 0.0)), m, "1", at,
+                           f"worst DOF {('x', 'y', 'z', 'roll', 'pitch', 'yaw')[k]}"))
+    dim = geo.dim
+    dist = np.linalg.norm(tr.x[:, :dim] - tr.x_d[:, :dim], axis=1)
+    m, at = _worst(geo.l0 - dist, tr.t)
+    out.append(Verdict("tube", m > 0.0, m, "m", at,
+                       f"max ||p_O - p_d|| = {float(dist.max()):.6g} m"
+                       + (" in x-y" if dim == 2 else "")))
+    lo, hi = geo.union(rec.source, rec.target)
+    m, at = _worst(geo.box_margin(tr.x[:, :3], lo, hi), tr.t)
+    out.append(Verdict("containment", m > 0.0, m, "m", at,
+                       f"B(p_O, L_hat) in pi_{rec.source} u pi_{rec.target}"))
+    if rec.completed:
+        m = geo.definition1(rec.x_end[:3], rec.target)
+        out.append(Verdict("arrival", m > 0.0, m, "m", rec.t1,
+                           f"Definition 1 for pi_{rec.target} at t = {rec.t1:g} s"))
+    else:
+        out.append(Verdict("arrival", False, None, "m", rec.t1, "transition not completed"))
+    if obstacle_ids:
+        d = np.min([geo.distance(tr.x[:, :3], r) for r in obstacle_ids], axis=0) - geo.l_hat
+        m, at = _worst(d, tr.t)
+        out.append(Verdict("obstacles", m > 0.0, m, "m", at,
+                           f"cells {sorted(obstacle_ids)} never touched by B(p_O, L_hat)"))
+    else:
+        out.append(Verdict("obstacles", True, None, "m", None, "no obstacle cells"))
+    limits = ctrl.options.wrench_limits
+    if limits is not None:
+        f_norm = np.linalg.norm(tr.u[..., :3], axis=2)
+        t_norm = np.linalg.norm(tr.torque, axis=2)
+        margins = []
+        for i, lim in enumerate(limits):
+            margins.append(1.0 - f_norm[:, i] / lim.force)
+            margins.append(1.0 - t_norm[:, i] / lim.torque)
+        stack = np.vstack(margins)
+        flat = stack.min(axis=0)
+        m, at = _worst(flat, tr.t)
+        k = int(np.argmin(stack[:, int(np.argmin(flat))]))
+        first = tr.t[np.flatnonzero(flat <= 0.0)[0]] if np.any(flat <= 0.0) else None
+        detail = (f"agent {k // 2 + 1} {'force' if k % 2 == 0 else 'torque'} is the tightest"
+                  + (f"; first exceeded at t = {first:.6g} s" if first is not None else ""))
+        out.append(Verdict("wrench_limits", m > 0.0, m, "1", at, detail))
+    return out
+
+
+def _combine(per: list[list[Verdict]]) -> list[Verdict]:
+    out = []
+    names = [v.name for v in per[0]] if per else []
+    for k, name in enumerate(names):
+        vs = [p[k] for p in per]
+        with_margin = [v for v in vs if v.margin is not None]
+        worst = min(with_margin, key=lambda v: v.margin or 0.0) if with_margin else vs[0]
+        failed = [v for v in vs if not v.holds]
+        detail = worst.detail if not failed else f"fails first at t = {failed[0].at}"
+        out.append(Verdict(name, not failed, worst.margin, worst.unit, worst.at, detail))
+    return out
+
+
+def _mitl(formula: Formula | None, run: TimedRun, visits: list[Visit], reached: list[int | None],
+          ws: Workspace, cycles: int, complete: bool) -> dict[str, object]:
+    if formula is None:
+        return {"verdict": "not checked", "formula": None}
+    text = to_ascii(formula)
+    if not complete or any(r is None for r in reached):
+        why = "the run stopped early" if not complete else "a switch found no region"
+        return {"verdict": "undetermined", "formula": text, "reason": why}
+    letters: list[frozenset[str]] = [ws.region(r).labels for r in reached if r is not None]
+    times: list[Fraction] = [v.time for v in visits]
+    for v in run.cycle:
+        letters.append(v.labels)
+        times.append(v.time + cycles * run.period)
+    word = LassoWord(letters, times, loop_start=len(visits), period=run.period)
+    verdict = "satisfied" if holds(formula, word) else "violated"
+    return {"verdict": verdict, "formula": text, "reached": list(reached),
+            "word": [[sorted(a), str(b)] for a, b in zip(letters, times, strict=True)],
+            "loop_start": len(visits), "period": str(run.period)}
+
+
+def _peaks(tr: Trace, names: list[str]) -> list[dict[str, object]]:
+    out = []
+    for i, name in enumerate(names):
+        u = tr.u[:, i, :]
+        f, tq, m = (np.linalg.norm(u[:, :3], axis=1), np.linalg.norm(tr.torque[:, i], axis=1),
+                    np.linalg.norm(u[:, 3:], axis=1))
+        k = int(np.argmax(f)) if len(f) else 0
+        out.append({"agent": i + 1, "name": name,
+                    "abs": np.abs(u).max(axis=0) if len(u) else np.zeros(6),
+                    "force_norm": float(f.max()) if len(f) else 0.0,
+                    "force_at": float(tr.t[k]) if len(f) else None,
+                    "moment_norm": float(m.max()) if len(m) else 0.0,
+                    "torque_norm": float(tq.max()) if len(tq) else 0.0})
+    return out
+
+
+def _ratios(tr: Trace, shares: FloatArray, tiny: float) -> list[dict[str, Any]]:
+    f1 = tr.u[:, 0, :3]
+    n1 = np.linalg.norm(f1, axis=1)
+    ok = n1 > tiny * max(float(n1.max()) if len(n1) else 0.0, 1e-300)
+    out: list[dict[str, Any]] = []
+    for i in range(1, tr.u.shape[1]):
+        expect = float(shares[i] / shares[0])
+        fi = tr.u[ok, i, :3]
+        ratio = (fi * f1[ok]).sum(axis=1) / n1[ok] ** 2
+        dev = np.linalg.norm(fi - expect * f1[ok], axis=1) / n1[ok]
+        out.append({"agent": i + 1, "expected": expect,
+                    "min": float(ratio.min()) if ratio.size else None,
+                    "max": float(ratio.max()) if ratio.size else None,
+                    "max_deviation": float(dev.max()) if dev.size else None,
+                    "samples": int(ok.sum())})
+    return out
+
+
+@dataclass
+class ExecutionResult:
+    """What :func:`~sim.execute.execute` returns: verdicts, failure, traces and settings.
+
+    ``samples`` is the trace at the sample rate, ``steps`` at the solver's steps; both are
+    kept as arrays for plotting and turned into plain lists by :meth:`as_dict`.
+    """
+
+    ok: bool
+    summary: dict[str, Any]
+    transitions: list[dict[str, Any]]
+    failure: Failure | None
+    samples: Trace
+    steps: Trace
+    settings: dict[str, Any]
+    workspace: Workspace = field(repr=False)
+    visits: list[Visit] = field(repr=False)
+    agents: int = 0
+
+    def as_dict(self, *, include_samples: bool = True) -> dict[str, object]:
+        """Plain JSON data: only str/int/float/bool/list/dict/None, never NaN."""
+        out = plain({
+            "ok": self.ok, "summary": self.summary, "transitions": self.transitions,
+            "failure": None if self.failure is None else self.failure.as_dict(),
+            "settings": self.settings,
+            "samples": self.samples.as_dict(self.agents) if include_samples else None,
+        })
+        assert isinstance(out, dict)
+        return out
+
+    def to_json(self, *, include_samples: bool = True) -> str:
+        """:meth:`as_dict` as JSON text."""
+        return dumps(self.as_dict(include_samples=include_samples))
+
+
+def build_result(
+    *, run: TimedRun, workspace: Workspace, system: CoupledSystem, controller: PPCController,
+    solver: SolverSettings, visits: list[Visit], records: list[TransitionRecord],
+    steps: list[tuple[float, FloatArray, int]], pieces: list[tuple[list[float], list[Any], int]],
+    failure: Failure | None, formula: Formula | None, obstacles: frozenset[str],
+    sample_rate: float, cycles: int, profile: str, wall_start: float, initial_state: FloatArray,
+) -> ExecutionResult:
+    """Assemble the traces, verdicts and summary of an execution (see :func:`execute`)."""
+    geo = Geometry.of(workspace)
+    ctrl = controller
+    st_t = np.array([s[0] for s in steps])
+    st_x = np.array([s[1] for s in steps]).reshape(-1, 12)
+    st_j = np.array([s[2] for s in steps], dtype=int)
+    step_trace = _trace(ctrl, geo, records, st_t, st_x, st_j)
+    s_t, s_x, s_j = [], [], []
+    for ts, dense, j in pieces:
+        last = j == records[-1].index
+        times = sample_times(ts[0], ts[-1], sample_rate, include_end=last)
+        sol = OdeSolution(ts, dense)
+        s_t.append(times)
+        s_x.append(np.asarray(sol(times)).T.reshape(len(times), 12))
+        s_j.append(np.full(len(times), j))
+    samples = _trace(ctrl, geo, records, np.concatenate(s_t) if s_t else np.zeros(0),
+                     np.vstack(s_x) if s_x else np.zeros((0, 12)),
+                     np.concatenate(s_j) if s_j else np.zeros(0, int))
+    both = Trace.concat([step_trace, samples])
+    obstacle_ids = [r.id for r in workspace.regions if r.labels & obstacles]
+    per: list[list[Verdict]] = []
+    transitions = []
+    for rec in records:
+        tr = both.select(both.transition == rec.index)
+        vs = _transition_verdicts(tr, rec, geo, obstacle_ids, ctrl)
+        per.append(vs)
+        transitions.append({
+            "index": rec.index, "from": rec.source, "to": rec.target, "t0": rec.t0,
+            "t1": rec.t1, "completed": rec.completed, "rho_s0": rec.funnel.rho_s0,
+            "rho_v0": rec.funnel.rho_v0, "solver": rec.stats(),
+            "verdicts": [v.as_dict() for v in vs],
+        })
+    run_verdicts = _combine(per)
+    x0 = np.asarray(initial_state)
+    r0 = geo.region_ids(x0[None, :3])[0]
+    m0 = geo.definition1(x0[:3], visits[0].region)
+    run_verdicts.insert(0, Verdict("initial", m0 > 0.0 and r0 == visits[0].region, m0, "m", 0.0,
+                                   f"Definition 1 for pi_{visits[0].region} at t = 0"))
+    complete = failure is None and len(records) == len(visits) - 1 and all(
+        r.completed for r in records)
+    run_verdicts.append(Verdict("completed", complete, None, "", None,
+                                "" if failure is None else f"{failure.cause}: {failure.message}"))
+    reached: list[int | None] = []
+    for k in range(len(visits)):
+        p = x0[:3] if k == 0 else (records[k - 1].x_end[:3] if k - 1 < len(records) else None)
+        if p is None or not np.all(np.isfinite(p)):
+            reached.append(None)
+            continue
+        rid = int(geo.region_ids(p[None, :])[0])
+        reached.append(rid if rid and geo.definition1(p, rid) > 0.0 else None)
+    mitl = _mitl(formula, run, visits, reached, workspace, cycles, complete)
+    mitl_ok = mitl["verdict"] in ("satisfied", "not checked")
+    names = [a.name or f"agent {i + 1}" for i, a in enumerate(system.agents)]
+    check = _net_wrench_check(ctrl, system, samples)
+    wall = time.perf_counter() - wall_start
+    simulated = float(records[-1].t_end - records[0].t0) if records else 0.0
+    ok = all(v.holds for v in run_verdicts) and mitl_ok
+    summary = {
+        "ok": ok,
+        "verdicts": [v.as_dict() for v in run_verdicts],
+        "mitl": mitl,
+        "peak_inputs": _peaks(both, names),
+        "force_ratios": _ratios(samples, ctrl.shares, 1e-6),
+        "net_wrench_residual": check,
+        "max_abs_ez": float(np.abs(both.e_s[:, 2]).max()) if len(both) else None,
+        "solver": {k: sum(int(r.stats()[k]) for r in records)  # type: ignore[call-overload]
+                   for k in ("steps", "nfev", "njev", "nlu", "outside_evaluations")},
+        "simulated_time": simulated,
+        "wall_time": wall,
+        "real_time_factor": simulated / wall if wall > 0 else None,
+        "failure": None if failure is None else failure.as_dict(),
+    }
+    settings = {
+        "version": project_version(),
+        "gains": ctrl.gains.as_dict(), "options": ctrl.options.as_dict(),
+        "solver": solver.as_dict(), "cycles": cycles, "sample_rate": sample_rate,
+        "profile": profile, "eta_d": list(records[0].funnel.segment.eta) if records else None,
+        "obstacles": sorted(obstacles),
+        "formula": None if formula is None else to_ascii(formula),
+        "plan": [[v.region, str(v.time)] for v in visits],
+        "workspace": {"cells": list(workspace.cells), "l_hat": geo.l_hat, "l0": geo.l0,
+                      "planar": workspace.planar, "side": geo.side},
+        "load_shares": list(ctrl.shares), "initial_state": x0,
+        "system": {"payload_mass": system.payload.mass, "agents": len(system.agents),
+                   "gravity": system.gravity},
+        "rho_s0": ctrl.rho_s0,
+    }
+    return ExecutionResult(ok, summary, transitions, failure, samples, step_trace, settings,
+                           workspace, visits, ctrl.n)
+
+
+def _net_wrench_check(ctrl: PPCController, system: CoupledSystem,
+                      samples: Trace) -> float | None:
+    """``max |sum_i J_Oi^T u_i + g_v a| / max |g_v a|`` on up to 50 samples (independent of
+    the controller's own algebra: :func:`sim.kinematics.net_wrench`; the internal-force
+    term, when on, is in the null space of ``G^T`` and does not change it)."""
+    if len(samples) == 0:
+        return None
+    idx = np.unique(np.linspace(0, len(samples) - 1, min(50, len(samples))).astype(int))
+    worst, scale = 0.0, 0.0
+    for k in idx:
+        x = samples.x[k]
+        got = net_wrench(x[:6], system.grasps, samples.u[k].reshape(-1))
+        xi_v, rho_v = samples.xi_v[k], samples.rho_v[k]
+        want = -ctrl.gains.g_v * 2.0 * np.arctanh(xi_v) * 2.0 / ((1.0 - xi_v**2) * rho_v)
+        worst = max(worst, float(np.abs(got - want).max()))
+        scale = max(scale, float(np.abs(want).max()))
+    return worst / scale if scale > 0 else 0.0
