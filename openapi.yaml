@@ -100,8 +100,989 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /v1/automata:
+    post:
+      tags:
+      - automata
+      summary: Export Automaton
+      description: Translate a formula to its timed Büchi automaton and export it.
+      operationId: exportAutomaton
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/AutomatonRequest'
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/AutomatonResponse'
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Request body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/plans:
+    post:
+      tags:
+      - plans
+      summary: Create Plan
+      description: Plan a timed run that satisfies the MITL task, or explain why none exists.
+      operationId: createPlan
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/PlanRequest'
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PlanResponse'
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Request body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/verify:
+    post:
+      tags:
+      - verify
+      summary: Verify
+      description: Decide whether a timed word (lasso or finite) satisfies a formula.
+      operationId: verifyWord
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/VerifyRequest'
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/VerifyResponse'
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Request body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/examples/paper:
+    get:
+      tags:
+      - examples
+      summary: Paper Example
+      description: The paper's example (Verginis and Dimarogonas, ACC 2017) as ready request bodies.
+      operationId: paperExample
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PaperExample'
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/simulations:
+    post:
+      tags:
+      - simulations
+      summary: Create Simulation
+      description: 'Submit a simulation: plan the task (or take the given run), then execute it as a job.'
+      operationId: createSimulation
+      parameters:
+      - name: Idempotency-Key
+        in: header
+        required: false
+        schema:
+          anyOf:
+          - type: string
+            minLength: 1
+            maxLength: 255
+          - type: 'null'
+          description: 'Repeat a submission safely: the same key with the same body returns the same job;
+            with another body it is a 409.'
+          title: Idempotency-Key
+        description: 'Repeat a submission safely: the same key with the same body returns the same job;
+          with another body it is a 409.'
+      requestBody:
+        required: true
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/SimulationRequest'
+      responses:
+        '202':
+          description: 'Accepted: the job is stored; follow it at Location.'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
+          headers:
+            Location:
+              schema:
+                type: string
+              description: The job's URL.
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Conflict
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '413':
+          description: Request body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '429':
+          description: Too many jobs waiting
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs:
+    get:
+      tags:
+      - jobs
+      summary: List Jobs
+      description: List jobs, newest first, a page at a time.
+      operationId: listJobs
+      parameters:
+      - name: status
+        in: query
+        required: false
+        schema:
+          anyOf:
+          - enum:
+            - queued
+            - running
+            - succeeded
+            - failed
+            - cancelled
+            type: string
+          - type: 'null'
+          description: Only jobs with this status.
+          title: Status
+        description: Only jobs with this status.
+      - name: limit
+        in: query
+        required: false
+        schema:
+          type: integer
+          maximum: 500
+          minimum: 1
+          description: Page size.
+          default: 50
+          title: Limit
+        description: Page size.
+      - name: offset
+        in: query
+        required: false
+        schema:
+          type: integer
+          minimum: 0
+          description: Jobs to skip.
+          default: 0
+          title: Offset
+        description: Jobs to skip.
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobList'
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{job_id}:
+    get:
+      tags:
+      - jobs
+      summary: Get Job
+      description: 'A job: its status, progress, attempts, failure reason and inputs.'
+      operationId: getJob
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+    delete:
+      tags:
+      - jobs
+      summary: Delete Job
+      description: 'Delete a job, its inputs, result and plots (409 while it runs: cancel it first).'
+      operationId: deleteJob
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '204':
+          description: Successful Response
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Conflict
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/jobs/{job_id}/result:
+    get:
+      tags:
+      - jobs
+      summary: Get Job Result
+      description: The result of a job that succeeded (409 while it runs, or when it failed).
+      operationId: getJobResult
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: 'The result of the job (a simulation: the plan, when one was made, and the execution:
+            verdicts, failure, traces, settings).'
+          content:
+            application/json:
+              schema:
+                type: object
+                additionalProperties: true
+                title: Response Getjobresult
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Conflict
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/jobs/{job_id}/cancel:
+    post:
+      tags:
+      - jobs
+      summary: Cancel Job
+      description: 'Cancel a job: at once when queued, shortly when running (then 202).'
+      operationId: cancelJob
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
+        '202':
+          description: 'Cancellation requested: the job is running and stops shortly.'
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/JobOut'
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '409':
+          description: Conflict
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/jobs/{job_id}/events:
+    get:
+      tags:
+      - jobs
+      summary: Stream Job Events
+      description: Follow a job's progress as server-sent events, until it ends.
+      operationId: streamJobEvents
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: 'Server-sent events: ''job'' (the job, each time its status or progress changes),
+            then ''end'' (its final state); the stream closes when the job ends.'
+          content:
+            text/event-stream:
+              schema:
+                type: string
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/jobs/{job_id}/plots/{name}.png:
+    get:
+      tags:
+      - jobs
+      summary: Get Job Plot Png
+      description: A plot of a finished job, as PNG.
+      operationId: getJobPlotPng
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Name
+      responses:
+        '200':
+          description: The plot as PNG.
+          content:
+            image/png:
+              schema:
+                type: string
+                format: binary
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
+  /v1/jobs/{job_id}/plots/{name}.svg:
+    get:
+      tags:
+      - jobs
+      summary: Get Job Plot Svg
+      description: A plot of a finished job, as SVG.
+      operationId: getJobPlotSvg
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Name
+      responses:
+        '200':
+          description: The plot as SVG.
+          content:
+            image/svg+xml:
+              schema:
+                type: string
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Validation Error
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/HTTPValidationError'
 components:
   schemas:
+    AgentIn:
+      properties:
+        translational_mass:
+          anyOf:
+          - items:
+              type: number
+            type: array
+            maxItems: 3
+            minItems: 3
+          - type: 'null'
+          title: Translational Mass
+          description: kg, inertial x, y, z.
+        rotational_inertia:
+          anyOf:
+          - items:
+              type: number
+            type: array
+            maxItems: 3
+            minItems: 3
+          - type: 'null'
+          title: Rotational Inertia
+          description: kg m^2, principal.
+        gravity_mass:
+          anyOf:
+          - type: number
+            minimum: 0.0
+          - type: 'null'
+          title: Gravity Mass
+          description: Weight carried (kg).
+        load_share:
+          anyOf:
+          - type: number
+            maximum: 1.0
+            minimum: 0.0
+          - type: 'null'
+          title: Load Share
+          description: c_i; the shares sum to 1.
+      additionalProperties: false
+      type: object
+      title: AgentIn
+      description: Overrides for one of the paper's three agents (fields left out keep their value).
+    AutomatonFacts:
+      properties:
+        locations:
+          type: integer
+          title: Locations
+        edges:
+          type: integer
+          title: Edges
+        clocks:
+          type: integer
+          title: Clocks
+        acceptance_sets:
+          type: integer
+          title: Acceptance Sets
+        max_constants:
+          additionalProperties:
+            type: string
+          type: object
+          title: Max Constants
+          description: Largest constant each clock is compared with (s, exact).
+      additionalProperties: false
+      type: object
+      required:
+      - locations
+      - edges
+      - clocks
+      - acceptance_sets
+      - max_constants
+      title: AutomatonFacts
+      description: Sizes of the explicit automaton.
+    AutomatonRequest:
+      properties:
+        formula:
+          type: string
+          title: Formula
+          description: The MITL formula; interval bounds in seconds.
+        format:
+          type: string
+          enum:
+          - json
+          - dot
+          - tchecker
+          - hoa
+          - uppaal
+          title: Format
+          description: json (this service's schema), dot (Graphviz), tchecker (for tck-liveness; acceptance
+            degeneralised into a location label), hoa (untimed formulas only, for Spot), uppaal (XML for
+            viewing and simulating; UPPAAL has no Büchi query).
+          default: json
+      additionalProperties: false
+      type: object
+      required:
+      - formula
+      title: AutomatonRequest
+      description: A formula and the format to export its timed Büchi automaton in.
+      examples:
+      - format: tchecker
+        formula: G (p -> F[0,2] q)
+    AutomatonResponse:
+      properties:
+        formula:
+          type: string
+          title: Formula
+        format:
+          type: string
+          title: Format
+        media_type:
+          type: string
+          title: Media Type
+        content:
+          type: string
+          title: Content
+          description: The automaton in the requested format.
+        facts:
+          $ref: '#/components/schemas/AutomatonFacts'
+      additionalProperties: false
+      type: object
+      required:
+      - formula
+      - format
+      - media_type
+      - content
+      - facts
+      title: AutomatonResponse
+      description: The exported automaton and its facts.
+    CertificateOut:
+      properties:
+        verdict:
+          type: string
+          const: satisfied
+          title: Verdict
+        checked_by:
+          type: string
+          title: Checked By
+      additionalProperties: false
+      type: object
+      required:
+      - verdict
+      - checked_by
+      title: CertificateOut
+      description: The exact evaluator's verdict on the run's lasso word.
+    ControllerOptionsIn:
+      properties:
+        feedforward:
+          type: boolean
+          title: Feedforward
+          description: 'Not in the paper: x*_d_dot = x_d_dot - g_s eps_s.'
+          default: false
+        euclidean_funnel:
+          type: boolean
+          title: Euclidean Funnel
+          description: 'Not in the paper: rho_s0 = l0 / sqrt(3) on positions, so that ||e|| < l0 really
+            holds.'
+          default: false
+        internal_force:
+          anyOf:
+          - items:
+              type: number
+            type: array
+            maxItems: 6
+            minItems: 6
+          - type: 'null'
+          title: Internal Force
+          description: 'Not in the paper: desired internal wrench f_int_d (6), which leaves G^T u unchanged.'
+        wrench_limits:
+          anyOf:
+          - items:
+              $ref: '#/components/schemas/WrenchLimitIn'
+            type: array
+            maxItems: 16
+            minItems: 1
+          - type: 'null'
+          title: Wrench Limits
+          description: 'Not in the paper: per-agent wrench bounds, only checked.'
+      additionalProperties: false
+      type: object
+      title: ControllerOptionsIn
+      description: Controller options **not in the paper**, all off by default.
+    EdgeDuration:
+      properties:
+        source:
+          type: integer
+          minimum: 1.0
+          title: Source
+          description: Region id.
+        target:
+          type: integer
+          minimum: 1.0
+          title: Target
+          description: Region id (adjacent to source).
+        duration:
+          anyOf:
+          - type: integer
+          - type: number
+          - type: string
+          title: Duration
+          description: Seconds, > 0.
+      additionalProperties: false
+      type: object
+      required:
+      - source
+      - target
+      - duration
+      title: EdgeDuration
+      description: The duration of one transition (and of its reverse, unless that is given too).
     FormulaFactsOut:
       properties:
         propositions:
@@ -141,6 +1122,107 @@ components:
       - untimed
       title: FormulaFactsOut
       description: Facts about a formula.
+    GainsIn:
+      properties:
+        rho_s0_position:
+          anyOf:
+          - type: number
+            exclusiveMinimum: 0.0
+          - type: 'null'
+          title: Rho S0 Position
+          description: rho_s0 on positions (m); none for the paper's rule rho_s0 = l0.
+        rho_s0_orientation:
+          type: number
+          exclusiveMinimum: 0.0
+          title: Rho S0 Orientation
+          description: rho_s0 on orientations (rad).
+          default: 0.5
+        rho_s_inf:
+          anyOf:
+          - type: number
+          - items:
+              type: number
+            type: array
+            maxItems: 6
+            minItems: 6
+          title: Rho S Inf
+          description: One number for every DOF, or six (x, y, z, roll, pitch, yaw).
+          default: 0.01
+        l_s:
+          anyOf:
+          - type: number
+          - items:
+              type: number
+            type: array
+            maxItems: 6
+            minItems: 6
+          title: L S
+          description: Funnel decay rate l_s (1/s), one or six numbers.
+          default: 1.0
+        g_s:
+          anyOf:
+          - type: number
+          - items:
+              type: number
+            type: array
+            maxItems: 6
+            minItems: 6
+          title: G S
+          description: Pose gain g_s (1/s), one or six numbers.
+          default: 0.1
+        rho_v0_factor:
+          type: number
+          exclusiveMinimum: 1.0
+          title: Rho V0 Factor
+          description: rho_v0 = factor |e_v(t_j)| + offset.
+          default: 2.0
+        rho_v0_offset:
+          type: number
+          exclusiveMinimum: 0.0
+          title: Rho V0 Offset
+          description: rho_v0 = factor |e_v(t_j)| + offset.
+          default: 0.1
+        rho_v_inf:
+          anyOf:
+          - type: number
+          - items:
+              type: number
+            type: array
+            maxItems: 6
+            minItems: 6
+          title: Rho V Inf
+          description: One number for every DOF, or six (x, y, z, roll, pitch, yaw).
+          default: 0.01
+        l_v:
+          anyOf:
+          - type: number
+          - items:
+              type: number
+            type: array
+            maxItems: 6
+            minItems: 6
+          title: L V
+          description: Velocity funnel decay rate l_v (1/s).
+          default: 1.0
+        g_v:
+          type: number
+          exclusiveMinimum: 0.0
+          title: G V
+          description: Velocity gain g_v.
+          default: 2.5
+      additionalProperties: false
+      type: object
+      title: GainsIn
+      description: The prescribed-performance controller's gains; the defaults are the paper's.
+    HTTPValidationError:
+      properties:
+        detail:
+          items:
+            $ref: '#/components/schemas/ValidationError'
+          type: array
+          title: Detail
+      type: object
+      title: HTTPValidationError
     Health:
       properties:
         status:
@@ -155,6 +1237,440 @@ components:
       - version
       title: Health
       description: The service is up.
+    InitialIn:
+      properties:
+        region:
+          anyOf:
+          - type: integer
+            minimum: 1.0
+          - type: 'null'
+          title: Region
+          description: The initial region id.
+        position:
+          anyOf:
+          - items:
+              anyOf:
+              - type: integer
+              - type: number
+              - type: string
+              description: A number; decimal text such as "0.1" is kept exact.
+            type: array
+            maxItems: 3
+            minItems: 3
+          - type: 'null'
+          title: Position
+          description: The object's initial position p_O(0) (m); it must be within l0 of the centre of
+            its region (x-y only on planar grids).
+      additionalProperties: false
+      type: object
+      title: InitialIn
+      description: 'Where the run starts: a region id, or the object''s position checked against Definition
+        1.'
+    JobLinks:
+      properties:
+        self:
+          type: string
+          title: Self
+        result:
+          type: string
+          title: Result
+        events:
+          type: string
+          title: Events
+        cancel:
+          type: string
+          title: Cancel
+        plots:
+          items:
+            type: string
+          type: array
+          title: Plots
+          description: The job's plots (PNG and SVG).
+      additionalProperties: false
+      type: object
+      required:
+      - self
+      - result
+      - events
+      - cancel
+      title: JobLinks
+      description: Where to follow the job.
+    JobList:
+      properties:
+        items:
+          items:
+            $ref: '#/components/schemas/JobSummary'
+          type: array
+          title: Items
+        total:
+          type: integer
+          title: Total
+          description: Jobs that match, over all pages.
+        limit:
+          type: integer
+          title: Limit
+        offset:
+          type: integer
+          title: Offset
+        next_offset:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Next Offset
+          description: Offset of the next page, if any.
+      additionalProperties: false
+      type: object
+      required:
+      - items
+      - total
+      - limit
+      - offset
+      title: JobList
+      description: A page of jobs, newest first.
+    JobOut:
+      properties:
+        id:
+          type: string
+          title: Id
+          description: UUID4.
+        kind:
+          type: string
+          title: Kind
+          description: '''simulation''.'
+        status:
+          type: string
+          enum:
+          - queued
+          - running
+          - succeeded
+          - failed
+          - cancelled
+          title: Status
+        progress:
+          type: number
+          maximum: 1.0
+          minimum: 0.0
+          title: Progress
+          description: Fraction of the simulated time done.
+        attempts:
+          type: integer
+          title: Attempts
+          description: Times a worker started the job.
+        max_attempts:
+          type: integer
+          title: Max Attempts
+          description: Attempts before a job whose worker died fails.
+        error:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Error
+          description: Why the job failed ('timeout', ...); for a queued job, why it was requeued.
+        cancel_requested:
+          type: boolean
+          title: Cancel Requested
+          default: false
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        updated_at:
+          type: string
+          format: date-time
+          title: Updated At
+        started_at:
+          anyOf:
+          - type: string
+            format: date-time
+          - type: 'null'
+          title: Started At
+          description: Start of the latest attempt.
+        finished_at:
+          anyOf:
+          - type: string
+            format: date-time
+          - type: 'null'
+          title: Finished At
+        expires_at:
+          anyOf:
+          - type: string
+            format: date-time
+          - type: 'null'
+          title: Expires At
+          description: When the job and its result are deleted (retention).
+        worker:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Worker
+          description: The worker running (or that last ran) it.
+        links:
+          $ref: '#/components/schemas/JobLinks'
+        inputs:
+          additionalProperties: true
+          type: object
+          title: Inputs
+          description: What was submitted.
+      additionalProperties: false
+      type: object
+      required:
+      - id
+      - kind
+      - status
+      - progress
+      - attempts
+      - max_attempts
+      - created_at
+      - updated_at
+      - links
+      - inputs
+      title: JobOut
+      description: A job with its inputs.
+    JobSummary:
+      properties:
+        id:
+          type: string
+          title: Id
+          description: UUID4.
+        kind:
+          type: string
+          title: Kind
+          description: '''simulation''.'
+        status:
+          type: string
+          enum:
+          - queued
+          - running
+          - succeeded
+          - failed
+          - cancelled
+          title: Status
+        progress:
+          type: number
+          maximum: 1.0
+          minimum: 0.0
+          title: Progress
+          description: Fraction of the simulated time done.
+        attempts:
+          type: integer
+          title: Attempts
+          description: Times a worker started the job.
+        max_attempts:
+          type: integer
+          title: Max Attempts
+          description: Attempts before a job whose worker died fails.
+        error:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Error
+          description: Why the job failed ('timeout', ...); for a queued job, why it was requeued.
+        cancel_requested:
+          type: boolean
+          title: Cancel Requested
+          default: false
+        created_at:
+          type: string
+          format: date-time
+          title: Created At
+        updated_at:
+          type: string
+          format: date-time
+          title: Updated At
+        started_at:
+          anyOf:
+          - type: string
+            format: date-time
+          - type: 'null'
+          title: Started At
+          description: Start of the latest attempt.
+        finished_at:
+          anyOf:
+          - type: string
+            format: date-time
+          - type: 'null'
+          title: Finished At
+        expires_at:
+          anyOf:
+          - type: string
+            format: date-time
+          - type: 'null'
+          title: Expires At
+          description: When the job and its result are deleted (retention).
+        worker:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Worker
+          description: The worker running (or that last ran) it.
+        links:
+          $ref: '#/components/schemas/JobLinks'
+      additionalProperties: false
+      type: object
+      required:
+      - id
+      - kind
+      - status
+      - progress
+      - attempts
+      - max_attempts
+      - created_at
+      - updated_at
+      - links
+      title: JobSummary
+      description: 'A job: status, progress, attempts, the reason of a failure, times (UTC).'
+    LabelBox:
+      properties:
+        name:
+          type: string
+          maxLength: 200
+          minLength: 1
+          title: Name
+          description: The atomic proposition.
+        lower:
+          items:
+            anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact.
+          type: array
+          maxItems: 3
+          minItems: 2
+          title: Lower
+          description: Lower corner (m).
+        upper:
+          items:
+            anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact.
+          type: array
+          maxItems: 3
+          minItems: 2
+          title: Upper
+          description: Upper corner (m).
+      additionalProperties: false
+      type: object
+      required:
+      - name
+      - lower
+      - upper
+      title: LabelBox
+      description: Label every region whose cell overlaps this axis-aligned box (m).
+    LabelPoint:
+      properties:
+        name:
+          type: string
+          maxLength: 200
+          minLength: 1
+          title: Name
+          description: The atomic proposition.
+        point:
+          items:
+            anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact.
+          type: array
+          maxItems: 3
+          minItems: 2
+          title: Point
+          description: The point (m).
+      additionalProperties: false
+      type: object
+      required:
+      - name
+      - point
+      title: LabelPoint
+      description: Label the region whose cell contains this point (m).
+    ObjectIn:
+      properties:
+        mass:
+          type: number
+          exclusiveMinimum: 0.0
+          title: Mass
+          description: kg.
+        inertia:
+          items:
+            type: number
+          type: array
+          maxItems: 3
+          minItems: 3
+          title: Inertia
+          description: Principal moments in the object frame (kg m^2).
+      additionalProperties: false
+      type: object
+      required:
+      - mass
+      - inertia
+      title: ObjectIn
+      description: 'The manipulated object (default: the paper''s 0.4 m rod, 1 kg).'
+    ObjectiveOut:
+      properties:
+        kind:
+          type: string
+          enum:
+          - completion
+          - weighted
+          title: Kind
+        value:
+          type: number
+          title: Value
+        value_exact:
+          type: string
+          title: Value Exact
+        description:
+          type: string
+          title: Description
+        prefix_cost:
+          type: number
+          title: Prefix Cost
+        cycle_cost:
+          type: number
+          title: Cycle Cost
+        alpha:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Alpha
+        completion_time:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Completion Time
+      additionalProperties: false
+      type: object
+      required:
+      - kind
+      - value
+      - value_exact
+      - description
+      - prefix_cost
+      - cycle_cost
+      title: ObjectiveOut
+      description: What was minimised and its value.
+    PaperExample:
+      properties:
+        plan:
+          additionalProperties: true
+          type: object
+          title: Plan
+          description: A body for POST /v1/plans.
+        notes:
+          items:
+            type: string
+          type: array
+          title: Notes
+      additionalProperties: false
+      type: object
+      required:
+      - plan
+      - notes
+      title: PaperExample
+      description: Request bodies that reproduce the paper's simulation study.
     ParseRequest:
       properties:
         formula:
@@ -202,6 +1718,183 @@ components:
       - facts
       title: ParseResponse
       description: 'The parsed formula: its syntax tree, spellings, negation normal form and facts.'
+    PlanOptionsIn:
+      properties:
+        objective:
+          type: string
+          enum:
+          - auto
+          - completion
+          - weighted
+          title: Objective
+          description: '''completion'': earliest completion time, then shortest cycle (needs every eventuality
+            bounded or outside every G); ''weighted'': prefix + alpha * cycle; ''auto'': completion when
+            the formula allows it.'
+          default: auto
+        alpha:
+          anyOf:
+          - type: integer
+          - type: number
+          - type: string
+          title: Alpha
+          description: Weight of the cycle's cost in 'weighted'.
+          default: '1'
+        max_states:
+          anyOf:
+          - type: integer
+            minimum: 1.0
+          - type: 'null'
+          title: Max States
+          description: 'Budget: product states.'
+        max_seconds:
+          anyOf:
+          - type: number
+            exclusiveMinimum: 0.0
+          - type: 'null'
+          title: Max Seconds
+          description: 'Budget: seconds.'
+      additionalProperties: false
+      type: object
+      title: PlanOptionsIn
+      description: How to plan.
+    PlanRequest:
+      properties:
+        workspace:
+          $ref: '#/components/schemas/WorkspaceIn'
+        transitions:
+          $ref: '#/components/schemas/TransitionsIn'
+        initial:
+          $ref: '#/components/schemas/InitialIn'
+        formula:
+          type: string
+          title: Formula
+          description: The MITL task; interval bounds in seconds.
+        options:
+          $ref: '#/components/schemas/PlanOptionsIn'
+      additionalProperties: false
+      type: object
+      required:
+      - workspace
+      - formula
+      title: PlanRequest
+      description: A workspace, its transitions, the initial region and an MITL task.
+      examples:
+      - formula: G[0,inf) !obs & F[0,50] (green & F[0,20] blue)
+        initial:
+          position:
+          - '1.6'
+          - '2'
+          - '0.44'
+        transitions:
+          duration: '5'
+        workspace:
+          cells:
+          - 4
+          - 4
+          l0: '0.5'
+          l_hat: '1.5'
+          labels:
+            '10':
+            - obs
+            '14':
+            - green
+            '5':
+            - blue
+            '6':
+            - obs
+    PlanResponse:
+      properties:
+        status:
+          type: string
+          enum:
+          - feasible
+          - infeasible
+          title: Status
+        formula:
+          type: string
+          title: Formula
+          description: The task, printed in ASCII.
+        initial_region:
+          type: integer
+          title: Initial Region
+        shape:
+          type: string
+          enum:
+          - deadline
+          - general
+          title: Shape
+        run:
+          anyOf:
+          - $ref: '#/components/schemas/RunOut'
+          - type: 'null'
+        objective:
+          anyOf:
+          - $ref: '#/components/schemas/ObjectiveOut'
+          - type: 'null'
+        certificate:
+          anyOf:
+          - $ref: '#/components/schemas/CertificateOut'
+          - type: 'null'
+        statistics:
+          $ref: '#/components/schemas/PlanStatisticsOut'
+        warnings:
+          items:
+            type: string
+          type: array
+          title: Warnings
+        explanation:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Explanation
+      additionalProperties: false
+      type: object
+      required:
+      - status
+      - formula
+      - initial_region
+      - shape
+      - statistics
+      - warnings
+      title: PlanResponse
+      description: A plan (status 'feasible') or the reason there is none ('infeasible').
+    PlanStatisticsOut:
+      properties:
+        components:
+          type: integer
+          title: Components
+          description: Temporal subformulas (automaton components).
+        clocks:
+          type: integer
+          title: Clocks
+        acceptance_sets:
+          type: integer
+          title: Acceptance Sets
+        network_states:
+          type: integer
+          title: Network States
+          description: Automaton states stepped on the fly.
+        product_states:
+          type: integer
+          title: Product States
+        product_edges:
+          type: integer
+          title: Product Edges
+        seconds:
+          type: number
+          title: Seconds
+      additionalProperties: false
+      type: object
+      required:
+      - components
+      - clocks
+      - acceptance_sets
+      - network_states
+      - product_states
+      - product_edges
+      - seconds
+      title: PlanStatisticsOut
+      description: Sizes and times.
     Problem:
       properties:
         type:
@@ -235,6 +1928,218 @@ components:
       - detail
       title: Problem
       description: An RFC 9457 problem details object.
+    RunIn:
+      properties:
+        prefix:
+          items:
+            $ref: '#/components/schemas/VisitIn'
+          type: array
+          maxItems: 100000
+          minItems: 1
+          title: Prefix
+        cycle:
+          items:
+            $ref: '#/components/schemas/VisitIn'
+          type: array
+          maxItems: 100000
+          minItems: 1
+          title: Cycle
+        period:
+          anyOf:
+          - type: integer
+          - type: number
+          - type: string
+          title: Period
+          description: Seconds between copies of the cycle.
+        period_exact:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Period Exact
+          description: The same period, exact.
+      additionalProperties: false
+      type: object
+      required:
+      - prefix
+      - cycle
+      - period
+      title: RunIn
+      description: 'A timed run: the prefix, then the cycle repeated every period (as in a plan).'
+    RunOut:
+      properties:
+        prefix:
+          items:
+            $ref: '#/components/schemas/VisitOut'
+          type: array
+          title: Prefix
+        cycle:
+          items:
+            $ref: '#/components/schemas/VisitOut'
+          type: array
+          title: Cycle
+        period:
+          type: number
+          title: Period
+          description: Seconds between copies of the cycle.
+        period_exact:
+          type: string
+          title: Period Exact
+      additionalProperties: false
+      type: object
+      required:
+      - prefix
+      - cycle
+      - period
+      - period_exact
+      title: RunOut
+      description: 'A timed run: the prefix, then the cycle repeated every period.'
+    SimulationRequest:
+      properties:
+        plan:
+          anyOf:
+          - $ref: '#/components/schemas/PlanRequest'
+          - type: 'null'
+          description: Plan this task, then simulate its run.
+        run:
+          anyOf:
+          - $ref: '#/components/schemas/RunIn'
+          - type: 'null'
+          description: Or simulate this run (needs workspace).
+        workspace:
+          anyOf:
+          - $ref: '#/components/schemas/WorkspaceIn'
+          - type: 'null'
+          description: The workspace of an explicit run.
+        initial:
+          anyOf:
+          - $ref: '#/components/schemas/InitialIn'
+          - type: 'null'
+          description: 'Explicit run: the object''s initial position (default: at rest at the centre of
+            the first region).'
+        formula:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Formula
+          description: 'Explicit run: the MITL task to verify the execution against.'
+        cycles:
+          type: integer
+          maximum: 100000.0
+          minimum: 1.0
+          title: Cycles
+          description: Copies of the cycle executed.
+          default: 1
+        settings:
+          $ref: '#/components/schemas/SimulationSettingsIn'
+        max_duration_s:
+          anyOf:
+          - type: number
+            exclusiveMinimum: 0.0
+          - type: 'null'
+          title: Max Duration S
+          description: Refuse (or fail) a simulation longer than this (simulated s); at most the server's
+            limit, which is also the default.
+      additionalProperties: false
+      type: object
+      title: SimulationRequest
+      description: 'A task to plan first (``plan``) or a run to execute (``run`` with its ``workspace``),
+
+        the number of cycle repetitions, the simulation settings and a cap on simulated time.'
+      examples:
+      - cycles: 1
+        plan:
+          formula: G[0,inf) !obs & F[0,50] (green & F[0,20] blue)
+          initial:
+            position:
+            - '1.6'
+            - '2'
+            - '0.44'
+          transitions:
+            duration: '5'
+          workspace:
+            cells:
+            - 4
+            - 4
+            l0: '0.5'
+            l_hat: '1.5'
+            labels:
+              '10':
+              - obs
+              '14':
+              - green
+              '5':
+              - blue
+              '6':
+              - obs
+        settings:
+          sample_rate: 20
+          seed: 0
+    SimulationSettingsIn:
+      properties:
+        sample_rate:
+          type: number
+          maximum: 1000.0
+          exclusiveMinimum: 0.0
+          title: Sample Rate
+          description: Samples per second (Hz).
+          default: 20.0
+        profile:
+          type: string
+          enum:
+          - quintic
+          - cubic
+          - linear
+          title: Profile
+          description: Timing law of the desired trajectory along each transition.
+          default: quintic
+        seed:
+          type: integer
+          maximum: 9.223372036854776e+18
+          minimum: 0.0
+          title: Seed
+          description: Seed of the disturbances.
+          default: 0
+        gains:
+          $ref: '#/components/schemas/GainsIn'
+        options:
+          $ref: '#/components/schemas/ControllerOptionsIn'
+        object:
+          anyOf:
+          - $ref: '#/components/schemas/ObjectIn'
+          - type: 'null'
+          description: 'Default: the paper''s rod.'
+        agents:
+          anyOf:
+          - items:
+              $ref: '#/components/schemas/AgentIn'
+            type: array
+            maxItems: 3
+            minItems: 3
+          - type: 'null'
+          title: Agents
+          description: Overrides of the paper's three agents.
+        obstacles:
+          items:
+            type: string
+            maxLength: 200
+            minLength: 1
+          type: array
+          title: Obstacles
+          description: Propositions whose regions must never be touched.
+        include_samples:
+          type: boolean
+          title: Include Samples
+          description: Include the sampled traces in the result.
+          default: true
+        plots:
+          type: boolean
+          title: Plots
+          description: Render the plots (workspace, tracking, inputs, funnels; PNG and SVG).
+          default: true
+      additionalProperties: false
+      type: object
+      title: SimulationSettingsIn
+      description: 'How to simulate: samples, timing law, gains, options, the disturbance seed, the plant.'
     Spellings:
       properties:
         ascii:
@@ -254,8 +2159,389 @@ components:
       - latex
       title: Spellings
       description: A formula printed in each style.
+    TimedLetter:
+      properties:
+        labels:
+          items:
+            type: string
+            maxLength: 200
+            minLength: 1
+          type: array
+          title: Labels
+          description: Propositions that hold.
+        time:
+          anyOf:
+          - type: integer
+          - type: number
+          - type: string
+          title: Time
+          description: Time stamp (s); the first is 0, then increasing.
+      additionalProperties: false
+      type: object
+      required:
+      - time
+      title: TimedLetter
+      description: One position of a timed word.
+    TransitionsIn:
+      properties:
+        duration:
+          anyOf:
+          - anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact.
+          - type: 'null'
+          title: Duration
+          description: Uniform δt (s) of every transition, unless given per edge.
+          default: '5'
+        durations:
+          items:
+            $ref: '#/components/schemas/EdgeDuration'
+          type: array
+          maxItems: 100000
+          title: Durations
+        stay:
+          anyOf:
+          - anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact.
+          - type: 'null'
+          title: Stay
+          description: Adds a self-loop of this duration (s) to every region (not in the paper).
+      additionalProperties: false
+      type: object
+      title: TransitionsIn
+      description: Durations δt of the transitions between adjacent regions (s).
+    ValidationError:
+      properties:
+        loc:
+          items:
+            anyOf:
+            - type: string
+            - type: integer
+          type: array
+          title: Location
+        msg:
+          type: string
+          title: Message
+        type:
+          type: string
+          title: Error Type
+        input:
+          title: Input
+        ctx:
+          type: object
+          title: Context
+      type: object
+      required:
+      - loc
+      - msg
+      - type
+      title: ValidationError
+    VerifyRequest:
+      properties:
+        formula:
+          type: string
+          title: Formula
+          description: The MITL formula.
+        word:
+          items:
+            $ref: '#/components/schemas/TimedLetter'
+          type: array
+          maxItems: 100000
+          minItems: 1
+          title: Word
+          description: The (prefix of the) word.
+        loop:
+          anyOf:
+          - items:
+              $ref: '#/components/schemas/TimedLetter'
+            type: array
+            maxItems: 100000
+          - type: 'null'
+          title: Loop
+          description: Positions repeated forever after the word (lasso); omit for a finite word.
+        period:
+          anyOf:
+          - anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact.
+          - type: 'null'
+          title: Period
+          description: 'Lasso: time between copies of the loop (s); > the loop''s span.'
+      additionalProperties: false
+      type: object
+      required:
+      - formula
+      - word
+      title: VerifyRequest
+      description: 'A timed word (finite, or a lasso: prefix then a loop repeated every period).'
+      examples:
+      - formula: F[0,50] green
+        loop:
+        - labels: []
+          time: '30'
+        period: '5'
+        word:
+        - labels: []
+          time: '0'
+        - labels:
+          - green
+          time: '25'
+    VerifyResponse:
+      properties:
+        verdict:
+          type: string
+          enum:
+          - satisfied
+          - violated
+          - undetermined
+          title: Verdict
+        kind:
+          type: string
+          enum:
+          - lasso
+          - finite
+          title: Kind
+        formula:
+          type: string
+          title: Formula
+        explanation:
+          type: string
+          title: Explanation
+      additionalProperties: false
+      type: object
+      required:
+      - verdict
+      - kind
+      - formula
+      - explanation
+      title: VerifyResponse
+      description: The verdict of the formula on the word.
+    VisitIn:
+      properties:
+        region:
+          type: integer
+          minimum: 1.0
+          title: Region
+          description: Region id.
+        time:
+          anyOf:
+          - type: integer
+          - type: number
+          - type: string
+          title: Time
+          description: Time (s).
+        time_exact:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Time Exact
+          description: The same time, exact.
+        labels:
+          anyOf:
+          - items:
+              type: string
+              maxLength: 200
+              minLength: 1
+            type: array
+          - type: 'null'
+          title: Labels
+          description: Ignored (from the workspace).
+        center:
+          anyOf:
+          - items:
+              type: number
+            type: array
+          - type: 'null'
+          title: Center
+          description: Ignored (from the workspace).
+      additionalProperties: false
+      type: object
+      required:
+      - region
+      - time
+      title: VisitIn
+      description: 'A visit of the run, as ``POST /v1/plans`` returns it (labels and centre are recomputed
+
+        from the workspace; ``time_exact`` wins over ``time`` when both are given).'
+    VisitOut:
+      properties:
+        region:
+          type: integer
+          title: Region
+          description: Region id.
+        time:
+          type: number
+          title: Time
+          description: Time (s).
+        time_exact:
+          type: string
+          title: Time Exact
+          description: The same time, exact (a decimal or p/q).
+        labels:
+          items:
+            type: string
+          type: array
+          title: Labels
+          description: Propositions true in the region.
+        center:
+          items:
+            type: number
+          type: array
+          title: Center
+          description: The region's centre (m), x, y, z.
+      additionalProperties: false
+      type: object
+      required:
+      - region
+      - time
+      - time_exact
+      - labels
+      - center
+      title: VisitOut
+      description: The object in a region at a time.
+    WorkspaceIn:
+      properties:
+        cells:
+          items:
+            type: integer
+            minimum: 1.0
+          type: array
+          maxItems: 3
+          minItems: 2
+          title: Cells
+          description: 'Cells along x, y (planar: x-y squares, height held) or x, y, z (3-D).'
+        l_hat:
+          anyOf:
+          - type: integer
+          - type: number
+          - type: string
+          title: L Hat
+          description: 'L̂ (m): bound on the distance from the object''s centre to any point of the object-agents
+            system.'
+        l0:
+          anyOf:
+          - type: integer
+          - type: number
+          - type: string
+          title: L0
+          description: 'l0 (m): margin, > 0; cell side D = 2 l_hat + 2 l0.'
+        origin:
+          items:
+            anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact.
+          type: array
+          maxItems: 3
+          minItems: 3
+          title: Origin
+          description: Lower corner of the grid (m).
+        numbering:
+          type: string
+          enum:
+          - boustrophedon
+          - row-major
+          title: Numbering
+          description: 'Region ids from 1: the paper''s boustrophedon order (consecutive ids adjacent)
+            or row-major.'
+          default: boustrophedon
+        height:
+          anyOf:
+          - anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact.
+          - type: 'null'
+          title: Height
+          description: 'Planar grids: the object''s height (m); default origin z + l_hat + l0.'
+        labels:
+          additionalProperties:
+            items:
+              type: string
+              maxLength: 200
+              minLength: 1
+            type: array
+          type: object
+          title: Labels
+          description: Atomic propositions by region id (keys are ids).
+        label_boxes:
+          items:
+            $ref: '#/components/schemas/LabelBox'
+          type: array
+          maxItems: 1000
+          title: Label Boxes
+        label_points:
+          items:
+            $ref: '#/components/schemas/LabelPoint'
+          type: array
+          maxItems: 1000
+          title: Label Points
+      additionalProperties: false
+      type: object
+      required:
+      - cells
+      - l_hat
+      - l0
+      title: WorkspaceIn
+      description: A workspace partitioned into cells of side D = 2 l_hat + 2 l0 (the paper's partition).
+      examples:
+      - cells:
+        - 4
+        - 4
+        l0: '0.5'
+        l_hat: '1.5'
+        labels:
+          '10':
+          - obs
+          '14':
+          - green
+          '5':
+          - blue
+          '6':
+          - obs
+    WrenchLimitIn:
+      properties:
+        force:
+          anyOf:
+          - type: number
+            exclusiveMinimum: 0.0
+          - type: 'null'
+          title: Force
+          description: 'Bound on ||f_i|| (N); none: no bound.'
+        torque:
+          anyOf:
+          - type: number
+            exclusiveMinimum: 0.0
+          - type: 'null'
+          title: Torque
+          description: Bound on ||tau_i|| (N m).
+      additionalProperties: false
+      type: object
+      title: WrenchLimitIn
+      description: Per-agent bounds, checked (a verdict) but never applied.
 tags:
 - name: formulas
   description: Parse MITL formulas.
+- name: automata
+  description: Timed Büchi automata of formulas, exported.
+- name: plans
+  description: Plan timed runs that satisfy MITL tasks.
+- name: verify
+  description: Check timed words against formulas.
+- name: simulations
+  description: Simulate timed runs, as jobs.
+- name: jobs
+  description: Follow, cancel and delete jobs; results, plots.
+- name: examples
+  description: The paper's scenario as request bodies.
 - name: health
   description: Liveness, readiness, metrics.

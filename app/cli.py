@@ -31,6 +31,10 @@ EPILOG = f"""examples:
   python -m app serve                       # the HTTP service on 127.0.0.1:8000
   python -m app serve --host 0.0.0.0 --port 9000
   python -m app openapi > openapi.yaml      # regenerate the committed OpenAPI document
+  python -m app worker --processes 2        # job workers (MITL_QUEUE_BACKEND, MITL_DATA_DIR)
+  python -m app plan paper                  # plan the paper's example, print JSON
+  python -m app plan request.json           # a body as for POST /v1/plans
+  python -m app verify word.json            # a body as for POST /v1/verify
   python -m app parse "{PAPER_FORMULA}"
   python -m app parse --json '$\\lozenge_{{[0,50]}} \\mathsf{{green}}$'
   echo 'p U[1,2) q' | python -m app parse -
@@ -59,6 +63,19 @@ def _parser() -> argparse.ArgumentParser:
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("--host", help="interface to listen on (default: setting MITL_HOST)")
     s.add_argument("--port", type=int, help="port (default: setting MITL_PORT)")
+    pl = sub.add_parser(
+        "plan", help="plan an MITL task: a JSON body as for POST /v1/plans; prints the answer",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    pl.add_argument("request", help="a JSON file (- for stdin), or 'paper' for the paper's example")
+    v = sub.add_parser(
+        "verify", help="judge a timed word: a JSON body as for POST /v1/verify",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    v.add_argument("request", help="a JSON file, or - for stdin")
+    w = sub.add_parser("worker", help="run job workers for the configured backend (embedded: "
+                       "against MITL_DATA_DIR; rq: against MITL_REDIS_URL)")
+    w.add_argument("--processes", type=int, help="worker processes (default: MITL_JOB_WORKERS)")
     o = sub.add_parser("openapi", help="print the OpenAPI document of the service as YAML")
     o.add_argument("--json", action="store_true", help="print JSON instead of YAML")
     return ap
@@ -100,6 +117,45 @@ def _cmd_parse(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_body(args: argparse.Namespace) -> int:
+    """``plan`` and ``verify``: validate the body as the API does, answer as the API does."""
+    from pydantic import ValidationError
+
+    from app.api.routes.plans import limits_of
+    from app.core.config import get_settings
+    from app.models.plans import PAPER_PLAN_REQUEST, PlanRequest, VerifyRequest
+    from app.services.convert import run_plan, verify_word
+    from planner.errors import PlannerError
+
+    if args.request == "paper" and args.command == "plan":
+        raw: object = PAPER_PLAN_REQUEST
+    else:
+        try:
+            if args.request == "-":
+                text = sys.stdin.read()
+            else:
+                with open(args.request, encoding="utf-8") as fh:
+                    text = fh.read()
+            raw = json.loads(text)
+        except (OSError, json.JSONDecodeError) as exc:
+            print(f"error: {args.request}: {exc}", file=sys.stderr)
+            return 2
+    model = PlanRequest if args.command == "plan" else VerifyRequest
+    try:
+        body = model.model_validate(raw).model_dump()
+    except ValidationError as exc:
+        print(f"error: the request is malformed:\n{exc}", file=sys.stderr)
+        return 2
+    limits = limits_of(get_settings())
+    try:
+        out = run_plan(body, limits) if args.command == "plan" else verify_word(body, limits)
+    except (FormulaError, PlannerError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(json.dumps(out, indent=2, ensure_ascii=False))
+    return 0
+
+
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -120,6 +176,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _cmd_parse(args)
     if args.command == "serve":
         return _cmd_serve(args)
+    if args.command in ("plan", "verify"):
+        return _cmd_body(args)
+    if args.command == "worker":
+        from app.core.config import get_settings
+        from app.jobs import run_workers
+
+        settings = get_settings()
+        run_workers(settings, max(1, args.processes or settings.job_workers))
+        return 0
     if args.command == "openapi":
         from app.openapi_doc import openapi_json, openapi_yaml
 

@@ -3,16 +3,19 @@
 from __future__ import annotations
 
 import time
-from collections.abc import Awaitable, Callable
+from collections.abc import AsyncIterator, Awaitable, Callable
+from contextlib import asynccontextmanager
 
 from fastapi import FastAPI, Request, Response
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app import __version__
 from app.api import problems
-from app.api.routes import formulas, health
+from app.api.routes import automata, examples, formulas, health, jobs, plans, simulations, verify
 from app.core.config import get_settings
 from app.core.metrics import LATENCY, REQUESTS
+from app.jobs import start_jobs
+from app.services.planning import PlanningPool
 
 DESCRIPTION = """\
 Plan and simulate cooperative manipulation tasks written in Metric Interval Temporal Logic.
@@ -83,18 +86,43 @@ def _summaries_from_docstrings(app: FastAPI) -> None:
 def create_app() -> FastAPI:
     """Build the application with the current settings."""
     settings = get_settings()
+    @asynccontextmanager
+    async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+        app.state.planning_pool = PlanningPool(
+            settings.planning_workers, settings.plan_time_budget_s + 30.0
+        )
+        app.state.jobs = start_jobs(settings)
+        try:
+            yield
+        finally:
+            app.state.planning_pool.close()
+            app.state.jobs.close()
+
     app = FastAPI(
+        lifespan=lifespan,
         title="mitl-planner",
         version=__version__,
         description=DESCRIPTION,
         openapi_tags=[
             {"name": "formulas", "description": "Parse MITL formulas."},
+            {"name": "automata", "description": "Timed Büchi automata of formulas, exported."},
+            {"name": "plans", "description": "Plan timed runs that satisfy MITL tasks."},
+            {"name": "verify", "description": "Check timed words against formulas."},
+            {"name": "simulations", "description": "Simulate timed runs, as jobs."},
+            {"name": "jobs", "description": "Follow, cancel and delete jobs; results, plots."},
+            {"name": "examples", "description": "The paper's scenario as request bodies."},
             {"name": "health", "description": "Liveness, readiness, metrics."},
         ],
     )
     problems.install(app)
     app.include_router(health.router)
     app.include_router(formulas.router)
+    app.include_router(automata.router)
+    app.include_router(plans.router)
+    app.include_router(verify.router)
+    app.include_router(examples.router)
+    app.include_router(simulations.router)
+    app.include_router(jobs.router)
     _summaries_from_docstrings(app)
 
     @app.middleware("http")

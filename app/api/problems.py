@@ -37,6 +37,11 @@ TITLES: dict[str, str] = {
     "method-not-allowed": "Method not allowed",
     "payload-too-large": "The request body is too large",
     "busy": "Every worker is busy",
+    "queue-full": "Too many jobs are waiting",
+    "idempotency-conflict": "The Idempotency-Key was used with another body",
+    "job-state": "The job is not in a state that allows this",
+    "simulation-too-long": "The simulation is too long",
+    "jobs-unavailable": "The job store is unavailable",
     "http-error": "HTTP error",
     "internal": "Internal server error",
 }
@@ -177,6 +182,12 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
+        if exc.status_code == 400 and "parsing the body" in str(exc.detail):
+            # A body that is not even text (bad encoding): malformed like bad JSON, so 422.
+            return problem_response(
+                request, 422, "validation", "body: malformed JSON (not valid UTF-8 text)",
+                errors=[{"loc": ["body"], "msg": "malformed JSON", "type": "json_invalid"}],
+            )
         kind = {401: "unauthorized", 404: "not-found", 405: "method-not-allowed",
                 413: "payload-too-large"}.get(exc.status_code, "http-error")
         return problem_response(request, exc.status_code, kind, str(exc.detail),

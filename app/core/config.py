@@ -49,6 +49,19 @@ class Settings(BaseSettings):
     job_time_limit_s: float = Field(1_800.0, gt=0, description="A job running longer is killed.")
     job_max_attempts: int = Field(3, ge=1, description="Attempts before a job is failed.")
     retention_s: float = Field(7 * 24 * 3600.0, gt=0, description="How long results are kept.")
+    job_lease_s: float = Field(
+        10.0, gt=0, description="A running job whose worker sent no heartbeat for this long "
+        "is requeued (embedded backend)."
+    )
+    job_preload: bool = Field(
+        True, description="Workers import the simulation stack when they start, so that no "
+        "job pays for it."
+    )
+    rq_queue: str = Field("mitl-jobs", description="Name of the RQ queue (RQ backend).")
+    enable_test_jobs: bool = Field(
+        False, description="Accept the 'test' job kind (sleep with progress, or fail) over "
+        "POST /v1/test-jobs: for the test suite and bench/jobs.py only."
+    )
 
 
 @lru_cache

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from pydantic import BaseModel, ConfigDict
 
 
@@ -15,3 +17,8 @@ class Out(BaseModel):
     """A response body."""
 
     model_config = ConfigDict(extra="forbid")
+
+
+def strict_with_examples(*examples: dict[str, Any]) -> ConfigDict:
+    """The configuration of a :class:`Strict` body whose schema shows ``examples``."""
+    return ConfigDict(extra="forbid", strict=True, json_schema_extra={"examples": list(examples)})

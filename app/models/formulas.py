@@ -6,7 +6,7 @@ from typing import Any
 
 from pydantic import Field
 
-from app.models.base import Out, Strict
+from app.models.base import Out, Strict, strict_with_examples
 
 PAPER_FORMULA = "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
 
@@ -14,9 +14,7 @@ PAPER_FORMULA = "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
 class ParseRequest(Strict):
     """A formula to parse."""
 
-    model_config = Strict.model_config | {
-        "json_schema_extra": {"examples": [{"formula": PAPER_FORMULA}]}
-    }
+    model_config = strict_with_examples({"formula": PAPER_FORMULA})
 
     formula: str = Field(
         ...,

@@ -1,0 +1,35 @@
+# syntax=docker/dockerfile:1
+# mitl-planner: the HTTP service (default command) or a job worker (`python -m app worker`).
+
+# ---- build: a virtual environment with the project and its dependencies
+FROM python:3.11-slim AS build
+ENV PIP_NO_CACHE_DIR=1 PIP_DISABLE_PIP_VERSION_CHECK=1
+WORKDIR /src
+RUN python -m venv /opt/venv
+COPY pyproject.toml README.md ./
+COPY grammar ./grammar
+COPY planner ./planner
+COPY sim ./sim
+COPY app ./app
+RUN /opt/venv/bin/pip install ".[distributed]"
+
+# ---- runtime: slim, non-root
+FROM python:3.11-slim AS runtime
+ENV PATH=/opt/venv/bin:$PATH \
+    PYTHONDONTWRITEBYTECODE=1 \
+    PYTHONUNBUFFERED=1 \
+    MPLBACKEND=Agg \
+    MITL_HOST=0.0.0.0 \
+    MITL_PORT=8000 \
+    MITL_DATA_DIR=/data
+RUN groupadd --system --gid 10001 mitl \
+    && useradd --system --uid 10001 --gid mitl --home-dir /data mitl \
+    && mkdir -p /data && chown 10001:10001 /data
+COPY --from=build /opt/venv /opt/venv
+WORKDIR /data
+USER 10001:10001
+EXPOSE 8000
+VOLUME ["/data"]
+HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
+    CMD ["python", "-c", "import urllib.request,sys; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4).status != 200)"]
+CMD ["uvicorn", "app.main:app", "--host", "0.0.0.0", "--port", "8000"]

@@ -1,0 +1,39 @@
+"""``/v1/examples``: the paper's scenario as ready request bodies."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from fastapi import APIRouter
+from pydantic import Field
+
+from app.api.deps import ApiKeyDep
+from app.api.problems import problem_responses
+from app.models.base import Out
+from app.models.plans import PAPER_PLAN_REQUEST
+
+router = APIRouter(prefix="/v1/examples", tags=["examples"], dependencies=[ApiKeyDep])
+
+NOTES = [
+    "Planar reading of the paper's partition: 4x4 x-y cells of side D = 2*1.5 + 2*0.5 = 4 m, "
+    "the object's height held; the 3-D reading puts the centres at z = 2 m, 1.56 m above "
+    "the object's start (0.44 m), which Definition 1 refuses.",
+    "The paper's run reaches green at 35 s and blue at 50 s; the time-optimal plan reaches "
+    "green at 25 s and blue at 40 s.",
+    "The paper's until also asks the left operand at the witness; this service's until does "
+    "not (write phi U (phi & psi) for the paper's reading).",
+]
+
+
+class PaperExample(Out):
+    """Request bodies that reproduce the paper's simulation study."""
+
+    plan: dict[str, Any] = Field(..., description="A body for POST /v1/plans.")
+    notes: list[str]
+
+
+@router.get("/paper", operation_id="paperExample", response_model=PaperExample,
+            responses=problem_responses(401))
+def paper_example() -> PaperExample:
+    """The paper's example (Verginis and Dimarogonas, ACC 2017) as ready request bodies."""
+    return PaperExample(plan=PAPER_PLAN_REQUEST, notes=NOTES)

@@ -1,0 +1,217 @@
+"""``/v1/jobs``: follow, cancel and delete jobs; read their results, plots and progress events."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import AsyncIterator, Iterator
+from contextlib import contextmanager
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Depends, Header, Query, Request, Response
+from fastapi.responses import StreamingResponse
+
+from app.api.deps import ApiKeyDep, SettingsDep
+from app.api.problems import ProblemError, problem_responses
+from app.jobs import (
+    BackendUnavailable,
+    IdempotencyConflict,
+    JobBackend,
+    JobNotFound,
+    JobStateError,
+    QueueFull,
+)
+from app.jobs.base import MEDIA_TYPES
+from app.models.jobs import JobList, JobOut, TestJobRequest, job_out, job_summary
+
+router = APIRouter(prefix="/v1", tags=["jobs"], dependencies=[ApiKeyDep])
+
+
+def jobs_backend(request: Request) -> JobBackend:
+    """The job backend the application started (503 when there is none)."""
+    backend: JobBackend | None = getattr(request.app.state, "jobs", None)
+    if backend is None:
+        raise ProblemError(503, "jobs-unavailable", "the job system is not running",
+                           headers={"Retry-After": "5"})
+    return backend
+
+
+JobsDep = Annotated[JobBackend, Depends(jobs_backend)]
+IdempotencyKey = Annotated[
+    str | None,
+    Header(alias="Idempotency-Key", min_length=1, max_length=255,
+           description="Repeat a submission safely: the same key with the same body returns "
+           "the same job; with another body it is a 409."),
+]
+
+
+@contextmanager
+def job_problems() -> Iterator[None]:
+    """Turn the job system's errors into problems."""
+    try:
+        yield
+    except JobNotFound as exc:
+        raise ProblemError(404, "not-found", str(exc)) from None
+    except QueueFull as exc:
+        raise ProblemError(429, "queue-full", str(exc),
+                           headers={"Retry-After": str(exc.retry_after)}) from None
+    except IdempotencyConflict as exc:
+        raise ProblemError(409, "idempotency-conflict", str(exc), job_id=exc.job_id) from None
+    except JobStateError as exc:
+        headers = {} if exc.job.done else {"Retry-After": "2"}
+        raise ProblemError(409, "job-state", str(exc), headers=headers,
+                           job_status=exc.job.status, job_error=exc.job.error) from None
+    except BackendUnavailable as exc:
+        raise ProblemError(503, "jobs-unavailable", str(exc),
+                           headers={"Retry-After": "5"}) from None
+
+
+def submit(jobs: JobBackend, response: Response, kind: str, inputs: dict[str, Any],
+           idempotency_key: str | None, fingerprint: Any = None) -> JobOut:
+    """Submit a job and answer 202 with it (``Location`` set; ``Idempotent-Replayed`` on a
+    repeat)."""
+    try:
+        json.dumps(inputs, allow_nan=False)
+    except ValueError:
+        raise ProblemError(422, "validation", "body: NaN and infinite numbers cannot be stored "
+                           "(they are not JSON)") from None
+    with job_problems():
+        job, created = jobs.submit(kind, inputs, idempotency_key=idempotency_key,
+                                   fingerprint=fingerprint)
+    response.headers["Location"] = f"/v1/jobs/{job.id}"
+    if not created:
+        response.headers["Idempotent-Replayed"] = "true"
+    return job_out(job)
+
+
+@router.get("/jobs", operation_id="listJobs", response_model=JobList,
+            responses=problem_responses(401, 422, 503))
+def list_jobs(
+    jobs: JobsDep,
+    status: Annotated[Literal["queued", "running", "succeeded", "failed", "cancelled"] | None,
+                      Query(description="Only jobs with this status.")] = None,
+    limit: Annotated[int, Query(ge=1, le=500, description="Page size.")] = 50,
+    offset: Annotated[int, Query(ge=0, description="Jobs to skip.")] = 0,
+) -> JobList:
+    """List jobs, newest first, a page at a time."""
+    with job_problems():
+        items, total = jobs.list(status=status, limit=limit, offset=offset)
+    more = offset + len(items) < total
+    return JobList(items=[job_summary(j) for j in items], total=total, limit=limit,
+                   offset=offset, next_offset=offset + len(items) if more else None)
+
+
+@router.get("/jobs/{job_id}", operation_id="getJob", response_model=JobOut,
+            responses=problem_responses(401, 404, 503))
+def get_job(job_id: str, jobs: JobsDep) -> JobOut:
+    """A job: its status, progress, attempts, failure reason and inputs."""
+    with job_problems():
+        return job_out(jobs.get(job_id))
+
+
+@router.get(
+    "/jobs/{job_id}/result", operation_id="getJobResult",
+    response_model=dict[str, Any],
+    responses={200: {"description": "The result of the job (a simulation: the plan, when one "
+                     "was made, and the execution: verdicts, failure, traces, settings)."},
+               **problem_responses(401, 404, 409, 503)},
+)
+def get_job_result(job_id: str, jobs: JobsDep) -> Any:
+    """The result of a job that succeeded (409 while it runs, or when it failed)."""
+    with job_problems():
+        result = jobs.result(job_id)
+    return Response(json.dumps(result, allow_nan=False, separators=(",", ":")),
+                    media_type="application/json")
+
+
+@router.post(
+    "/jobs/{job_id}/cancel", operation_id="cancelJob", response_model=JobOut,
+    responses={202: {"model": JobOut, "description": "Cancellation requested: the job is "
+                     "running and stops shortly."}, **problem_responses(401, 404, 409, 503)},
+)
+def cancel_job(job_id: str, jobs: JobsDep, response: Response) -> JobOut:
+    """Cancel a job: at once when queued, shortly when running (then 202)."""
+    with job_problems():
+        job = jobs.cancel(job_id)
+    if not job.done:
+        response.status_code = 202
+    return job_out(job)
+
+
+@router.delete("/jobs/{job_id}", operation_id="deleteJob", status_code=204,
+               response_class=Response, responses=problem_responses(401, 404, 409, 503))
+def delete_job(job_id: str, jobs: JobsDep) -> Response:
+    """Delete a job, its inputs, result and plots (409 while it runs: cancel it first)."""
+    with job_problems():
+        jobs.delete(job_id)
+    return Response(status_code=204)
+
+
+def _sse(event: str, data: Any) -> bytes:
+    return f"event: {event}\ndata: {json.dumps(data, separators=(',', ':'))}\n\n".encode()
+
+
+@router.get(
+    "/jobs/{job_id}/events", operation_id="streamJobEvents",
+    response_class=StreamingResponse,
+    responses={200: {"description": "Server-sent events: 'job' (the job, each time its status "
+                     "or progress changes), then 'end' (its final state); the stream closes "
+                     "when the job ends.",
+                     "content": {"text/event-stream": {"schema": {"type": "string"}}}},
+               **problem_responses(401, 404, 503)},
+)
+async def stream_job_events(job_id: str, jobs: JobsDep) -> StreamingResponse:
+    """Follow a job's progress as server-sent events, until it ends."""
+    import asyncio
+
+    with job_problems():
+        await asyncio.to_thread(jobs.get, job_id)
+
+    async def stream() -> AsyncIterator[bytes]:
+        try:
+            async for job in jobs.events(job_id):
+                data = job_summary(job).model_dump(mode="json")
+                yield _sse("end" if job.done else "job", data)
+        except JobNotFound:
+            yield _sse("end", {"id": job_id, "status": "deleted"})
+
+    return StreamingResponse(stream(), media_type="text/event-stream",
+                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
+
+
+def _plot(jobs: JobBackend, job_id: str, name: str, ext: str) -> Response:
+    with job_problems():
+        data = jobs.artifact(job_id, f"{name}.{ext}")
+    return Response(data, media_type=MEDIA_TYPES[ext])
+
+
+@router.get(
+    "/jobs/{job_id}/plots/{name}.png", operation_id="getJobPlotPng", response_class=Response,
+    responses={200: {"description": "The plot as PNG.",
+                     "content": {"image/png": {"schema": {"type": "string",
+                                                          "format": "binary"}}}},
+               **problem_responses(401, 404, 503)},
+)
+def get_job_plot_png(job_id: str, name: str, jobs: JobsDep) -> Response:
+    """A plot of a finished job, as PNG."""
+    return _plot(jobs, job_id, name, "png")
+
+
+@router.get(
+    "/jobs/{job_id}/plots/{name}.svg", operation_id="getJobPlotSvg", response_class=Response,
+    responses={200: {"description": "The plot as SVG.",
+                     "content": {"image/svg+xml": {"schema": {"type": "string"}}}},
+               **problem_responses(401, 404, 503)},
+)
+def get_job_plot_svg(job_id: str, name: str, jobs: JobsDep) -> Response:
+    """A plot of a finished job, as SVG."""
+    return _plot(jobs, job_id, name, "svg")
+
+
+@router.post("/test-jobs", operation_id="createTestJob", status_code=202,
+             response_model=JobOut, include_in_schema=False)
+def create_test_job(body: TestJobRequest, jobs: JobsDep, settings: SettingsDep,
+                    response: Response, idempotency_key: IdempotencyKey = None) -> JobOut:
+    """Submit a test job (only when the setting enable_test_jobs is on)."""
+    if not settings.enable_test_jobs:
+        raise ProblemError(404, "not-found", "Not Found")
+    return submit(jobs, response, "test", body.model_dump(), idempotency_key)

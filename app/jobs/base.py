@@ -1,0 +1,163 @@
+"""The job interface shared by both backends: the record, the errors, the backend protocol.
+
+A job has a ``kind`` (a key of :data:`app.jobs.runners.RUNNERS`), JSON ``inputs``, a
+``status`` (``queued`` → ``running`` → ``succeeded`` | ``failed`` | ``cancelled``), a
+``progress`` in [0, 1], ``attempts``, an ``error`` reason when it failed, a JSON result and
+named artifacts (plots) once it succeeded. Nothing here imports FastAPI.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import hashlib
+import json
+from abc import ABC, abstractmethod
+from collections.abc import AsyncIterator
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+STATUSES: tuple[Status, ...] = ("queued", "running", "succeeded", "failed", "cancelled")
+TERMINAL: frozenset[str] = frozenset({"succeeded", "failed", "cancelled"})
+
+MEDIA_TYPES = {"png": "image/png", "svg": "image/svg+xml"}
+
+
+@dataclass
+class Job:
+    """One job as the API reports it (times are Unix seconds)."""
+
+    id: str
+    kind: str
+    status: Status
+    progress: float
+    attempts: int
+    max_attempts: int
+    inputs: dict[str, Any]
+    created_at: float
+    updated_at: float
+    started_at: float | None = None
+    finished_at: float | None = None
+    expires_at: float | None = None
+    error: str | None = None
+    cancel_requested: bool = False
+    idempotency_key: str | None = None
+    worker: str | None = None
+    artifacts: list[str] = field(default_factory=list)
+
+    @property
+    def done(self) -> bool:
+        """Whether the job reached a final status."""
+        return self.status in TERMINAL
+
+
+class JobError(Exception):
+    """Root of the job system's errors."""
+
+
+class JobNotFound(JobError):
+    """No job with this id (never submitted, deleted, or past its retention)."""
+
+
+class QueueFull(JobError):
+    """The queue holds ``bound`` waiting jobs already; retry after ``retry_after`` s."""
+
+    def __init__(self, bound: int, retry_after: int) -> None:
+        super().__init__(f"{bound} jobs are waiting already (the queue bound); "
+                         f"retry after {retry_after} s")
+        self.bound, self.retry_after = bound, retry_after
+
+
+class IdempotencyConflict(JobError):
+    """The idempotency key was used before with a different body."""
+
+    def __init__(self, key: str, job_id: str) -> None:
+        super().__init__(f"the Idempotency-Key {key!r} was used for job {job_id} with a "
+                         "different body; use a new key for a new job")
+        self.key, self.job_id = key, job_id
+
+
+class JobStateError(JobError):
+    """The operation does not apply to the job in its current status."""
+
+    def __init__(self, job: Job, detail: str) -> None:
+        super().__init__(detail)
+        self.job = job
+
+
+class BackendUnavailable(JobError):
+    """The backend's store cannot be reached (e.g. Redis is down)."""
+
+
+def body_hash(kind: str, inputs: Any) -> str:
+    """SHA-256 of the canonical JSON of a submission: what an idempotency key is bound to."""
+    text = json.dumps({"kind": kind, "inputs": inputs}, sort_keys=True, separators=(",", ":"),
+                      ensure_ascii=False, allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+class JobBackend(ABC):
+    """Submit, inspect, cancel and delete jobs; read their results and artifacts."""
+
+    name: str = "abstract"
+
+    @abstractmethod
+    def submit(
+        self, kind: str, inputs: dict[str, Any], *, idempotency_key: str | None = None,
+        fingerprint: Any = None, time_limit_s: float | None = None,
+    ) -> tuple[Job, bool]:
+        """Store a new queued job (committed when this returns); ``(job, created)``.
+
+        With an ``idempotency_key`` already bound to the same body (``fingerprint``, default
+        the inputs), the existing job is returned with ``created`` false. Raises
+        :class:`QueueFull` and :class:`IdempotencyConflict`.
+        """
+
+    @abstractmethod
+    def get(self, job_id: str) -> Job:
+        """The job; raises :class:`JobNotFound`."""
+
+    @abstractmethod
+    def list(self, *, status: str | None = None, limit: int = 50,
+             offset: int = 0) -> tuple[list[Job], int]:
+        """A page of jobs, newest first, and the total count (of that status)."""
+
+    @abstractmethod
+    def cancel(self, job_id: str) -> Job:
+        """Cancel a queued job at once, or ask a running one to stop; raises
+        :class:`JobStateError` for a job that succeeded or failed."""
+
+    @abstractmethod
+    def delete(self, job_id: str) -> None:
+        """Forget the job, its result and artifacts; a running job must be cancelled first."""
+
+    @abstractmethod
+    def result(self, job_id: str) -> Any:
+        """The result of a succeeded job; :class:`JobStateError` otherwise."""
+
+    @abstractmethod
+    def artifact(self, job_id: str, name: str) -> bytes:
+        """An artifact's bytes; :class:`JobNotFound` when there is no such artifact."""
+
+    def progress(self, job_id: str) -> float:
+        """The fraction of the job done, in [0, 1]."""
+        return self.get(job_id).progress
+
+    async def events(self, job_id: str, interval_s: float = 0.25) -> AsyncIterator[Job]:
+        """The job each time it changes (status or progress), ending with its final state."""
+        last: tuple[Any, ...] | None = None
+        while True:
+            job = await asyncio.to_thread(self.get, job_id)
+            key = (job.status, round(job.progress, 4), job.attempts, job.cancel_requested)
+            if key != last:
+                last = key
+                yield job
+            if job.done:
+                return
+            await asyncio.sleep(interval_s)
+
+    def start(self) -> None:  # noqa: B027 - optional hook
+        """Start what the backend runs inside the server process (worker pool), if anything."""
+
+    def close(self) -> None:  # noqa: B027 - optional hook
+        """Stop the workers started by :meth:`start` and release connections."""

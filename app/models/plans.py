@@ -1,0 +1,150 @@
+"""Bodies of ``POST /v1/plans`` and ``POST /v1/verify``."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from app.models.base import Out, Strict, strict_with_examples
+from app.models.workspace import InitialIn, Name, Number, TransitionsIn, WorkspaceIn
+
+PAPER_PLAN_REQUEST = {
+    "workspace": {
+        "cells": [4, 4], "l_hat": "1.5", "l0": "0.5",
+        "labels": {"5": ["blue"], "14": ["green"], "6": ["obs"], "10": ["obs"]},
+    },
+    "transitions": {"duration": "5"},
+    "initial": {"position": ["1.6", "2", "0.44"]},
+    "formula": "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)",
+}
+
+
+class PlanOptionsIn(Strict):
+    """How to plan."""
+
+    objective: Literal["auto", "completion", "weighted"] = Field(
+        "auto",
+        description="'completion': earliest completion time, then shortest cycle (needs every "
+        "eventuality bounded or outside every G); 'weighted': prefix + alpha * cycle; "
+        "'auto': completion when the formula allows it.",
+    )
+    alpha: Number = Field("1", description="Weight of the cycle's cost in 'weighted'.")
+    max_states: int | None = Field(None, ge=1, description="Budget: product states.")
+    max_seconds: float | None = Field(None, gt=0, description="Budget: seconds.")
+
+
+class PlanRequest(Strict):
+    """A workspace, its transitions, the initial region and an MITL task."""
+
+    model_config = strict_with_examples(PAPER_PLAN_REQUEST)
+
+    workspace: WorkspaceIn
+    transitions: TransitionsIn = Field(default_factory=TransitionsIn)
+    initial: InitialIn = Field(default_factory=InitialIn)
+    formula: str = Field(..., description="The MITL task; interval bounds in seconds.")
+    options: PlanOptionsIn = Field(default_factory=PlanOptionsIn)
+
+
+class VisitOut(Out):
+    """The object in a region at a time."""
+
+    region: int = Field(..., description="Region id.")
+    time: float = Field(..., description="Time (s).")
+    time_exact: str = Field(..., description="The same time, exact (a decimal or p/q).")
+    labels: list[str] = Field(..., description="Propositions true in the region.")
+    center: list[float] = Field(..., description="The region's centre (m), x, y, z.")
+
+
+class RunOut(Out):
+    """A timed run: the prefix, then the cycle repeated every period."""
+
+    prefix: list[VisitOut]
+    cycle: list[VisitOut]
+    period: float = Field(..., description="Seconds between copies of the cycle.")
+    period_exact: str
+
+
+class ObjectiveOut(Out):
+    """What was minimised and its value."""
+
+    kind: Literal["completion", "weighted"]
+    value: float
+    value_exact: str
+    description: str
+    prefix_cost: float
+    cycle_cost: float
+    alpha: float | None = None
+    completion_time: float | None = None
+
+
+class CertificateOut(Out):
+    """The exact evaluator's verdict on the run's lasso word."""
+
+    verdict: Literal["satisfied"]
+    checked_by: str
+
+
+class PlanStatisticsOut(Out):
+    """Sizes and times."""
+
+    components: int = Field(..., description="Temporal subformulas (automaton components).")
+    clocks: int
+    acceptance_sets: int
+    network_states: int = Field(..., description="Automaton states stepped on the fly.")
+    product_states: int
+    product_edges: int
+    seconds: float
+
+
+class PlanResponse(Out):
+    """A plan (status 'feasible') or the reason there is none ('infeasible')."""
+
+    status: Literal["feasible", "infeasible"]
+    formula: str = Field(..., description="The task, printed in ASCII.")
+    initial_region: int
+    shape: Literal["deadline", "general"]
+    run: RunOut | None = None
+    objective: ObjectiveOut | None = None
+    certificate: CertificateOut | None = None
+    statistics: PlanStatisticsOut
+    warnings: list[str]
+    explanation: str | None = None
+
+
+class TimedLetter(Strict):
+    """One position of a timed word."""
+
+    labels: list[Name] = Field(default_factory=list, description="Propositions that hold.")
+    time: Number = Field(..., description="Time stamp (s); the first is 0, then increasing.")
+
+
+class VerifyRequest(Strict):
+    """A timed word (finite, or a lasso: prefix then a loop repeated every period)."""
+
+    model_config = strict_with_examples({
+                "formula": "F[0,50] green",
+                "word": [{"labels": [], "time": "0"}, {"labels": ["green"], "time": "25"}],
+                "loop": [{"labels": [], "time": "30"}],
+                "period": "5",
+            })
+
+    formula: str = Field(..., description="The MITL formula.")
+    word: list[TimedLetter] = Field(..., min_length=1, max_length=100_000,
+                                    description="The (prefix of the) word.")
+    loop: list[TimedLetter] | None = Field(
+        None, max_length=100_000,
+        description="Positions repeated forever after the word (lasso); omit for a finite word.",
+    )
+    period: Number | None = Field(
+        None, description="Lasso: time between copies of the loop (s); > the loop's span."
+    )
+
+
+class VerifyResponse(Out):
+    """The verdict of the formula on the word."""
+
+    verdict: Literal["satisfied", "violated", "undetermined"]
+    kind: Literal["lasso", "finite"]
+    formula: str
+    explanation: str

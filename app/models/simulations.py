@@ -1,0 +1,152 @@
+"""Body of ``POST /v1/simulations``: a plan (planned first, or given) and how to simulate it."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import ConfigDict, Field, model_validator
+
+from app.models.base import Strict
+from app.models.plans import PAPER_PLAN_REQUEST, PlanRequest
+from app.models.workspace import InitialIn, Name, Number, WorkspaceIn
+
+PerDof = Annotated[
+    float | Annotated[list[float], Field(min_length=6, max_length=6)],
+    Field(description="One number for every DOF, or six (x, y, z, roll, pitch, yaw)."),
+]
+
+PAPER_SIMULATION_REQUEST: dict[str, Any] = {
+    "plan": PAPER_PLAN_REQUEST,
+    "cycles": 1,
+    "settings": {"sample_rate": 20, "seed": 0},
+}
+
+
+class VisitIn(Strict):
+    """A visit of the run, as ``POST /v1/plans`` returns it (labels and centre are recomputed
+    from the workspace; ``time_exact`` wins over ``time`` when both are given)."""
+
+    region: int = Field(..., ge=1, description="Region id.")
+    time: Number = Field(..., description="Time (s).")
+    time_exact: str | None = Field(None, description="The same time, exact.")
+    labels: list[Name] | None = Field(None, description="Ignored (from the workspace).")
+    center: list[float] | None = Field(None, description="Ignored (from the workspace).")
+
+
+class RunIn(Strict):
+    """A timed run: the prefix, then the cycle repeated every period (as in a plan)."""
+
+    prefix: list[VisitIn] = Field(..., min_length=1, max_length=100_000)
+    cycle: list[VisitIn] = Field(..., min_length=1, max_length=100_000)
+    period: Number = Field(..., description="Seconds between copies of the cycle.")
+    period_exact: str | None = Field(None, description="The same period, exact.")
+
+
+class GainsIn(Strict):
+    """The prescribed-performance controller's gains; the defaults are the paper's."""
+
+    rho_s0_position: float | None = Field(
+        None, gt=0, description="rho_s0 on positions (m); none for the paper's rule rho_s0 = l0.")
+    rho_s0_orientation: float = Field(0.5, gt=0, description="rho_s0 on orientations (rad).")
+    rho_s_inf: PerDof = 0.01
+    l_s: PerDof = Field(1.0, description="Funnel decay rate l_s (1/s), one or six numbers.")
+    g_s: PerDof = Field(0.1, description="Pose gain g_s (1/s), one or six numbers.")
+    rho_v0_factor: float = Field(2.0, gt=1, description="rho_v0 = factor |e_v(t_j)| + offset.")
+    rho_v0_offset: float = Field(0.1, gt=0, description="rho_v0 = factor |e_v(t_j)| + offset.")
+    rho_v_inf: PerDof = 0.01
+    l_v: PerDof = Field(1.0, description="Velocity funnel decay rate l_v (1/s).")
+    g_v: float = Field(2.5, gt=0, description="Velocity gain g_v.")
+
+
+class WrenchLimitIn(Strict):
+    """Per-agent bounds, checked (a verdict) but never applied."""
+
+    force: float | None = Field(None, gt=0, description="Bound on ||f_i|| (N); none: no bound.")
+    torque: float | None = Field(None, gt=0, description="Bound on ||tau_i|| (N m).")
+
+
+class ControllerOptionsIn(Strict):
+    """Controller options **not in the paper**, all off by default."""
+
+    feedforward: bool = Field(False, description="Not in the paper: x*_d_dot = x_d_dot - g_s "
+                              "eps_s.")
+    euclidean_funnel: bool = Field(False, description="Not in the paper: rho_s0 = l0 / sqrt(3) "
+                                   "on positions, so that ||e|| < l0 really holds.")
+    internal_force: list[float] | None = Field(
+        None, min_length=6, max_length=6,
+        description="Not in the paper: desired internal wrench f_int_d (6), which leaves G^T u "
+        "unchanged.")
+    wrench_limits: list[WrenchLimitIn] | None = Field(
+        None, min_length=1, max_length=16,
+        description="Not in the paper: per-agent wrench bounds, only checked.")
+
+
+class ObjectIn(Strict):
+    """The manipulated object (default: the paper's 0.4 m rod, 1 kg)."""
+
+    mass: float = Field(..., gt=0, description="kg.")
+    inertia: list[float] = Field(..., min_length=3, max_length=3,
+                                 description="Principal moments in the object frame (kg m^2).")
+
+
+class AgentIn(Strict):
+    """Overrides for one of the paper's three agents (fields left out keep their value)."""
+
+    translational_mass: list[float] | None = Field(None, min_length=3, max_length=3,
+                                                   description="kg, inertial x, y, z.")
+    rotational_inertia: list[float] | None = Field(None, min_length=3, max_length=3,
+                                                   description="kg m^2, principal.")
+    gravity_mass: float | None = Field(None, ge=0, description="Weight carried (kg).")
+    load_share: float | None = Field(None, ge=0, le=1, description="c_i; the shares sum to 1.")
+
+
+class SimulationSettingsIn(Strict):
+    """How to simulate: samples, timing law, gains, options, the disturbance seed, the plant."""
+
+    sample_rate: float = Field(20.0, gt=0, le=1000, description="Samples per second (Hz).")
+    profile: Literal["quintic", "cubic", "linear"] = Field(
+        "quintic", description="Timing law of the desired trajectory along each transition.")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="Seed of the disturbances.")
+    gains: GainsIn = Field(default_factory=GainsIn)
+    options: ControllerOptionsIn = Field(default_factory=ControllerOptionsIn)
+    object: ObjectIn | None = Field(None, description="Default: the paper's rod.")
+    agents: list[AgentIn] | None = Field(None, min_length=3, max_length=3,
+                                         description="Overrides of the paper's three agents.")
+    obstacles: list[Name] = Field(default_factory=lambda: ["obs"],
+                                  description="Propositions whose regions must never be touched.")
+    include_samples: bool = Field(True, description="Include the sampled traces in the result.")
+    plots: bool = Field(True, description="Render the plots (workspace, tracking, inputs, "
+                        "funnels; PNG and SVG).")
+
+
+class SimulationRequest(Strict):
+    """A task to plan first (``plan``) or a run to execute (``run`` with its ``workspace``),
+    the number of cycle repetitions, the simulation settings and a cap on simulated time."""
+
+    model_config = ConfigDict(extra="forbid", strict=True,
+                              json_schema_extra={"examples": [PAPER_SIMULATION_REQUEST]})
+
+    plan: PlanRequest | None = Field(None, description="Plan this task, then simulate its run.")
+    run: RunIn | None = Field(None, description="Or simulate this run (needs workspace).")
+    workspace: WorkspaceIn | None = Field(None, description="The workspace of an explicit run.")
+    initial: InitialIn | None = Field(
+        None, description="Explicit run: the object's initial position (default: at rest at the "
+        "centre of the first region).")
+    formula: str | None = Field(None, description="Explicit run: the MITL task to verify the "
+                                "execution against.")
+    cycles: int = Field(1, ge=1, le=100_000, description="Copies of the cycle executed.")
+    settings: SimulationSettingsIn = Field(default_factory=SimulationSettingsIn)
+    max_duration_s: float | None = Field(
+        None, gt=0, description="Refuse (or fail) a simulation longer than this (simulated s); "
+        "at most the server's limit, which is also the default.")
+
+    @model_validator(mode="after")
+    def _one_source(self) -> SimulationRequest:
+        if (self.plan is None) == (self.run is None):
+            raise ValueError("give exactly one of 'plan' (a task to plan) and 'run'")
+        if self.run is not None and self.workspace is None:
+            raise ValueError("an explicit 'run' needs its 'workspace'")
+        if self.plan is not None and (self.workspace or self.initial or self.formula):
+            raise ValueError("with 'plan', the workspace, initial pose and formula are the "
+                             "plan's: leave 'workspace', 'initial' and 'formula' out")
+        return self

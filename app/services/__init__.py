@@ -1,0 +1,1 @@
+"""Adapters between the wire and the domain: conversions, the planning pool, jobs."""

@@ -1,0 +1,218 @@
+"""Wire data to domain objects and back: the only place the two meet.
+
+Functions here take and return plain data (dicts from the wire models), so
+they can run in a worker process.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from typing import Any
+
+from grammar import Formula, parse
+from grammar.ast import format_number
+from grammar.printers import to_ascii
+from planner.errors import InitialPoseError, WorkspaceError
+from planner.exact import exact
+from planner.plan import PlanOptions, PlanResult, plan
+from planner.run import TimedRun, Visit
+from planner.workspace import Box, Workspace
+from planner.wts import WTS, build_wts
+
+
+def number(x: object, what: str) -> Fraction:
+    """A wire number (int, float read from its decimal, or decimal text) as a Fraction."""
+    return exact(x, what, error=WorkspaceError, allow_float=True)
+
+
+def workspace_from(
+    data: dict[str, Any], max_cells: int, initial_position: list[Any] | None = None
+) -> Workspace:
+    """The :class:`Workspace` of a ``WorkspaceIn`` body.
+
+    A planar grid without an explicit height holds the object at the height of
+    ``initial_position`` when one is given.
+    """
+    labels: dict[int, list[str]] = {}
+    for key, names in (data.get("labels") or {}).items():
+        try:
+            rid = int(key)
+        except ValueError:
+            raise WorkspaceError(f"workspace.labels: key {key!r} is not a region id") from None
+        labels[rid] = list(names)
+    cells = tuple(data["cells"])
+    total = 1
+    for n in cells:
+        total *= n
+    if total > max_cells:
+        raise WorkspaceError(
+            f"workspace.cells: the grid has {total} cells, over the limit of {max_cells}"
+        )
+    origin = tuple(number(v, f"workspace.origin[{k}]") for k, v in enumerate(data.get(
+        "origin") or [0, 0, 0]))
+    height = data.get("height")
+    if height is None and len(cells) == 2 and initial_position is not None:
+        height = initial_position[2]  # planar: the object's height is held where it starts
+    ws = Workspace(
+        cells=cells,
+        l_hat=number(data["l_hat"], "workspace.l_hat"),
+        l0=number(data["l0"], "workspace.l0"),
+        origin=(origin[0], origin[1], origin[2]),
+        numbering=data.get("numbering", "boustrophedon"),
+        height=None if height is None else number(height, "workspace.height"),
+        max_regions=max_cells,
+        labels={rid: frozenset(v) for rid, v in labels.items()},
+    )
+    boxes = [
+        (b["name"], Box(tuple(number(v, "label_boxes.lower") for v in b["lower"]),
+                        tuple(number(v, "label_boxes.upper") for v in b["upper"])))
+        for b in data.get("label_boxes") or []
+    ]
+    points = [(p["name"], p["point"]) for p in data.get("label_points") or []]
+    if boxes or points:
+        ws = ws.labelled(boxes=boxes, points=points)
+    return ws
+
+
+def initial_region(ws: Workspace, data: dict[str, Any] | None) -> int:
+    """The initial region: given, or found from the initial position (Definition 1)."""
+    data = data or {}
+    region = data.get("region")
+    position = data.get("position")
+    if position is not None:
+        found = ws.check_initial([number(v, "initial.position") for v in position], region)
+        return found.id
+    if region is not None:
+        return ws.region(region).id
+    return 1
+
+
+def wts_from(ws: Workspace, transitions: dict[str, Any] | None, initial: int) -> WTS:
+    """The WTS of a workspace and a ``TransitionsIn`` body."""
+    t = transitions or {}
+    durations = {(d["source"], d["target"]): d["duration"] for d in t.get("durations") or []}
+    return build_wts(
+        ws,
+        None if t.get("duration") is None else number(t["duration"], "transitions.duration"),
+        durations=durations,
+        stay=None if t.get("stay") is None else number(t["stay"], "transitions.stay"),
+        initial=[initial],
+    )
+
+
+def _visit(v: Visit) -> dict[str, Any]:
+    return {
+        "region": v.region, "time": float(v.time), "time_exact": format_number(v.time),
+        "labels": sorted(v.labels), "center": [float(c) for c in v.center],
+    }
+
+
+def run_to_dict(run: TimedRun) -> dict[str, Any]:
+    """A timed run as wire data."""
+    return {
+        "prefix": [_visit(v) for v in run.prefix],
+        "cycle": [_visit(v) for v in run.cycle],
+        "period": float(run.period),
+        "period_exact": format_number(run.period),
+    }
+
+
+def plan_to_dict(result: PlanResult, formula: Formula, initial: int) -> dict[str, Any]:
+    """A :class:`PlanResult` as a ``PlanResponse`` body."""
+    s = result.statistics
+    out: dict[str, Any] = {
+        "status": result.status,
+        "formula": to_ascii(formula),
+        "initial_region": initial,
+        "shape": result.shape,
+        "statistics": {
+            "components": s.components, "clocks": s.clocks, "acceptance_sets": s.acceptance_sets,
+            "network_states": s.network_states, "product_states": s.product_states,
+            "product_edges": s.product_edges, "seconds": s.seconds,
+        },
+        "warnings": list(result.warnings),
+        "explanation": result.explanation,
+    }
+    if result.run is not None and result.objective is not None:
+        o = result.objective
+        description = (
+            "completion time (s): the earliest time after which only the invariants remain, "
+            "then the shortest cycle"
+            if o.kind == "completion"
+            else f"prefix cost + {format_number(o.alpha or Fraction(0))} x cycle cost (s)"
+        )
+        out["run"] = run_to_dict(result.run)
+        out["objective"] = {
+            "kind": o.kind, "value": float(o.value), "value_exact": format_number(o.value),
+            "description": description,
+            "prefix_cost": float(o.prefix_cost), "cycle_cost": float(o.cycle_cost),
+            "alpha": None if o.alpha is None else float(o.alpha),
+            "completion_time": None if o.completion_time is None else float(o.completion_time),
+        }
+        out["certificate"] = {
+            "verdict": "satisfied",
+            "checked_by": "the exact pointwise evaluator on the run's lasso word",
+        }
+    return out
+
+
+def run_plan(request: dict[str, Any], limits: dict[str, Any]) -> dict[str, Any]:
+    """Plan a ``PlanRequest`` body (runs in a worker process); returns a response body.
+
+    Domain errors propagate (the caller turns them into problems).
+    """
+    formula = parse(request["formula"], max_length=limits["max_formula_length"],
+                    max_depth=limits["max_formula_depth"])
+    ws = workspace_from(request["workspace"], limits["max_grid_cells"],
+                        (request.get("initial") or {}).get("position"))
+    try:
+        initial = initial_region(ws, request.get("initial"))
+    except InitialPoseError:
+        raise
+    wts = wts_from(ws, request.get("transitions"), initial)
+    opts = request.get("options") or {}
+    options = PlanOptions(
+        objective=opts.get("objective", "auto"),
+        alpha=number(opts.get("alpha", "1"), "options.alpha"),
+        max_states=min(opts.get("max_states") or limits["plan_max_states"],
+                       limits["plan_max_states"]),
+        max_seconds=min(opts.get("max_seconds") or limits["plan_time_budget_s"],
+                        limits["plan_time_budget_s"]),
+    )
+    result = plan(wts, formula, options)
+    return plan_to_dict(result, formula, initial)
+
+
+def _time(x: object) -> object:
+    """Wire numbers: a float is read from its decimal text (0.1 is 1/10)."""
+    return repr(x) if isinstance(x, float) else x
+
+
+_FINITE_EXPLANATIONS = {
+    "satisfied": "every infinite continuation of this prefix satisfies the formula",
+    "violated": "no infinite continuation of this prefix satisfies the formula",
+    "undetermined": "this prefix does not decide the formula (three-valued check)",
+}
+
+
+def verify_word(request: dict[str, Any], limits: dict[str, Any]) -> dict[str, Any]:
+    """Judge a ``VerifyRequest`` body; returns a ``VerifyResponse`` body."""
+    from planner.errors import WordError
+    from planner.semantics import evaluate_finite, holds
+    from planner.words import FiniteWord, LassoWord
+
+    f = parse(request["formula"], max_length=limits["max_formula_length"],
+              max_depth=limits["max_formula_depth"])
+    prefix = [(frozenset(x.get("labels") or ()), _time(x["time"])) for x in request["word"]]
+    loop = request.get("loop")
+    if loop:
+        if request.get("period") is None:
+            raise WordError("period: a lasso word needs its period (s)")
+        pairs = [(frozenset(x.get("labels") or ()), _time(x["time"])) for x in loop]
+        word = LassoWord.from_pairs(prefix, pairs, _time(request["period"]))  # type: ignore[arg-type]
+        verdict = "satisfied" if holds(f, word) else "violated"
+        return {"verdict": verdict, "kind": "lasso", "formula": to_ascii(f),
+                "explanation": "exact verdict on the infinite word prefix · loop^ω"}
+    finite = evaluate_finite(f, FiniteWord.from_pairs(prefix)).value  # type: ignore[arg-type]
+    return {"verdict": finite, "kind": "finite", "formula": to_ascii(f),
+            "explanation": _FINITE_EXPLANATIONS[finite]}

@@ -1,0 +1,107 @@
+"""The planning pool: plans run in worker processes, off the event loop, a bounded number at once.
+
+A request that finds every slot busy waits up to ``wait_s`` seconds for one
+(at most ``queue`` requests wait); then, or when too many already wait, the
+caller gets :class:`PoolBusy` (the route answers 503 with ``Retry-After``).
+Each plan's time budget is enforced inside the search; the pool adds a
+backstop: a plan that overruns it by a margin gets its worker processes
+replaced and a ``budget-exceeded`` answer.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+from collections.abc import Callable
+from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+from typing import Any
+
+from planner.errors import BudgetExceededError
+
+__all__ = ["PlanningPool", "PoolBusy"]
+
+
+class PoolBusy(Exception):
+    """Every planning slot is taken; retry after ``retry_after`` seconds."""
+
+    def __init__(self, retry_after: int) -> None:
+        super().__init__(f"every planning slot is busy; retry after {retry_after} s")
+        self.retry_after = retry_after
+
+
+class PlanningPool:
+    """A process pool with ``slots`` concurrent calls and a backstop timeout."""
+
+    def __init__(
+        self, slots: int, backstop_s: float, wait_s: float = 5.0, queue: int = 32
+    ) -> None:
+        self.slots = slots
+        self.queue = queue
+        self.backstop_s = backstop_s
+        self.wait_s = wait_s
+        self._lock = threading.Lock()
+        self._busy = 0
+        self._waiting = 0
+        self._free: asyncio.Semaphore | None = None
+        self._executor: ProcessPoolExecutor | None = None
+
+    def _pool(self) -> ProcessPoolExecutor:
+        with self._lock:
+            if self._executor is None:
+                self._executor = ProcessPoolExecutor(max_workers=self.slots)
+            return self._executor
+
+    def _reset(self) -> None:
+        with self._lock:
+            executor, self._executor = self._executor, None
+        if executor is not None:
+            for proc in list(getattr(executor, "_processes", {}).values()):
+                proc.kill()
+            executor.shutdown(wait=False, cancel_futures=True)
+
+    @property
+    def busy(self) -> int:
+        """Calls in flight."""
+        return self._busy
+
+    async def _acquire(self) -> None:
+        if self._free is None:
+            self._free = asyncio.Semaphore(self.slots)
+        if self._free.locked() and (self.wait_s <= 0 or self._waiting >= self.queue):
+            raise PoolBusy(retry_after=max(1, round(self.wait_s)))
+        self._waiting += 1
+        try:
+            await asyncio.wait_for(self._free.acquire(), self.wait_s if self.wait_s > 0 else None)
+        except TimeoutError:
+            raise PoolBusy(retry_after=max(1, round(self.wait_s))) from None
+        finally:
+            self._waiting -= 1
+
+    async def run(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """Run ``fn(*args)`` in a worker process; raise :class:`PoolBusy` when full."""
+        await self._acquire()
+        assert self._free is not None
+        with self._lock:
+            self._busy += 1
+        try:
+            future: Future[Any] = self._pool().submit(fn, *args)
+            try:
+                return await asyncio.wait_for(asyncio.wrap_future(future), self.backstop_s)
+            except TimeoutError:
+                self._reset()
+                raise BudgetExceededError(
+                    f"planning overran its time budget (backstop {self.backstop_s:g} s)",
+                    budget="max_seconds", limit=self.backstop_s,
+                ) from None
+            except BrokenProcessPool:
+                self._reset()
+                raise
+        finally:
+            with self._lock:
+                self._busy -= 1
+            self._free.release()
+
+    def close(self) -> None:
+        """Stop the worker processes."""
+        self._reset()
