@@ -95,10 +95,7 @@ paths:
           description: Malformed request
           content:
             application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-            application/json:
-              schema:
+              schema: &id001
                 $ref: '#/components/schemas/Problem'
   /v1/automata:
     post:
@@ -142,11 +139,50 @@ paths:
           description: Malformed request
           content:
             application/problem+json:
+              schema: *id001
+  /v1/workspaces/preview:
+    post:
+      tags:
+      - workspaces
+      summary: Preview
+      description: Region ids, centres, labels and adjacency of a workspace, with a picture of it.
+      operationId: previewWorkspace
+      requestBody:
+        content:
+          application/json:
+            schema:
+              $ref: '#/components/schemas/PreviewRequest'
+        required: true
+      responses:
+        '200':
+          description: Successful Response
+          content:
+            application/json:
+              schema:
+                $ref: '#/components/schemas/PreviewResponse'
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
               schema:
                 $ref: '#/components/schemas/Problem'
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '413':
+          description: Request body too large
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
   /v1/plans:
     post:
       tags:
@@ -189,11 +225,7 @@ paths:
           description: Malformed request
           content:
             application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -245,11 +277,7 @@ paths:
           description: Malformed request
           content:
             application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
+              schema: *id001
   /v1/examples/paper:
     get:
       tags:
@@ -274,11 +302,10 @@ paths:
               schema:
                 $ref: '#/components/schemas/Problem'
         '422':
-          description: Validation Error
+          description: Malformed request
           content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
+            application/problem+json:
+              schema: *id001
   /v1/simulations:
     post:
       tags:
@@ -350,11 +377,7 @@ paths:
           description: Malformed request
           content:
             application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
+              schema: *id001
         '429':
           description: Too many jobs waiting
           content:
@@ -438,11 +461,7 @@ paths:
           description: Malformed request
           content:
             application/problem+json:
-              schema:
-                $ref: '#/components/schemas/Problem'
-            application/json:
-              schema:
-                $ref: '#/components/schemas/Problem'
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -491,6 +510,11 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -500,12 +524,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
     delete:
       tags:
       - jobs
@@ -549,6 +567,11 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -558,12 +581,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
   /v1/jobs/{job_id}/result:
     get:
       tags:
@@ -615,6 +632,11 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -624,12 +646,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
   /v1/jobs/{job_id}/cancel:
     post:
       tags:
@@ -684,6 +700,11 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -693,12 +714,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
   /v1/jobs/{job_id}/events:
     get:
       tags:
@@ -739,6 +754,11 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -748,12 +768,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
   /v1/jobs/{job_id}/plots/{name}.png:
     get:
       tags:
@@ -800,6 +814,11 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -809,12 +828,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
   /v1/jobs/{job_id}/plots/{name}.svg:
     get:
       tags:
@@ -860,6 +873,11 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -869,12 +887,6 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-        '422':
-          description: Validation Error
-          content:
-            application/json:
-              schema:
-                $ref: '#/components/schemas/HTTPValidationError'
 components:
   schemas:
     AgentIn:
@@ -1214,15 +1226,6 @@ components:
       type: object
       title: GainsIn
       description: The prescribed-performance controller's gains; the defaults are the paper's.
-    HTTPValidationError:
-      properties:
-        detail:
-          items:
-            $ref: '#/components/schemas/ValidationError'
-          type: array
-          title: Detail
-      type: object
-      title: HTTPValidationError
     Health:
       properties:
         status:
@@ -1659,6 +1662,12 @@ components:
           type: object
           title: Plan
           description: A body for POST /v1/plans.
+        simulation:
+          additionalProperties: true
+          type: object
+          title: Simulation
+          description: 'A body for POST /v1/simulations: plan the task, then execute it with the paper''s
+            gains and load shares.'
         notes:
           items:
             type: string
@@ -1668,6 +1677,7 @@ components:
       type: object
       required:
       - plan
+      - simulation
       - notes
       title: PaperExample
       description: Request bodies that reproduce the paper's simulation study.
@@ -1895,6 +1905,81 @@ components:
       - seconds
       title: PlanStatisticsOut
       description: Sizes and times.
+    PreviewRequest:
+      properties:
+        workspace:
+          $ref: '#/components/schemas/WorkspaceIn'
+        picture:
+          type: string
+          enum:
+          - png
+          - svg
+          - none
+          title: Picture
+          description: 'A picture of the regions from above: png, svg, or none.'
+          default: svg
+      additionalProperties: false
+      type: object
+      required:
+      - workspace
+      title: PreviewRequest
+      description: A workspace to preview, and the picture format.
+      examples:
+      - picture: svg
+        workspace:
+          cells:
+          - 4
+          - 4
+          l0: '0.5'
+          l_hat: '1.5'
+          labels:
+            '10':
+            - obs
+            '14':
+            - green
+            '5':
+            - blue
+            '6':
+            - obs
+    PreviewResponse:
+      properties:
+        planar:
+          type: boolean
+          title: Planar
+        side:
+          type: number
+          title: Side
+          description: Cell side D = 2 l_hat + 2 l0 (m).
+        regions:
+          items:
+            $ref: '#/components/schemas/RegionOut'
+          type: array
+          title: Regions
+        propositions:
+          items:
+            type: string
+          type: array
+          title: Propositions
+        picture_media_type:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Picture Media Type
+        picture:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Picture
+          description: 'The picture: SVG text, or PNG as base64.'
+      additionalProperties: false
+      type: object
+      required:
+      - planar
+      - side
+      - regions
+      - propositions
+      title: PreviewResponse
+      description: The regions of a workspace, their labels and adjacency, and a picture.
     Problem:
       properties:
         type:
@@ -1928,6 +2013,59 @@ components:
       - detail
       title: Problem
       description: An RFC 9457 problem details object.
+    RegionOut:
+      properties:
+        id:
+          type: integer
+          title: Id
+          description: The stable region id (1-based).
+        index:
+          items:
+            type: integer
+          type: array
+          title: Index
+          description: Grid index, x fastest (0-based).
+        center:
+          items:
+            type: number
+          type: array
+          title: Center
+          description: Centre (m), x, y, z.
+        lower:
+          items:
+            type: number
+          type: array
+          title: Lower
+          description: Lower corner of the cell (m).
+        upper:
+          items:
+            type: number
+          type: array
+          title: Upper
+          description: Upper corner of the cell (m), excluded.
+        labels:
+          items:
+            type: string
+          type: array
+          title: Labels
+        neighbours:
+          items:
+            type: integer
+          type: array
+          title: Neighbours
+          description: Ids of the face-adjacent regions.
+      additionalProperties: false
+      type: object
+      required:
+      - id
+      - index
+      - center
+      - lower
+      - upper
+      - labels
+      - neighbours
+      title: RegionOut
+      description: One region of the partition.
     RunIn:
       properties:
         prefix:
@@ -2215,32 +2353,6 @@ components:
       type: object
       title: TransitionsIn
       description: Durations δt of the transitions between adjacent regions (s).
-    ValidationError:
-      properties:
-        loc:
-          items:
-            anyOf:
-            - type: string
-            - type: integer
-          type: array
-          title: Location
-        msg:
-          type: string
-          title: Message
-        type:
-          type: string
-          title: Error Type
-        input:
-          title: Input
-        ctx:
-          type: object
-          title: Context
-      type: object
-      required:
-      - loc
-      - msg
-      - type
-      title: ValidationError
     VerifyRequest:
       properties:
         formula:
@@ -2531,6 +2643,8 @@ components:
 tags:
 - name: formulas
   description: Parse MITL formulas.
+- name: workspaces
+  description: Preview partitioned workspaces.
 - name: automata
   description: Timed Büchi automata of formulas, exported.
 - name: plans

@@ -34,6 +34,8 @@ EPILOG = f"""examples:
   python -m app worker --processes 2        # job workers (MITL_QUEUE_BACKEND, MITL_DATA_DIR)
   python -m app plan paper                  # plan the paper's example, print JSON
   python -m app plan request.json           # a body as for POST /v1/plans
+  python -m app simulate paper --out sim/   # plan and simulate the paper's example here
+  python -m app demo --out demo-output      # the paper's example end to end, with plots
   python -m app verify word.json            # a body as for POST /v1/verify
   python -m app parse "{PAPER_FORMULA}"
   python -m app parse --json '$\\lozenge_{{[0,50]}} \\mathsf{{green}}$'
@@ -76,6 +78,18 @@ def _parser() -> argparse.ArgumentParser:
     w = sub.add_parser("worker", help="run job workers for the configured backend (embedded: "
                        "against MITL_DATA_DIR; rq: against MITL_REDIS_URL)")
     w.add_argument("--processes", type=int, help="worker processes (default: MITL_JOB_WORKERS)")
+    sm = sub.add_parser(
+        "simulate",
+        help="simulate in this process: a JSON body as for POST /v1/simulations (no job)",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    sm.add_argument("request", help="a JSON file (- for stdin), or 'paper' for the paper's example")
+    sm.add_argument("--out", help="write the result JSON and the plots (PNG, SVG) to this folder")
+    d = sub.add_parser(
+        "demo", help="the paper's example end to end: plan, simulate, verdicts, plots",
+        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    d.add_argument("--out", default="demo-output", help="folder for the plots and the result")
     o = sub.add_parser("openapi", help="print the OpenAPI document of the service as YAML")
     o.add_argument("--json", action="store_true", help="print JSON instead of YAML")
     return ap
@@ -156,6 +170,76 @@ def _cmd_body(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    """``simulate`` and ``demo``: run a simulation request in this process."""
+    from pathlib import Path
+
+    from pydantic import ValidationError
+
+    from app.api.routes.plans import limits_of
+    from app.core.config import get_settings
+    from app.jobs.runners import JobFailed
+    from app.jobs.simulation import simulate
+    from app.models.simulations import PAPER_SIMULATION_REQUEST, SimulationRequest
+    from planner.errors import PlannerError
+
+    request = getattr(args, "request", "paper")
+    if request == "paper":
+        raw: object = PAPER_SIMULATION_REQUEST
+    else:
+        try:
+            if request == "-":
+                text = sys.stdin.read()
+            else:
+                with open(request, encoding="utf-8") as fh:
+                    text = fh.read()
+            raw = json.loads(text)
+        except (OSError, json.JSONDecodeError) as exc:
+            print(f"error: {request}: {exc}", file=sys.stderr)
+            return 2
+    try:
+        body = SimulationRequest.model_validate(raw).model_dump()
+    except ValidationError as exc:
+        print(f"error: the request is malformed:\n{exc}", file=sys.stderr)
+        return 2
+    settings = get_settings()
+    limits = {**limits_of(settings), "max_simulation_seconds": settings.max_simulation_seconds}
+    shown = [-1]
+
+    def progress(fraction: float) -> None:
+        pct = int(100 * fraction)
+        if pct // 10 != shown[0] // 10:
+            shown[0] = pct
+            print(f"  simulated {pct:3d}%", file=sys.stderr, flush=True)
+
+    try:
+        result, plots = simulate({"request": body, "limits": limits}, progress)
+    except (JobFailed, FormulaError, PlannerError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    summary = result["execution"]["summary"]
+    report = {
+        "ok": result["execution"]["ok"],
+        "objective": (result.get("plan") or {}).get("objective"),
+        "mitl": summary["mitl"]["verdict"] if isinstance(summary.get("mitl"), dict) else None,
+        "verdicts": {v["name"]: v["holds"] for v in summary["verdicts"]},
+        "peak_inputs": summary.get("peak_inputs"),
+        "simulated_time": result["simulated_time"],
+        "real_time_factor": summary.get("real_time_factor"),
+    }
+    out_dir = getattr(args, "out", None)
+    if out_dir:
+        folder = Path(out_dir)
+        folder.mkdir(parents=True, exist_ok=True)
+        (folder / "result.json").write_text(json.dumps(result, indent=1) + "\n")
+        for name, data in plots.items():
+            (folder / name).write_bytes(data)
+        report["written"] = sorted(["result.json", *plots])
+        report["folder"] = str(folder)
+    print(json.dumps(report, indent=2, ensure_ascii=False))
+    return 0 if report["ok"] else 1
+
+
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -178,6 +262,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _cmd_serve(args)
     if args.command in ("plan", "verify"):
         return _cmd_body(args)
+    if args.command in ("simulate", "demo"):
+        return _cmd_simulate(args)
     if args.command == "worker":
         from app.core.config import get_settings
         from app.jobs import run_workers

@@ -11,7 +11,17 @@ from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app import __version__
 from app.api import problems
-from app.api.routes import automata, examples, formulas, health, jobs, plans, simulations, verify
+from app.api.routes import (
+    automata,
+    examples,
+    formulas,
+    health,
+    jobs,
+    plans,
+    simulations,
+    verify,
+    workspaces,
+)
 from app.core.config import get_settings
 from app.core.metrics import LATENCY, REQUESTS
 from app.jobs import start_jobs
@@ -83,13 +93,43 @@ def _summaries_from_docstrings(app: FastAPI) -> None:
             route.summary = route.description.strip().splitlines()[0].rstrip(".")
 
 
+def _problems_in_openapi(app: FastAPI) -> None:
+    """Document every 422 as the problem it is, not FastAPI's default validation schema."""
+    from typing import Any
+
+    build = app.openapi
+
+    def openapi() -> dict[str, Any]:
+        if app.openapi_schema is not None:
+            return app.openapi_schema
+        doc = build()
+        problem = {"$ref": "#/components/schemas/Problem"}
+        for item in doc.get("paths", {}).values():
+            for op in item.values():
+                r422 = op.get("responses", {}).get("422")
+                if r422 is not None:
+                    r422["description"] = "Malformed request"
+                    r422["content"] = {problems.PROBLEM_JSON: {"schema": problem}}
+        schemas = doc.get("components", {}).get("schemas", {})
+        for name in ("HTTPValidationError", "ValidationError"):
+            schemas.pop(name, None)
+        if "Problem" not in schemas:
+            schemas["Problem"] = problems.Problem.model_json_schema()
+        app.openapi_schema = doc
+        return doc
+
+    app.openapi = openapi  # type: ignore[method-assign]
+
+
 def create_app() -> FastAPI:
     """Build the application with the current settings."""
     settings = get_settings()
+
     @asynccontextmanager
     async def lifespan(app: FastAPI) -> AsyncIterator[None]:
         app.state.planning_pool = PlanningPool(
-            settings.planning_workers, settings.plan_time_budget_s + 30.0
+            settings.planning_workers, settings.plan_time_budget_s + 30.0,
+            wait_s=settings.planning_wait_s, queue=settings.planning_queue,
         )
         app.state.jobs = start_jobs(settings)
         try:
@@ -105,6 +145,7 @@ def create_app() -> FastAPI:
         description=DESCRIPTION,
         openapi_tags=[
             {"name": "formulas", "description": "Parse MITL formulas."},
+            {"name": "workspaces", "description": "Preview partitioned workspaces."},
             {"name": "automata", "description": "Timed Büchi automata of formulas, exported."},
             {"name": "plans", "description": "Plan timed runs that satisfy MITL tasks."},
             {"name": "verify", "description": "Check timed words against formulas."},
@@ -118,12 +159,14 @@ def create_app() -> FastAPI:
     app.include_router(health.router)
     app.include_router(formulas.router)
     app.include_router(automata.router)
+    app.include_router(workspaces.router)
     app.include_router(plans.router)
     app.include_router(verify.router)
     app.include_router(examples.router)
     app.include_router(simulations.router)
     app.include_router(jobs.router)
     _summaries_from_docstrings(app)
+    _problems_in_openapi(app)
 
     @app.middleware("http")
     async def _metrics(

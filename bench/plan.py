@@ -113,6 +113,29 @@ def baseline(wts: WTS, formula: str, alpha: int) -> tuple[Fraction, Fraction, in
     return Fraction(best[1]), Fraction(best[2]), g.number_of_nodes()
 
 
+def _baseline_job(args: tuple[int, bool, str, int]) -> tuple[float, Any]:
+    n, obstacle, formula, alpha = args
+    wts = grid(n, obstacle)
+    t0 = time.perf_counter()
+    out = baseline(wts, formula, alpha)
+    return time.perf_counter() - t0, out
+
+
+def baseline_within(n: int, obstacle: bool, formula: str, alpha: int,
+                    limit: float) -> tuple[float | None, Any]:
+    """The baseline in a child process, given up after ``limit`` seconds (time None)."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("spawn")
+    with ctx.Pool(1) as pool:
+        res = pool.apply_async(_baseline_job, ((n, obstacle, formula, alpha),))
+        try:
+            return res.get(timeout=limit)
+        except multiprocessing.TimeoutError:
+            pool.terminate()
+            return None, None
+
+
 def timed(fn: Any, repeats: int) -> tuple[float, Any]:
     times, out = [], None
     for _ in range(repeats):
@@ -141,11 +164,14 @@ def run_w1(
             "states_per_s": result.statistics.product_states / sec,
         }
         base_txt, ratio_txt = "-", "-"
-        if with_baseline and n <= 40:
-            bsec, bres = timed(lambda wts=wts: baseline(wts, W1, 10), 1)
-            assert bres is not None and (bres[0], bres[1]) == (o.prefix_cost, o.cycle_cost)
-            row["baseline_s"], row["ratio"] = bsec, bsec / sec
-            base_txt, ratio_txt = f"{bsec:.3f}", f"{bsec / sec:.1f}x"
+        if with_baseline:
+            bsec, bres = baseline_within(n, True, W1, 10, budget)
+            if bsec is None:
+                row["baseline_s"], base_txt = None, f"> {budget:g}"
+            else:
+                assert bres is not None and (bres[0], bres[1]) == (o.prefix_cost, o.cycle_cost)
+                row["baseline_s"], row["ratio"] = bsec, bsec / sec
+                base_txt, ratio_txt = f"{bsec:.3f}", f"{bsec / sec:.1f}x"
         rows.append(row)
         print(f"{n:>4} {row['prefix']:>7.0f} {row['cycle']:>6.0f} {row['product_states']:>8} "
               f"{sec:>8.3f} {row['states_per_s']:>9.0f} {base_txt:>11} {ratio_txt:>7}")
@@ -174,10 +200,13 @@ def run_w2(
                 "states_per_s": result.statistics.product_states / sec,
             }
             base_txt, ratio_txt = "-", "-"
-            if with_baseline and n <= 20:
-                bsec, _ = timed(lambda wts=wts, f=f: baseline(wts, f, 1), 1)
-                row["baseline_s"], row["ratio"] = bsec, bsec / sec
-                base_txt, ratio_txt = f"{bsec:.3f}", f"{bsec / sec:.1f}x"
+            if with_baseline:
+                bsec, _ = baseline_within(n, False, f, 1, budget)
+                if bsec is None:
+                    row["baseline_s"], base_txt = None, f"> {budget:g}"
+                else:
+                    row["baseline_s"], row["ratio"] = bsec, bsec / sec
+                    base_txt, ratio_txt = f"{bsec:.3f}", f"{bsec / sec:.1f}x"
             rows.append(row)
             print(f"{n:>4} {float(t):>5g} {result.status:>10} "
                   f"{'-' if value is None else f'{value:g}':>6} {row['product_states']:>8} "
@@ -191,9 +220,12 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--budget", type=float, default=60.0, help="seconds per plan")
     ap.add_argument("--no-baseline", action="store_true")
+    ap.add_argument("--more-w1", type=int, nargs="*", default=[],
+                    help="more W1 sizes, to find the largest N within the budget")
+    ap.add_argument("--more-w2", type=int, nargs="*", default=[])
     args = ap.parse_args()
-    w1 = [5, 10, 20] if args.quick else [5, 10, 20, 40, 80]
-    w2 = [5, 10] if args.quick else [5, 10, 20, 40]
+    w1 = [5, 10, 20] if args.quick else [5, 10, 20, 40, 80, *args.more_w1]
+    w2 = [5, 10] if args.quick else [5, 10, 20, 40, *args.more_w2]
     out = {
         "benchmark": "plan", "python": platform.python_version(), "repeats": args.repeats,
         "W1": run_w1(w1, args.repeats, args.budget, not args.no_baseline),

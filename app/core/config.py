@@ -38,6 +38,12 @@ class Settings(BaseSettings):
     plan_max_states: int = Field(2_000_000, ge=1, description="Budget: product states per plan.")
     plan_time_budget_s: float = Field(60.0, gt=0, description="Budget: seconds per plan.")
     planning_workers: int = Field(2, ge=1, description="Processes that compute plans.")
+    planning_wait_s: float = Field(
+        5.0, ge=0, description="How long a plan request waits for a busy slot before 503."
+    )
+    planning_queue: int = Field(
+        32, ge=0, description="Plan requests that may wait for a slot at once (then 503)."
+    )
 
     data_dir: Path = Field(Path("data"), description="Where jobs and results are stored.")
     queue_backend: Literal["embedded", "rq"] = Field(

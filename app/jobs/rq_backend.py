@@ -21,10 +21,12 @@ set by creation time) indexes the jobs for listing.
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import time
 import uuid
-from typing import TYPE_CHECKING, Any
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from app.jobs.base import (
     BackendUnavailable,
@@ -59,6 +61,22 @@ def _connection_errors() -> tuple[type[BaseException], ...]:
     import redis
 
     return (redis.exceptions.ConnectionError, redis.exceptions.TimeoutError)
+
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def _guarded(fn: _F) -> _F:
+    """Redis connection errors anywhere in ``fn`` become :class:`BackendUnavailable`."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        try:
+            return fn(*args, **kwargs)
+        except _connection_errors() as exc:
+            raise BackendUnavailable(f"Redis is unreachable: {exc}") from None
+
+    return wrapper  # type: ignore[return-value]
 
 
 class RqJobs(JobBackend):
@@ -146,6 +164,7 @@ class RqJobs(JobBackend):
             artifacts=artifacts,
         )
 
+    @_guarded
     def submit(
         self, kind: str, inputs: dict[str, Any], *, idempotency_key: str | None = None,
         fingerprint: Any = None, time_limit_s: float | None = None,
@@ -204,10 +223,12 @@ class RqJobs(JobBackend):
         )
         return self._job(rq), True
 
+    @_guarded
     def get(self, job_id: str) -> Job:
         self._maintain()
         return self._job(self._fetch(job_id))
 
+    @_guarded
     def list(self, *, status: str | None = None, limit: int = 50,
              offset: int = 0) -> tuple[list[Job], int]:
         from rq.job import Job as RqJob
@@ -229,6 +250,7 @@ class RqJobs(JobBackend):
                     if job.status == status]
         return matching[offset: offset + limit], len(matching)
 
+    @_guarded
     def cancel(self, job_id: str) -> Job:
         from rq.command import send_stop_job_command
         from rq.exceptions import InvalidJobOperation
@@ -249,6 +271,7 @@ class RqJobs(JobBackend):
                            serializer=self.queue.serializer)
         return self.get(job_id)
 
+    @_guarded
     def delete(self, job_id: str) -> None:
         rq = self._fetch(job_id)
         job = self._job(rq)
@@ -261,6 +284,7 @@ class RqJobs(JobBackend):
         self._call(self.redis.delete, *keys)
         self._call(self.redis.zrem, INDEX, job_id)
 
+    @_guarded
     def result(self, job_id: str) -> Any:
         rq = self._fetch(job_id)
         job = self._job(rq)
@@ -271,6 +295,7 @@ class RqJobs(JobBackend):
         value = rq.return_value()
         return value["result"] if isinstance(value, dict) else value
 
+    @_guarded
     def artifact(self, job_id: str, name: str) -> bytes:
         self._fetch(job_id)
         data = self._call(self.redis.get, _ART.format(job_id, name))
@@ -278,6 +303,7 @@ class RqJobs(JobBackend):
             raise JobNotFound(f"job {job_id} has no artifact {name!r}")
         return bytes(data)
 
+    @_guarded
     def waiting(self) -> int:
         """Jobs queued now."""
         return int(self._call(lambda: self.queue.count))

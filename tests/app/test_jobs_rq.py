@@ -27,8 +27,9 @@ def _flush(url: str) -> None:
 def store(redis_url: str) -> Iterator[Any]:
     from app.jobs.rq_backend import RqJobs
 
-    _flush(redis_url)
-    jobs = RqJobs(redis_url, queue="store-tests", queue_bound=3, max_attempts=2)
+    url = redis_url.rsplit("/", 1)[0] + "/1"  # a database of its own: the workers use /0
+    _flush(url)
+    jobs = RqJobs(url, queue="store-tests", queue_bound=3, max_attempts=2)
     yield jobs
     jobs.close()
 
@@ -149,3 +150,16 @@ def test_a_killed_work_horse_is_retried_and_the_job_completes(tmp_path: Path,
             assert done["status"] == "succeeded" and done["attempts"] == 2, done
     finally:
         stop(worker)
+
+
+def test_redis_down_is_503_with_retry_after(tmp_path: Path) -> None:
+    pytest.importorskip("rq", reason="pip install rq redis (the 'test' extra has them)")
+    from tests.app.conftest import free_port
+
+    url = f"redis://127.0.0.1:{free_port()}/0"  # nothing listens there
+    with job_app(tmp_path, queue_backend="rq", redis_url=url, job_workers=0) as c:
+        r = c.post("/v1/test-jobs", json={})
+        assert r.status_code == 503, r.text
+        assert r.json()["type"] == "urn:mitl-planner:problem:jobs-unavailable"
+        assert r.headers["retry-after"] == "5"
+        assert c.get("/v1/jobs").status_code == 503

@@ -9,6 +9,7 @@ from __future__ import annotations
 import importlib
 import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +34,10 @@ def test_paper_example_through_the_generated_client(tmp_path: Path) -> None:
     create_plan = importlib.import_module("mitl_client.api.plans.create_plan")
     parse_formula = importlib.import_module("mitl_client.api.formulas.parse_formula")
     models = importlib.import_module("mitl_client.models")
+    create_simulation = importlib.import_module("mitl_client.api.simulations.create_simulation")
+    get_job = importlib.import_module("mitl_client.api.jobs.get_job")
+    get_result = importlib.import_module("mitl_client.api.jobs.get_job_result")
+    get_plot = importlib.import_module("mitl_client.api.jobs.get_job_plot_png")
     try:
         with live_server(tmp_path / "data") as url:
             client = client_pkg.Client(base_url=url, raise_on_unexpected_status=True)
@@ -48,6 +53,26 @@ def test_paper_example_through_the_generated_client(tmp_path: Path) -> None:
                 client=client, body=models.ParseRequest(formula="F[3,3] p")
             )
             assert isinstance(parsed, models.Problem) and parsed.status == 422
+
+            body = models.SimulationRequest.from_dict(example.simulation.to_dict())
+            job = create_simulation.sync(client=client, body=body)
+            assert isinstance(job, models.JobOut), job
+            deadline = time.monotonic() + 300
+            while (status := get_job.sync(job.id, client=client).status) not in (
+                "succeeded", "failed", "cancelled"
+            ):
+                assert time.monotonic() < deadline, status
+                time.sleep(0.5)
+            assert status == "succeeded"
+            result = get_result.sync_detailed(job.id, client=client)
+            assert result.status_code == 200
+            summary = result.parsed.to_dict()["execution"]["summary"]
+            assert summary["mitl"]["verdict"] == "satisfied"
+            assert all(v["holds"] for v in summary["verdicts"])
+            # The generator models no image/png body: read the plot from the raw response.
+            raw = client_pkg.Client(base_url=url)
+            plot = get_plot.sync_detailed(job.id, "tracking", client=raw)
+            assert plot.status_code == 200 and plot.content.startswith(b"\x89PNG")
     finally:
         sys.path.remove(str(tmp_path))
         for name in [m for m in sys.modules if m.startswith("mitl_client")]:

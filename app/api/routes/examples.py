@@ -11,6 +11,7 @@ from app.api.deps import ApiKeyDep
 from app.api.problems import problem_responses
 from app.models.base import Out
 from app.models.plans import PAPER_PLAN_REQUEST
+from app.models.simulations import PAPER_SIMULATION_REQUEST
 
 router = APIRouter(prefix="/v1/examples", tags=["examples"], dependencies=[ApiKeyDep])
 
@@ -29,6 +30,10 @@ class PaperExample(Out):
     """Request bodies that reproduce the paper's simulation study."""
 
     plan: dict[str, Any] = Field(..., description="A body for POST /v1/plans.")
+    simulation: dict[str, Any] = Field(
+        ..., description="A body for POST /v1/simulations: plan the task, then execute it with "
+        "the paper's gains and load shares."
+    )
     notes: list[str]
 
 
@@ -36,4 +41,4 @@ class PaperExample(Out):
             responses=problem_responses(401))
 def paper_example() -> PaperExample:
     """The paper's example (Verginis and Dimarogonas, ACC 2017) as ready request bodies."""
-    return PaperExample(plan=PAPER_PLAN_REQUEST, notes=NOTES)
+    return PaperExample(plan=PAPER_PLAN_REQUEST, simulation=PAPER_SIMULATION_REQUEST, notes=NOTES)

@@ -101,7 +101,7 @@ def list_jobs(
 
 
 @router.get("/jobs/{job_id}", operation_id="getJob", response_model=JobOut,
-            responses=problem_responses(401, 404, 503))
+            responses=problem_responses(401, 404, 422, 503))
 def get_job(job_id: str, jobs: JobsDep) -> JobOut:
     """A job: its status, progress, attempts, failure reason and inputs."""
     with job_problems():
@@ -113,7 +113,7 @@ def get_job(job_id: str, jobs: JobsDep) -> JobOut:
     response_model=dict[str, Any],
     responses={200: {"description": "The result of the job (a simulation: the plan, when one "
                      "was made, and the execution: verdicts, failure, traces, settings)."},
-               **problem_responses(401, 404, 409, 503)},
+               **problem_responses(401, 404, 409, 422, 503)},
 )
 def get_job_result(job_id: str, jobs: JobsDep) -> Any:
     """The result of a job that succeeded (409 while it runs, or when it failed)."""
@@ -126,7 +126,7 @@ def get_job_result(job_id: str, jobs: JobsDep) -> Any:
 @router.post(
     "/jobs/{job_id}/cancel", operation_id="cancelJob", response_model=JobOut,
     responses={202: {"model": JobOut, "description": "Cancellation requested: the job is "
-                     "running and stops shortly."}, **problem_responses(401, 404, 409, 503)},
+                     "running and stops shortly."}, **problem_responses(401, 404, 409, 422, 503)},
 )
 def cancel_job(job_id: str, jobs: JobsDep, response: Response) -> JobOut:
     """Cancel a job: at once when queued, shortly when running (then 202)."""
@@ -138,7 +138,7 @@ def cancel_job(job_id: str, jobs: JobsDep, response: Response) -> JobOut:
 
 
 @router.delete("/jobs/{job_id}", operation_id="deleteJob", status_code=204,
-               response_class=Response, responses=problem_responses(401, 404, 409, 503))
+               response_class=Response, responses=problem_responses(401, 404, 409, 422, 503))
 def delete_job(job_id: str, jobs: JobsDep) -> Response:
     """Delete a job, its inputs, result and plots (409 while it runs: cancel it first)."""
     with job_problems():
@@ -157,7 +157,7 @@ def _sse(event: str, data: Any) -> bytes:
                      "or progress changes), then 'end' (its final state); the stream closes "
                      "when the job ends.",
                      "content": {"text/event-stream": {"schema": {"type": "string"}}}},
-               **problem_responses(401, 404, 503)},
+               **problem_responses(401, 404, 422, 503)},
 )
 async def stream_job_events(job_id: str, jobs: JobsDep) -> StreamingResponse:
     """Follow a job's progress as server-sent events, until it ends."""
@@ -189,7 +189,7 @@ def _plot(jobs: JobBackend, job_id: str, name: str, ext: str) -> Response:
     responses={200: {"description": "The plot as PNG.",
                      "content": {"image/png": {"schema": {"type": "string",
                                                           "format": "binary"}}}},
-               **problem_responses(401, 404, 503)},
+               **problem_responses(401, 404, 422, 503)},
 )
 def get_job_plot_png(job_id: str, name: str, jobs: JobsDep) -> Response:
     """A plot of a finished job, as PNG."""
@@ -200,7 +200,7 @@ def get_job_plot_png(job_id: str, name: str, jobs: JobsDep) -> Response:
     "/jobs/{job_id}/plots/{name}.svg", operation_id="getJobPlotSvg", response_class=Response,
     responses={200: {"description": "The plot as SVG.",
                      "content": {"image/svg+xml": {"schema": {"type": "string"}}}},
-               **problem_responses(401, 404, 503)},
+               **problem_responses(401, 404, 422, 503)},
 )
 def get_job_plot_svg(job_id: str, name: str, jobs: JobsDep) -> Response:
     """A plot of a finished job, as SVG."""
