@@ -139,14 +139,18 @@ class CompletionCheck:
 
     def _viable(self) -> set[int]:
         """Regions keeping the invariants from which an infinite such path exists."""
-        sub = self.wts.graph.subgraph([r for r, ok in self.keeps.items() if ok])
-        cyclic: set[int] = set()
+        sub = nx.DiGraph(self.wts.graph.subgraph([r for r, ok in self.keeps.items() if ok]))
+        alive: set[int] = set()
         for scc in nx.strongly_connected_components(sub):
             if len(scc) > 1 or any(sub.has_edge(r, r) for r in scc):
-                cyclic |= scc
-        alive = set(cyclic)
-        for r in cyclic:
-            alive |= nx.ancestors(sub, r)
+                alive |= scc
+        todo = list(alive)
+        while todo:  # everything that reaches a cycle, in one backward sweep
+            r = todo.pop()
+            for p in sub.predecessors(r):
+                if p not in alive:
+                    alive.add(p)
+                    todo.append(p)
         return alive
 
     def idle(self, q: NetState) -> bool:

@@ -287,6 +287,8 @@ class Network:
                 f"{clocks} clocks exceed the budget of {budget.max_clocks}",
                 budget="max_clocks", limit=budget.max_clocks,
             )
+        self._advanced: dict[tuple[tuple[LocalState, ...], Fraction | int], tuple[LocalState, ...]]
+        self._advanced = {}
         self._memo: dict[tuple[bool, tuple[LocalState, ...], frozenset[str]], tuple[Successor, ...]]
         self._memo = {}
 
@@ -387,13 +389,18 @@ class Network:
                 raise WordError(f"the first letter is read at time 0, not after delay {delay}")
             parts = state.parts
         else:
-            if delay <= 0:
-                raise WordError(f"delay {delay} must be positive: times strictly increase")
-            d = Fraction(delay) * self.scale
-            dd: Age = d.numerator if d.denominator == 1 else d
-            parts = tuple(
-                c.advance(p, dd) for c, p in zip(self.components, state.parts, strict=True)
-            )
+            advanced = self._advanced.get((state.parts, delay))
+            if advanced is None:
+                if delay <= 0:
+                    raise WordError(f"delay {delay} must be positive: times strictly increase")
+                d = Fraction(delay) * self.scale
+                dd: Age = d.numerator if d.denominator == 1 else d
+                advanced = tuple(
+                    c.advance(p, dd) for c, p in zip(self.components, state.parts, strict=True)
+                )
+                if len(self._advanced) < self.budget.max_states:
+                    self._advanced[(state.parts, delay)] = advanced
+            parts = advanced
         if not isinstance(letter, frozenset):
             letter = frozenset(letter)
         letter = letter & self._propset if letter else _EMPTY
