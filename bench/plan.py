@@ -35,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from grammar import parse
 from grammar.ast import format_number
+from planner.errors import BudgetExceededError
 from planner.plan import PlanOptions, plan
 from planner.translate import translate
 from planner.workspace import Workspace
@@ -155,7 +156,13 @@ def run_w1(
     for n in sizes:
         wts = grid(n, True)
         options = PlanOptions(alpha=Fraction(10), max_seconds=budget)
-        sec, result = timed(lambda wts=wts, options=options: plan(wts, parse(W1), options), repeats)
+        try:
+            sec, result = timed(lambda wts=wts, options=options: plan(wts, parse(W1), options),
+                                repeats)
+        except BudgetExceededError as exc:
+            rows.append({"N": n, "status": f"over budget ({exc.budget})"})
+            print(f"{n:>4} over budget: {exc}")
+            continue
         o = result.objective
         assert (o.prefix_cost, o.cycle_cost) == (3 * (n - 1), 4 * (n - 1)), o
         row: dict[str, Any] = {
@@ -191,8 +198,14 @@ def run_w2(
             x = format_number(t)
             f = f"F[0,{x}] (a & F[0,{x}] (b & F[0,{x}] c))"
             options = PlanOptions(max_seconds=budget)
-            sec, result = timed(lambda wts=wts, f=f, options=options: plan(wts, parse(f), options),
-                                repeats)
+            try:
+                sec, result = timed(
+                    lambda wts=wts, f=f, options=options: plan(wts, parse(f), options), repeats
+                )
+            except BudgetExceededError as exc:
+                rows.append({"N": n, "T": float(t), "status": f"over budget ({exc.budget})"})
+                print(f"{n:>4} {float(t):>5g} over budget: {exc}")
+                continue
             value = None if result.objective is None else float(result.objective.value)
             row: dict[str, Any] = {
                 "N": n, "T": float(t), "status": result.status, "value": value,
