@@ -1,8 +1,9 @@
 """Wall time and real-time factor of the paper's example, with the paper's gains and with the
 feedforward option (not in the paper).
 
-Run: ``python bench/sim.py`` (``--repeats N``, ``--plan fastest|paper``). Prints a table and
-writes ``bench/results/sim.json``. Each figure is the median over the repeats of one full
+Run: ``python bench/sim.py`` (``--repeats N``, ``--plan fastest|paper``, ``--method
+Radau|scipy-Radau`` for the in-project or SciPy's integrator, ``--output NAME``). Prints a
+table and writes ``bench/results/sim.json``. Each figure is the median over the repeats of one full
 :func:`sim.execute.execute` call (integration, traces at 100 Hz, verdicts, summary; no
 plots), for the prefix plus one cycle of the plan; the real-time factor is simulated time
 over the median wall time (the CPU-time factor is printed too: on a shared machine the wall
@@ -24,7 +25,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from sim.controller import ControllerOptions
-from sim.execute import execute
+from sim.execute import SolverSettings, execute
 from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 
 CASES = {"paper gains": ControllerOptions(), "feedforward": ControllerOptions(feedforward=True)}
@@ -35,7 +36,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--plan", choices=("fastest", "paper"), default="fastest")
+    ap.add_argument("--method", default="Radau",
+                    help="SolverSettings.method: Radau (in-project, default) or scipy-Radau")
+    ap.add_argument("--output", default="sim.json", help="file name in bench/results")
     args = ap.parse_args()
+    solver_settings = SolverSettings(method=args.method)
     ws = paper_workspace()
     run = paper_run(args.plan, ws)
     rows = []
@@ -46,7 +51,7 @@ def main() -> None:
         for _ in range(args.repeats):
             t0, c0 = time.perf_counter(), time.process_time()
             last = execute(run, ws, initial_state=paper_initial_state(), formula=PAPER_FORMULA,
-                           options=options)
+                           options=options, solver=solver_settings)
             walls.append(time.perf_counter() - t0)
             cpus.append(time.process_time() - c0)
         assert last is not None
@@ -54,7 +59,8 @@ def main() -> None:
         med = statistics.median(walls)
         solver = last.summary["solver"]
         row = {
-            "case": name, "plan": args.plan, "simulated_s": simulated, "repeats": len(walls),
+            "case": name, "plan": args.plan, "method": args.method, "simulated_s": simulated,
+            "repeats": len(walls),
             "median_wall_s": med, "min_wall_s": min(walls),
             "median_cpu_s": statistics.median(cpus),
             "real_time_factor": simulated / med,
@@ -69,7 +75,7 @@ def main() -> None:
               f"{row['real_time_factor']:>12.1f} {row['cpu_real_time_factor']:>8.1f} "
               f"{TARGETS[name]:>7.0f} {solver['steps']:>6} "
               f"{solver['nfev']:>7} {solver['njev']:>5} {'yes' if last.ok else 'no':>3}")
-    out = Path(__file__).resolve().parent / "results" / "sim.json"
+    out = Path(__file__).resolve().parent / "results" / args.output
     out.parent.mkdir(exist_ok=True)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     out.write_text(json.dumps({"benchmark": "sim", "python": platform.python_version(),

@@ -13,6 +13,7 @@ The per-agent ``u_i`` are recomputed by the controller for the outputs.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 import numpy as np
 from scipy.linalg import lapack
@@ -78,6 +79,8 @@ class FastDynamics:
             for k in ("amplitude", "frequency", "phase")
         )
         self._ibar = self.ibar.tolist()
+        (i00, i01, i02), (_, i11, i12), (_, _, i22) = self._ibar
+        self._ibar6 = (i00, i01, i02, i11, i12, i22)
         self._inv_total = tuple(1.0 / float(v) for v in np.diag(self.total))
         self._agents = [
             (tuple(self.a[i].tolist()), tuple(self.r[i].tolist()), tuple(self.b[i].tolist()),
@@ -86,11 +89,16 @@ class FastDynamics:
              float(self.weight[i]), 6 * i)
             for i in range(self.n)
         ]
+        self._flat_agents = [
+            (*a, *r, *b, *kf, vs, br, *kt, ws, weight, base)
+            for a, r, b, kf, vs, (br, kt, ws), weight, base in self._agents
+        ]
         bodies = [*(tuple(d[i].tolist() for d in self.dist_a) for i in range(self.n)),
                   tuple(d.tolist() for d in self.dist_o)]
         self._dist_cache: dict[float, list[float]] = {}
         self._dist_flat = [(amp[k], freq[k], phase[k]) for amp, freq, phase in bodies
                            for k in range(6)]
+        self._dist_arrays = tuple(np.array(v) for v in zip(*self._dist_flat, strict=True))
 
     def _frame(self, x: FloatArray) -> tuple[FloatArray, ...]:
         eta = x[3:6]
@@ -132,23 +140,22 @@ class FastDynamics:
         Newton-Euler equations as the plant, ``Mb [p_ddot; omega_dot] = res``, solved by the
         Schur complement of the diagonal translational block.
         """
-        xl, wl = x.tolist(), wrench.tolist()
+        return np.array(self.rhs_lists(t, x.tolist(), wrench.tolist()))
+
+    def rhs_lists(self, t: float, xl: list[float], wl: list[float]) -> list[float]:
+        """:meth:`rhs_wrench` on plain lists (state 12, wrench 6), returning a list."""
         th = xl[4]
         if not abs(th) <= self.limit:
             raise KinematicSingularityError("object", th, self.limit)
         cf, sf, ct, st = math.cos(xl[3]), math.sin(xl[3]), math.cos(th), math.sin(th)
         cp, sp = math.cos(xl[5]), math.sin(xl[5])
-        rot = ((cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
-               (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf),
-               (-st, ct * sf, ct * cf))
+        r00, r01, r02 = cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf
+        r10, r11, r12 = sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf
+        r20, r21, r22 = -st, ct * sf, ct * cf
         fd, td, yd = xl[9], xl[10], xl[11]
         wx, wy, wz = cp * ct * fd - sp * td, sp * ct * fd + cp * td, -st * fd + yd
-        jd = ((-cp * st * td - sp * ct * yd) * fd - cp * yd * td,
-              (-sp * st * td + cp * ct * yd) * fd - sp * yd * td,
-              -ct * td * fd)
         # I_w = R Ibar R^T, Ibar symmetric
-        (i00, i01, i02), (_, i11, i12), (_, _, i22) = self._ibar
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = rot
+        i00, i01, i02, i11, i12, i22 = self._ibar6
         a0, a1, a2 = r00 * i00 + r01 * i01 + r02 * i02, r00 * i01 + r01 * i11 + r02 * i12, \
             r00 * i02 + r01 * i12 + r02 * i22
         b0, b1, b2 = r10 * i00 + r11 * i01 + r12 * i02, r10 * i01 + r11 * i11 + r12 * i12, \
@@ -167,19 +174,20 @@ class FastDynamics:
         tx = wl[3] - (wy * hz - wz * hy)
         ty = wl[4] - (wz * hx - wx * hz)
         tz = wl[5] - (wx * hy - wy * hx)
-        sin, tanh = math.sin, math.tanh
+        tanh = math.tanh
         dist = self._dist_cache.get(t)
         if dist is None:  # Radau's Newton iterations revisit the same stage times
             if len(self._dist_cache) > 16:
                 self._dist_cache.clear()
-            dist = [amp * sin(freq * t + phase) for amp, freq, phase in self._dist_flat]
+            amp, freq, phase = self._dist_arrays
+            dist = (amp * np.sin(freq * t + phase)).tolist()
             self._dist_cache[t] = dist
         vx0, vy0, vz0 = xl[6], xl[7], xl[8]
-        for (ax, ay, az), (r0, r1, r2), (bx, by, bz), (kx, ky, kz), vs, (br, kr, ws), \
-                weight, base in self._agents:
-            rx = rot[0][0] * r0 + rot[0][1] * r1 + rot[0][2] * r2
-            ry = rot[1][0] * r0 + rot[1][1] * r1 + rot[1][2] * r2
-            rz = rot[2][0] * r0 + rot[2][1] * r1 + rot[2][2] * r2
+        for ax, ay, az, r0, r1, r2, bx, by, bz, kx, ky, kz, vs, br, kr0, kr1, kr2, ws, \
+                weight, base in self._flat_agents:
+            rx = r00 * r0 + r01 * r1 + r02 * r2
+            ry = r10 * r0 + r11 * r1 + r12 * r2
+            rz = r20 * r0 + r21 * r1 + r22 * r2
             t01 += ax * rz
             t02 -= ax * ry
             t10 -= ay * rz
@@ -193,22 +201,20 @@ class FastDynamics:
             l02 -= ay * rx * rz
             l12 -= ax * ry * rz
             ux, uy, uz = wy * rz - wz * ry, wz * rx - wx * rz, wx * ry - wy * rx
-            w = dist[base: base + 6]
-            qx = -(bx * (vx0 + ux) + kx * tanh((vx0 + ux) / vs) + w[0]
-                   + ax * (wy * uz - wz * uy))
-            qy = -(by * (vy0 + uy) + ky * tanh((vy0 + uy) / vs) + w[1]
-                   + ay * (wz * ux - wx * uz))
-            qz = -(bz * (vz0 + uz) + kz * tanh((vz0 + uz) / vs) + w[2]
-                   + az * (wx * uy - wy * ux)) - weight
+            d0, d1, d2, d3, d4, d5 = dist[base: base + 6]
+            vx, vy, vz = vx0 + ux, vy0 + uy, vz0 + uz
+            qx = -(bx * vx + kx * tanh(vx / vs) + d0 + ax * (wy * uz - wz * uy))
+            qy = -(by * vy + ky * tanh(vy / vs) + d1 + ay * (wz * ux - wx * uz))
+            qz = -(bz * vz + kz * tanh(vz / vs) + d2 + az * (wx * uy - wy * ux)) - weight
             fx += qx
             fy += qy
             fz += qz
-            tx += ry * qz - rz * qy - w[3] - br * wx - kr[0] * tanh(wx / ws)
-            ty += rz * qx - rx * qz - w[4] - br * wy - kr[1] * tanh(wy / ws)
-            tz += rx * qy - ry * qx - w[5] - br * wz - kr[2] * tanh(wz / ws)
-        w = dist[-6:]
-        fx, fy, fz = fx - w[0], fy - w[1], fz - w[2] - self.weight_o
-        tx, ty, tz = tx - w[3], ty - w[4], tz - w[5]
+            tx += ry * qz - rz * qy - d3 - br * wx - kr0 * tanh(wx / ws)
+            ty += rz * qx - rx * qz - d4 - br * wy - kr1 * tanh(wy / ws)
+            tz += rx * qy - ry * qx - d5 - br * wz - kr2 * tanh(wz / ws)
+        d0, d1, d2, d3, d4, d5 = dist[-6:]
+        fx, fy, fz = fx - d0, fy - d1, fz - d2 - self.weight_o
+        tx, ty, tz = tx - d3, ty - d4, tz - d5
         mx, my, mz = self._inv_total
         # Schur complement of diag(m) in Mb = [[diag(m), T], [T^T, L]], T with zero diagonal:
         # S = L - T^T diag(1/m) T, c = r_t - T^T diag(1/m) r_f
@@ -232,11 +238,11 @@ class FastDynamics:
         a0 = f0 - (t01 * o1 + t02 * o2) * mx
         a1 = f1 - (t10 * o0 + t12 * o2) * my
         a2 = f2 - (t20 * o0 + t21 * o1) * mz
-        e0, e1, e2 = o0 - jd[0], o1 - jd[1], o2 - jd[2]
-        return np.array([
-            xl[6], xl[7], xl[8], fd, td, yd, a0, a1, a2,
-            (cp * e0 + sp * e1) / ct, -sp * e0 + cp * e1, (cp * e0 + sp * e1) * st / ct + e2,
-        ])
+        e0 = o0 - ((-cp * st * td - sp * ct * yd) * fd - cp * yd * td)
+        e1 = o1 - ((-sp * st * td + cp * ct * yd) * fd - sp * yd * td)
+        e2 = o2 - -ct * td * fd
+        return [xl[6], xl[7], xl[8], fd, td, yd, a0, a1, a2,
+                (cp * e0 + sp * e1) / ct, -sp * e0 + cp * e1, (cp * e0 + sp * e1) * st / ct + e2]
 
     def wrench_matrix(self, x: FloatArray) -> FloatArray:
         """``d x_dot / d W`` (12 x 6) ``= [0; diag(I, J_O^{-1}) Mb^{-1}]``."""
@@ -264,6 +270,68 @@ class FastDynamics:
         return self.rhs_wrench(t, x, self.wrench_of(x, u))
 
 
+WrenchFn = Callable[[float, list[float]], "list[float] | None"]
+
+
+def fused_wrench(ctrl: PPCController, funnel: Funnel) -> WrenchFn:
+    """:meth:`PPCController.net_wrench_list` for one funnel as a closure over its constants
+    (the same arithmetic, without the per-call lookups and intermediate lists): the
+    innermost call of the integration. Falls back to the method itself for per-DOF rates."""
+    seg = funnel.segment
+    us: float | None = funnel.__dict__["_uniform_s"]
+    uv: float | None = funnel.__dict__["_uniform_v"]
+    if us is None or uv is None:
+        return lambda t, xl: ctrl.net_wrench_list(t, xl, funnel)
+    us_, uv_ = us, uv
+    ds, s_inf, _, dv, v_inf, _ = funnel.__dict__["_lists"]
+    consts = tuple(zip(ds, s_inf, dv, v_inf, ctrl.gains.vector("g_s").tolist(), strict=True))
+    t0f, st0, dur, profile = funnel.t0, seg.t0, seg.duration, seg.profile
+    (x0, y0, z0), (dx, dy, dz) = seg.start, seg.__dict__["_delta_t"]
+    eta = tuple(seg.eta)
+    ff, gv, limit = ctrl.options.feedforward, -ctrl.gains.g_v, ctrl.pitch_limit
+    log1p, exp, cos, sin = math.log1p, math.exp, math.cos, math.sin
+
+    def wrench(t: float, xl: list[float]) -> list[float] | None:
+        tau = (t - st0) / dur
+        if tau <= 0.0 or tau >= 1.0:
+            s, d = (0.0 if tau <= 0.0 else 1.0), 0.0
+        elif profile == "quintic":
+            s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+            d = 30.0 * tau * tau * (1.0 - tau) ** 2
+        elif profile == "cubic":
+            s, d = tau * tau * (3.0 - 2.0 * tau), 6.0 * tau * (1.0 - tau)
+        else:
+            s, d = tau, 1.0
+        d /= dur
+        pd = (x0 + s * dx, y0 + s * dy, z0 + s * dz, *eta)
+        vd = (d * dx, d * dy, d * dz, 0.0, 0.0, 0.0) if ff else (0.0,) * 6
+        dt = t - t0f
+        es, ev = exp(-us_ * dt), exp(-uv_ * dt)
+        a = []
+        for xk, vk, pk, qk, (dsk, sik, dvk, vik, gk) in zip(xl[:6], xl[6:], pd, vd, consts,
+                                                              strict=True):
+            rv = dvk * ev + vik
+            xi = (xk - pk) / (dsk * es + sik)
+            if not -1.0 < xi < 1.0:
+                return None
+            xv = (vk - qk + gk * (log1p(xi) - log1p(-xi))) / rv
+            if not -1.0 < xv < 1.0:
+                return None
+            a.append(2.0 * (log1p(xv) - log1p(-xv)) / ((1.0 - xv * xv) * rv))
+        pitch = xl[4]
+        if not abs(pitch) <= limit:
+            raise KinematicSingularityError("object", pitch, limit)
+        ct, st = cos(pitch), sin(pitch)
+        cp, sp = cos(xl[5]), sin(xl[5])
+        a0, a1, a2, a3, a4, a5 = a
+        return [gv * a0, gv * a1, gv * a2,
+                gv * (cp / ct * a3 - sp * a4 + cp * st / ct * a5),
+                gv * (sp / ct * a3 + cp * a4 + sp * st / ct * a5),
+                gv * a5]
+
+    return wrench
+
+
 class ClosedLoop:
     """Plant + controller of one transition, as ``f(t, x)``, its Jacobian and the event.
 
@@ -283,6 +351,9 @@ class ClosedLoop:
         self._smooth: FloatArray | None = None
         self._smooth_t = -math.inf
         self.refresh = refresh
+        self._gs: list[float] = ctrl.gains.vector("g_s").tolist()
+        self._wrench = fused_wrench(ctrl, funnel)
+        self._dynamics = fast.rhs_lists
 
     def rhs(self, t: float, x: FloatArray) -> FloatArray:
         try:
@@ -291,9 +362,10 @@ class ClosedLoop:
                 if u is not None:
                     return self.plant.rhs(t, x, u)
             else:
-                w = self.ctrl.net_wrench(t, x, self.funnel)
+                xl = x.tolist()
+                w = self._wrench(t, xl)
                 if w is not None:
-                    return self.fast.rhs_wrench(t, x, w)
+                    return np.array(self._dynamics(t, xl, w))
         except KinematicSingularityError:
             pass
         self.outside += 1
@@ -339,7 +411,18 @@ class ClosedLoop:
         return float(self.fast.limit - worst)
 
     def gap(self, t: float, x: FloatArray) -> float:
-        """``1 - max |xi|`` (the event function; ``-inf`` when undefined)."""
-        xi = self.ctrl.xi(t, x, self.funnel)
-        m = float(np.max(np.abs(xi)))
+        """``1 - max |xi|`` (the event function, checked at every step; ``-inf`` when
+        undefined, i.e. when some ``|xi_s| >= 1``). Scalar code, like the right-hand side."""
+        xl = x.tolist()
+        pd, vd = self.funnel.segment.scalar(t)
+        rs, rv = self.funnel.scalars(t)
+        ff, gs = self.ctrl.options.feedforward, self._gs
+        log1p = math.log1p
+        m = 0.0
+        for k in range(6):
+            xi = (xl[k] - pd[k]) / rs[k]
+            if not -1.0 < xi < 1.0:
+                return -math.inf
+            xd_star = (vd[k] if ff else 0.0) - gs[k] * (log1p(xi) - log1p(-xi))
+            m = max(m, abs(xi), abs((xl[6 + k] - xd_star) / rv[k]))
         return 1.0 - m if math.isfinite(m) else -math.inf

@@ -363,8 +363,12 @@ class PPCController:
         """``sum_i [f_i; tau_i + rho_i x f_i] = -g_v [a_f; J_O^{-T} a_t]`` (N, N m): the
         physical wrench of all agents about ``p_O``, the same for any load shares and grasps
         (and unchanged by the internal-force term); ``None`` outside the funnel."""
+        w = self.net_wrench_list(t, x.tolist(), funnel)
+        return None if w is None else np.array(w)
+
+    def net_wrench_list(self, t: float, xl: list[float], funnel: Funnel) -> list[float] | None:
+        """:meth:`net_wrench` on a plain list state, returning a list (the fast path)."""
         # Scalar code on purpose: this is the innermost call of the integration.
-        xl = x.tolist()
         pd, vd = funnel.segment.scalar(t)
         rs, rv = funnel.scalars(t)
         ff, gs = self._ff, self._g_s_list
@@ -385,12 +389,10 @@ class PPCController:
         cp, sp = math.cos(xl[5]), math.sin(xl[5])
         a3, a4, a5 = a[3], a[4], a[5]
         gv = -self.gains.g_v
-        return np.array([
-            gv * a[0], gv * a[1], gv * a[2],
-            gv * (cp / ct * a3 - sp * a4 + cp * st / ct * a5),
-            gv * (sp / ct * a3 + cp * a4 + sp * st / ct * a5),
-            gv * a5,
-        ])
+        return [gv * a[0], gv * a[1], gv * a[2],
+                gv * (cp / ct * a3 - sp * a4 + cp * st / ct * a5),
+                gv * (sp / ct * a3 + cp * a4 + sp * st / ct * a5),
+                gv * a5]
 
     def _a_jacobian(
         self, t: float, x: FloatArray, funnel: Funnel
@@ -408,26 +410,54 @@ class PPCController:
 
     def net_wrench_jacobian(self, t: float, x: FloatArray,
                             funnel: Funnel) -> tuple[FloatArray, FloatArray]:
-        """:meth:`net_wrench` and its analytic derivative along ``x`` (6 x 12)."""
-        _, a, da_dp, da_dv = self._a_jacobian(t, x, funnel)
-        eta = x[3:6]
-        ct, st = math.cos(eta[1]), math.sin(eta[1])
-        cp, sp = math.cos(eta[2]), math.sin(eta[2])
-        jo_inv_t = np.array(
-            [[cp / ct, -sp, cp * st / ct], [sp / ct, cp, sp * st / ct], [0.0, 0.0, 1.0]]
-        )
+        """:meth:`net_wrench` and its analytic derivative along ``x`` (6 x 12).
+
+        ``a_k`` depends on ``x_O,k`` and ``x_O_dot,k`` only; ``J_O^{-T}`` on the pitch and
+        yaw. Scalar code (called at every Jacobian refresh of the integration).
+        """
+        xl = x.tolist()
+        pd, vd = funnel.segment.scalar(t)
+        rs, rv = funnel.scalars(t)
+        ff, gs = self._ff, self._g_s_list
+        log1p = math.log1p
+        a, dp, dv = [0.0] * 6, [0.0] * 6, [0.0] * 6
+        for k in range(6):
+            xi = (xl[k] - pd[k]) / rs[k]
+            xv = math.nan
+            if -1.0 < xi < 1.0:
+                xv = (xl[6 + k] - ff * vd[k] + gs[k] * (log1p(xi) - log1p(-xi))) / rv[k]
+            if not -1.0 < xv < 1.0:
+                raise SimulationError(f"du/dx requested outside the funnel at t = {t} s")
+            eps_v = log1p(xv) - log1p(-xv)
+            one = 1.0 - xv * xv
+            a[k] = 2.0 * eps_v / (one * rv[k])
+            dv[k] = 4.0 * (1.0 + xv * eps_v) / (one * one * rv[k] * rv[k])
+            dp[k] = dv[k] * gs[k] * 2.0 / ((1.0 - xi * xi) * rs[k])
+        ct, st = math.cos(xl[4]), math.sin(xl[4])
+        cp, sp = math.cos(xl[5]), math.sin(xl[5])
+        j00, j01, j02, j10, j11, j12 = cp / ct, -sp, cp * st / ct, sp / ct, cp, sp * st / ct
         gv = -self.gains.g_v
+        a3, a4, a5 = a[3], a[4], a[5]
+        b0 = j00 * a3 + j01 * a4 + j02 * a5
+        b1 = j10 * a3 + j11 * a4 + j12 * a5
+        b2 = a5
+        # d(J_O^{-T} base)/d(pitch, yaw) = -J_O^{-T} (dJ_O/d eta_k)^T base
+        v1 = -cp * st * b0 - sp * st * b1 - ct * b2
+        v20, v21 = -sp * ct * b0 + cp * ct * b1, -cp * b0 - sp * b1
         out = np.zeros((6, 12))
-        idx = np.arange(3)
-        out[idx, idx] = gv * da_dp[:3]
-        out[idx, idx + 6] = gv * da_dv[:3]
-        out[3:, 3:6] = gv * jo_inv_t * da_dp[3:]
-        out[3:, 9:] = gv * jo_inv_t * da_dv[3:]
-        d_jo = _euler_jacobian_partials(ct, st, cp, sp)
-        base = jo_inv_t @ a[3:]
-        for k in (1, 2):
-            out[3:, 3 + k] -= gv * (jo_inv_t @ (d_jo[k].T @ base))
-        wrench = np.concatenate([gv * a[:3], gv * base])
+        for k in range(3):
+            out[k, k] = gv * dp[k]
+            out[k, k + 6] = gv * dv[k]
+        p3, p4, p5, w3, w4, w5 = dp[3], dp[4], dp[5], dv[3], dv[4], dv[5]
+        out[3, 3:6] = (gv * j00 * p3, gv * j01 * p4 - gv * (j00 * v1),
+                       gv * j02 * p5 - gv * (j00 * v20 + j01 * v21))
+        out[4, 3:6] = (gv * j10 * p3, gv * j11 * p4 - gv * (j10 * v1),
+                       gv * j12 * p5 - gv * (j10 * v20 + j11 * v21))
+        out[5, 5] = gv * p5
+        out[3, 9:] = (gv * j00 * w3, gv * j01 * w4, gv * j02 * w5)
+        out[4, 9:] = (gv * j10 * w3, gv * j11 * w4, gv * j12 * w5)
+        out[5, 11] = gv * w5
+        wrench = np.array([gv * a[0], gv * a[1], gv * a[2], gv * b0, gv * b1, gv * b2])
         return wrench, out
 
     def jacobian(self, t: float, x: FloatArray, funnel: Funnel) -> tuple[FloatArray, FloatArray]:

@@ -10,7 +10,9 @@ state reached.
 Numerics. With the paper's gains the loop is very stiff near the funnel boundary (the
 position error rides within ~1e-8 m of ``rho_s`` at the fastest part of a segment), so the
 default is Radau (rtol 1e-6, atol 1e-9) on ``(x_O, x_O_dot)`` with the analytic closed-loop
-Jacobian (see :class:`~sim.closed_loop.ClosedLoop`). Outside the funnel the law is
+Jacobian (see :class:`~sim.closed_loop.ClosedLoop`), integrated by the in-project Radau IIA
+of :mod:`sim.radau` (SciPy's method and step control without its per-step overhead;
+``SolverSettings(method="scipy-Radau")`` runs SciPy's own). Outside the funnel the law is
 undefined: the right-hand side returns ``nan`` there and the solver retries with a smaller
 step.
 ``1 - max |xi|`` is watched at every accepted step (a terminal event, located by bisection
@@ -56,6 +58,7 @@ from sim.errors import ParameterError, SimulationError
 from sim.kinematics import FloatArray
 from sim.params import CoupledSystem, paper_rod_system
 from sim.plant import CoupledPlant
+from sim.radau import RadauIIA
 from sim.results import DOF_NAMES, Cause, Failure
 from sim.trajectory import PROFILES, Profile, Segment
 from sim.verify import ExecutionResult, build_result
@@ -104,12 +107,18 @@ class LapackRadau(Radau):
         self.solve_lu = solve_lu
 
 
-_SOLVERS: dict[str, Any] = {"Radau": LapackRadau, "BDF": BDF, "LSODA": LSODA}
+_SOLVERS: dict[str, Any] = {"Radau": RadauIIA, "scipy-Radau": LapackRadau, "BDF": BDF,
+                            "LSODA": LSODA}
+"""``Radau`` is the in-project Radau IIA (:mod:`sim.radau`, same method and step control as
+SciPy's, less overhead); ``scipy-Radau`` is :class:`scipy.integrate.Radau` itself. The
+in-project one needs an analytic Jacobian: with ``jacobian="finite-difference"``, ``Radau``
+runs SciPy's (and its difference quotients)."""
 
 
 @dataclass(frozen=True)
 class SolverSettings:
-    """Integrator settings: ``method`` (``Radau``, ``BDF`` or ``LSODA``), tolerances,
+    """Integrator settings: ``method`` (``Radau``, ``scipy-Radau``, ``BDF`` or ``LSODA``;
+    see :data:`_SOLVERS`), tolerances,
     ``max_step`` (s), ``first_step`` (s) after each switch, ``jacobian`` (``"fused"``,
     ``"plant"`` or ``"finite-difference"``, see :class:`~sim.closed_loop.ClosedLoop`),
     ``boundary_tolerance`` (a stall or crossing with ``1 - max |xi|`` below it counts as a
@@ -238,6 +247,8 @@ def _integrate(
 ) -> tuple[list[float], list[FloatArray], list[Any], Failure | None]:
     """Step the solver from ``rec.t0`` to ``rec.t1``; steps, interpolants and any failure."""
     cls = _SOLVERS[solver.method]
+    if cls is RadauIIA and solver.jacobian == "finite-difference":
+        cls = LapackRadau
     kwargs: dict[str, Any] = {"rtol": solver.rtol, "atol": solver.atol,
                               "max_step": solver.max_step}
     if solver.first_step is not None:

@@ -12,7 +12,7 @@ from typing import Any
 from grammar import Formula, parse
 from grammar.ast import format_number
 from grammar.printers import to_ascii
-from planner.errors import InitialPoseError, WorkspaceError
+from planner.errors import WorkspaceError
 from planner.exact import exact
 from planner.plan import PlanOptions, PlanResult, plan
 from planner.run import TimedRun, Visit
@@ -165,10 +165,7 @@ def run_plan(request: dict[str, Any], limits: dict[str, Any]) -> dict[str, Any]:
                     max_depth=limits["max_formula_depth"])
     ws = workspace_from(request["workspace"], limits["max_grid_cells"],
                         (request.get("initial") or {}).get("position"))
-    try:
-        initial = initial_region(ws, request.get("initial"))
-    except InitialPoseError:
-        raise
+    initial = initial_region(ws, request.get("initial"))
     wts = wts_from(ws, request.get("transitions"), initial)
     opts = request.get("options") or {}
     options = PlanOptions(

@@ -184,11 +184,14 @@ def test_gains_that_lose_the_funnel_are_reported() -> None:
 
 def test_a_loose_solver_is_a_numerical_failure() -> None:
     run = short_run(WS, [1, 8], [9, 8])
+    # At rtol 1e-4 / atol 1e-7 whether the run fails is a matter of rounding (SciPy's Radau
+    # itself completes it at rtol = 1e-4 (1 + 1e-12)); at these tolerances both Radau
+    # implementations fail numerically under any such perturbation.
     res = execute(run, WS, initial_state=paper_initial_state(),
-                  solver=SolverSettings(rtol=1e-4, atol=1e-7))
+                  solver=SolverSettings(rtol=1e-3, atol=1e-5))
     assert res.failure is not None
     assert res.failure.cause == "numerical"
-    assert res.failure.solver["rtol"] == 1e-4
+    assert res.failure.solver["rtol"] == 1e-3
     assert_plain(json.loads(res.to_json()))
 
 
