@@ -1747,7 +1747,7 @@ components:
           - type: number
           - type: string
           title: Alpha
-          description: Weight of the cycle's cost in 'weighted'.
+          description: Weight of the cycle's cost in 'weighted' (>= 0).
           default: '1'
         max_states:
           anyOf:

@@ -56,7 +56,7 @@ class BodyLimit:
         while more:
             message = await receive()
             if message["type"] != "http.request":
-                break
+                return  # the client went away before the body was complete: nothing to answer
             body = message.get("body", b"")
             seen += len(body)
             if seen > self.limit:

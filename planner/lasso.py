@@ -283,47 +283,129 @@ def best_alpha_lasso(g: ProductGraph, alpha: Fraction) -> Lasso | None:
     return best_lasso
 
 
-def best_completion_lasso(g: ProductGraph, done: Callable[[int], bool]) -> Lasso | None:
-    """The lasso with the earliest completion time, then the shortest period."""
+def _best_continuation(
+    g: ProductGraph, s: int, comp: list[int], head_set: set[int],
+    best: tuple[int, int] | None,
+) -> tuple[int, int, list[int], list[int]] | None:
+    """From node ``s``: the accepting cycle of least period reachable, then the nearest one.
+
+    Returns (period, link cost, link path from ``s``, cycle path) unless nothing beats ``best``.
+    """
+    dist, pred, _, _ = _dijkstra(g, s, lambda w: True, None, None)
+    reach = sorted((v for v in dist if v in head_set),
+                   key=lambda v: (dist[v], _order_key(g, v)))
+    found_best: tuple[int, int, list[int], list[int]] | None = None
+    for a in reach:
+        limit = None if best is None else best[0]
+        found = _shortest_cycle(g, a, comp, limit)
+        if found is None:
+            continue
+        cost, cycle = found
+        if best is not None and (cost, dist[a]) >= best:
+            continue
+        link = [s] if a == s else _lex_path(g, dist.get, pred, [s], pred[a], a, dist[a])
+        best = (cost, dist[a])
+        found_best = (cost, dist[a], link, cycle)
+    return found_best
+
+
+def best_completion_lasso(
+    g: ProductGraph,
+    complete: Callable[[int, frozenset[int]], bool],
+    max_sets: int = 2_000_000,
+) -> Lasso | None:
+    """The lasso with the earliest completion time, then the shortest period.
+
+    Completion is a property of the run's *prefix*, not of one automaton state: the
+    prefix's word reaches a set of product nodes (the network is nondeterministic), and
+    ``complete(region, nodes)`` says whether that set guarantees the formula for every
+    continuation that keeps the invariants. So the search runs Dijkstra over the subset
+    construction ``(region, set of product nodes)`` along WTS paths; the first complete
+    set that holds a node from which an accepting cycle is reachable gives the completion
+    time, and the run continues from the best such node.
+    """
     heads, comp, _ = _cycle_nodes(g)
     if not heads:
         return None
     live = live_nodes(g, heads)
     head_set = set(heads)
-    order = sorted((v for v in range(g.num_nodes) if live[v]), key=lambda v: g.dist[v])
-    t_done: int | None = None
-    firsts: list[int] = []
-    for v in order:
-        if t_done is not None and g.dist[v] > t_done:
+    by_region: dict[int, list[int]] = {}
+    for v in g.sources:
+        by_region.setdefault(g.region(v), []).append(v)
+    Sub = tuple[int, frozenset[int]]
+    dist: dict[Sub, int] = {}
+    parent: dict[Sub, Sub | None] = {}
+    heap: list[tuple[int, tuple[int, ...], Sub]] = []
+    for r, vs in sorted(by_region.items()):
+        node: Sub = (r, frozenset(vs))
+        dist[node], parent[node] = 0, None
+        heapq.heappush(heap, (0, (r,), node))
+    done_at: int | None = None
+    finals: list[Sub] = []
+    settled: set[Sub] = set()
+    while heap:
+        d, seq, node = heapq.heappop(heap)
+        if node in settled or d > dist[node]:
+            continue
+        if done_at is not None and d > done_at:
             break
-        if done(v):
-            t_done = g.dist[v]
-            firsts.append(v)
-    if t_done is None:
+        settled.add(node)
+        r, members = node
+        if any(live[v] for v in members) and complete(r, members):
+            done_at = d
+            finals.append(node)
+            continue
+        nxt: dict[int, tuple[int, set[int]]] = {}
+        for v in members:
+            for w, c, _ in g.succ[v]:
+                entry = nxt.setdefault(g.region(w), (c, set()))
+                entry[1].add(w)
+        for r2, (c, ws) in sorted(nxt.items()):
+            child: Sub = (r2, frozenset(ws))
+            nd = d + c
+            if child not in dist or nd < dist[child]:
+                if len(dist) >= max_sets:
+                    from planner.errors import BudgetExceededError
+
+                    raise BudgetExceededError(
+                        f"the completion search stored {max_sets} sets of states",
+                        budget="max_states", limit=max_sets,
+                    )
+                dist[child], parent[child] = nd, node
+                heapq.heappush(heap, (nd, (*seq, r2), child))
+    if done_at is None:
         return None
-    pred_all = g.predecessors()
-    best: tuple[int, int, tuple[int, ...]] | None = None
+    best: tuple[int, int] | None = None
     best_lasso: Lasso | None = None
-    for s in sorted(firsts, key=lambda v: _order_key(g, v)):
-        dist, pred, _, _ = _dijkstra(g, s, lambda w: True, None, None)
-        reach = sorted((v for v in dist if v in head_set),
-                       key=lambda v: (dist[v], _order_key(g, v)))
-        for a in reach:
-            limit = None if best is None else best[0]
-            found = _shortest_cycle(g, a, comp, limit)
+    for final in finals:
+        chain: list[Sub] = []
+        at: Sub | None = final
+        while at is not None:
+            chain.append(at)
+            at = parent[at]
+        chain.reverse()
+        for s in sorted((v for v in final[1] if live[v]), key=lambda v: _order_key(g, v)):
+            found = _best_continuation(g, s, comp, head_set, best)
             if found is None:
                 continue
-            cost, cycle = found
-            key = (cost, dist[a])
-            if best is not None and key > best[:2]:
-                continue
-            head = _prefix_to(g, s, pred_all)
-            link = [s] if a == s else _lex_path(g, dist.get, pred, [s], pred[a], a, dist[a])
-            prefix = head + link[1:]
-            seq = _seq(g, prefix + cycle[1:])
-            if best is None or (*key, seq) < best:
-                best = (cost, dist[a], seq)
-                best_lasso = Lasso(tuple(prefix), tuple(cycle[1:]),
-                                   g.seconds_of(g.dist[s] + dist[a]), g.seconds_of(cost),
-                                   completion=g.seconds_of(t_done))
+            period, link_cost, link, cycle = found
+            best = (period, link_cost)
+            prefix = _prefix_through(g, chain, s)
+            best_lasso = Lasso(tuple(prefix + link[1:]), tuple(cycle[1:]),
+                               g.seconds_of(done_at + link_cost), g.seconds_of(period),
+                               completion=g.seconds_of(done_at))
     return best_lasso
+
+
+def _prefix_through(g: ProductGraph, chain: list[tuple[int, frozenset[int]]], end: int) -> (
+    list[int]
+):
+    """A product path visiting the regions of ``chain`` and ending at node ``end``."""
+    path = [end]
+    for region, members in reversed(chain[:-1]):
+        cur = path[-1]
+        options = [u for u in members if any(w == cur for w, _, _ in g.succ[u])]
+        path.append(min(options, key=lambda u: _order_key(g, u)))
+        del region
+    path.reverse()
+    return path

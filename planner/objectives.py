@@ -17,8 +17,8 @@ state where they are idle without ever running out of successors.
 >>> from grammar import parse
 >>> deadline_shape(parse("G !obs & F[0,50] (green & F[0,20] blue)"))
 True
->>> deadline_shape(parse("G F a")), deadline_shape(parse("G F[0,5] a"))
-(False, True)
+>>> [deadline_shape(parse(f)) for f in ("G F a", "G F[0,5] a", "F G a", "G !o & F[0,9] a")]
+[False, True, False, True]
 >>> [to_ascii(i) for i in invariants(parse("G !o & G (a -> F[0,3] b) & F c"))]
 ['!o', '!a | F[0,3] b']
 """
@@ -55,12 +55,21 @@ __all__ = ["CompletionCheck", "deadline_shape", "invariants", "lattice_warnings"
 
 
 def deadline_shape(f: Formula) -> bool:
-    """Whether every eventuality of ``f`` (in NNF) is bounded or outside every G/R."""
-    return _shape(nnf(f), under_g=False)
+    """Whether every eventuality of ``f`` (in NNF) is bounded or outside every G/R, and every
+    unbounded G is a top-level invariant (``F G a`` can never be complete)."""
+    for c in _conjuncts(nnf(f)):
+        if isinstance(c, Always) and c.interval.is_full:
+            if not _shape(c.arg, under_g=True):
+                return False
+        elif not _shape(c, under_g=False):
+            return False
+    return True
 
 
 def _shape(f: Formula, under_g: bool) -> bool:
     if isinstance(f, (Eventually, Until)) and under_g and not f.interval.bounded:
+        return False
+    if isinstance(f, Always) and not f.interval.bounded:
         return False
     inner_g = under_g or isinstance(f, (Always, Release))
     if isinstance(f, Release):
@@ -158,13 +167,13 @@ class CompletionCheck:
         return q.started and all(q.parts[p] == i for p, i in zip(self.outside, self._idle,
                                                                 strict=True))
 
-    def __call__(self, region: int, q: NetState) -> bool:
-        """Whether the task is complete at ``(region, q)``."""
-        if self.idle(q):
+    def __call__(self, region: int, states: frozenset[NetState]) -> bool:
+        """Whether a prefix ending in ``region`` whose word reaches ``states`` is complete."""
+        if any(self.idle(q) for q in states):
             return True
         if not self.propositional:
             return False
-        return self._guaranteed((region, frozenset({q})))
+        return self._guaranteed((region, states))
 
     def _children(self, node: _Look) -> list[_Look] | None:
         # ``None``: some continuation leaves the network without a run.

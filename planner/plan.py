@@ -57,6 +57,10 @@ class PlanOptions:
     max_components: int = 1_000
     max_clocks: int = 256
 
+    def __post_init__(self) -> None:
+        if Fraction(self.alpha) < 0:
+            raise PlannerError(f"alpha must be >= 0 (the weight of the cycle), not {self.alpha}")
+
 
 @dataclass(frozen=True, slots=True)
 class Objective:
@@ -153,7 +157,18 @@ def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> Plan
     lasso: Lasso | None
     if kind == "completion":
         check = CompletionCheck(network, wts)
-        lasso = best_completion_lasso(g, lambda v: check(g.key[v][0], g.key[v][1]))
+        lasso = best_completion_lasso(
+            g, lambda r, nodes: check(r, frozenset(g.key[v][1] for v in nodes)),
+            max_sets=options.max_states,
+        )
+        if lasso is None and options.objective == "auto":
+            # No run completes the task, yet some run may satisfy it forever after.
+            lasso = best_alpha_lasso(g, Fraction(options.alpha))
+            if lasso is not None:
+                kind = "weighted"
+                warnings.append("no run completes the task in finite time (it keeps an "
+                                "obligation open forever); the plan minimises prefix + "
+                                "alpha x cycle instead")
     else:
         lasso = best_alpha_lasso(g, Fraction(options.alpha))
     stats = PlanStatistics(
@@ -182,8 +197,7 @@ def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> Plan
     run = _run(g, lasso)
     if not holds(formula, run.word()):
         raise PlannerError("internal error: the planned run fails the exact evaluator")
-    if kind == "completion":
-        assert lasso.completion is not None
+    if kind == "completion" and lasso.completion is not None:
         objective = Objective("completion", lasso.completion, lasso.prefix_cost,
                               lasso.cycle_cost, completion_time=lasso.completion)
     else:

@@ -116,7 +116,7 @@ class ProductGraph:
             self.index[k] = v
             self.key.append(k)
             self.succ.append([])
-            self.dist.append(_INF)
+            self.dist.append(_UNREACHED)
         return v
 
     def level_after(self, level: int, sets: frozenset[int]) -> tuple[int, bool]:
@@ -127,7 +127,7 @@ class ProductGraph:
         return base, base == self.all_sets
 
 
-_INF = 1 << 62
+_UNREACHED = -1  # dist of a node not reached yet (times are exact Python ints: no overflow)
 
 
 def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> ProductGraph:
@@ -176,7 +176,7 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
                 w = g._node((target, q2, level2), budget)
                 out.append((w, ticks, acc))
                 nd = d + ticks
-                if nd < g.dist[w]:
+                if g.dist[w] == _UNREACHED or nd < g.dist[w]:
                     g.dist[w] = nd
                     heapq.heappush(heap, (nd, w))
     g.seconds = time.monotonic() - started

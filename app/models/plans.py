@@ -29,7 +29,7 @@ class PlanOptionsIn(Strict):
         "eventuality bounded or outside every G); 'weighted': prefix + alpha * cycle; "
         "'auto': completion when the formula allows it.",
     )
-    alpha: Number = Field("1", description="Weight of the cycle's cost in 'weighted'.")
+    alpha: Number = Field("1", description="Weight of the cycle's cost in 'weighted' (>= 0).")
     max_states: int | None = Field(None, ge=1, description="Budget: product states.")
     max_seconds: float | None = Field(None, gt=0, description="Budget: seconds.")
 

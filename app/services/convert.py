@@ -19,10 +19,17 @@ from planner.run import TimedRun, Visit
 from planner.workspace import Box, Workspace
 from planner.wts import WTS, build_wts
 
+MAX_MAGNITUDE = Fraction(10**15)
+"""The largest magnitude a wire number may have (m, s or a weight): far beyond any workspace,
+and small enough for every float conversion of an answer."""
+
 
 def number(x: object, what: str) -> Fraction:
     """A wire number (int, float read from its decimal, or decimal text) as a Fraction."""
-    return exact(x, what, error=WorkspaceError, allow_float=True)
+    value = exact(x, what, error=WorkspaceError, allow_float=True)
+    if abs(value) > MAX_MAGNITUDE:
+        raise WorkspaceError(f"{what}: {x!r} is too large (at most 1e15 in magnitude)")
+    return value
 
 
 def workspace_from(

@@ -52,8 +52,11 @@ class PlanningPool:
                 self._executor = ProcessPoolExecutor(max_workers=self.slots)
             return self._executor
 
-    def _reset(self) -> None:
+    def _reset(self, broken: ProcessPoolExecutor | None = None) -> None:
+        """Replace the workers (only if ``broken`` is still the current executor)."""
         with self._lock:
+            if broken is not None and self._executor is not broken:
+                return
             executor, self._executor = self._executor, None
         if executor is not None:
             for proc in list(getattr(executor, "_processes", {}).values()):
@@ -79,28 +82,44 @@ class PlanningPool:
             self._waiting -= 1
 
     async def run(self, fn: Callable[..., Any], *args: Any) -> Any:
-        """Run ``fn(*args)`` in a worker process; raise :class:`PoolBusy` when full."""
+        """Run ``fn(*args)`` in a worker process; raise :class:`PoolBusy` when full.
+
+        The slot is given back when the worker is done with the call, not when the caller
+        stops waiting (a client that disconnects does not free a slot still computing).
+        """
         await self._acquire()
-        assert self._free is not None
+        free = self._free
+        assert free is not None
+        loop = asyncio.get_running_loop()
         with self._lock:
             self._busy += 1
-        try:
-            future: Future[Any] = self._pool().submit(fn, *args)
-            try:
-                return await asyncio.wait_for(asyncio.wrap_future(future), self.backstop_s)
-            except TimeoutError:
-                self._reset()
-                raise BudgetExceededError(
-                    f"planning overran its time budget (backstop {self.backstop_s:g} s)",
-                    budget="max_seconds", limit=self.backstop_s,
-                ) from None
-            except BrokenProcessPool:
-                self._reset()
-                raise
-        finally:
+        executor = self._pool()
+
+        def release(_: object = None) -> None:
             with self._lock:
                 self._busy -= 1
-            self._free.release()
+            loop.call_soon_threadsafe(free.release)
+
+        try:
+            future: Future[Any] = executor.submit(fn, *args)
+        except BrokenProcessPool:
+            release()
+            self._reset(executor)
+            raise PoolBusy(retry_after=1) from None
+        future.add_done_callback(release)
+        try:
+            return await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(future)),
+                                          self.backstop_s)
+        except TimeoutError:
+            self._reset(executor)
+            raise BudgetExceededError(
+                f"planning overran its time budget (backstop {self.backstop_s:g} s)",
+                budget="max_seconds", limit=self.backstop_s,
+            ) from None
+        except BrokenProcessPool:
+            # Another call's overrun restarted the workers: this one may be retried.
+            self._reset(executor)
+            raise PoolBusy(retry_after=1) from None
 
     def close(self) -> None:
         """Stop the worker processes."""

@@ -76,6 +76,10 @@ def test_typo_in_a_proposition_is_warned(client: TestClient) -> None:
         ({"transitions": {"duration": "0"}}, "workspace-invalid", "must be > 0"),
         ({"workspace__labels": {"99": ["x"]}}, "workspace-invalid", "region 99"),
         ({"workspace__l0": "abc"}, "workspace-invalid", "not a number"),
+        ({"workspace__l_hat": "1e400"}, "workspace-invalid", "too large"),
+        ({"options": {"objective": "weighted", "alpha": "1e400"}}, "workspace-invalid",
+         "too large"),
+        ({"options": {"objective": "weighted", "alpha": "-1"}}, "planner-error", "alpha"),
     ],
 )
 def test_bad_plans(client: TestClient, changes: dict[str, Any], kind: str, words: str) -> None:

@@ -50,6 +50,7 @@ def test_busy_planner_answers_503_and_health_stays_up(tmp_path: Path) -> None:
             target=lambda: slow.append(_post(url + "/v1/plans", _slow_plan(70))[0])
         )
         worker.start()
+        time.sleep(0.5)  # let the slow plan take the only slot first
         seen_busy = False
         deadline = time.monotonic() + 60
         while worker.is_alive() and time.monotonic() < deadline and not seen_busy:

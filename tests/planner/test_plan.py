@@ -143,3 +143,29 @@ def test_w2_nested_deadlines(n: int) -> None:
     half = n // 2
     tight = f"F[0,{half}] (a & F[0,{half}] (b & F[0,{half}] c))"
     assert plan(_grid(n, False), parse(tight)).status == "infeasible"
+
+
+def test_a_task_never_complete_falls_back_to_the_weighted_objective() -> None:
+    ws = Workspace(cells=(3, 1), l_hat=1, l0=1, labels={3: {"goal", "c"}, 1: {"c"}, 2: {"c"}})
+    wts = build_wts(ws, 1, stay=1)
+    shaped = plan(wts, parse("F G goal"))  # not of the deadline shape: weighted directly
+    assert shaped.status == "feasible" and shaped.objective is not None
+    assert shaped.objective.kind == "weighted" and shaped.shape == "general"
+    # of the deadline shape, but the release is never released: no completion, still a plan
+    result = plan(wts, parse("G !x & (b R c)"))
+    assert result.status == "feasible" and result.objective is not None
+    assert result.objective.kind == "weighted"
+    assert any("no run completes the task" in w for w in result.warnings)
+
+
+def test_huge_durations_stay_exact() -> None:
+    ws = Workspace(cells=(2, 1), l_hat=1, l0=1, labels={2: {"a"}})
+    result = plan(build_wts(ws, "1e19"), parse("F a"), PlanOptions(objective="weighted"))
+    assert result.status == "feasible" and result.objective is not None and result.run
+    assert result.objective.prefix_cost == 10**19
+    assert result.run.prefix[-1].time == 10**19
+
+
+def test_negative_alpha_is_refused() -> None:
+    with pytest.raises(PlannerError, match="alpha must be >= 0"):
+        PlanOptions(alpha=Fraction(-1))

@@ -11,6 +11,8 @@ from __future__ import annotations
 import random
 from fractions import Fraction
 
+import pytest
+
 from grammar.ast import (
     Always,
     And,
@@ -88,8 +90,9 @@ def _case(rng: random.Random) -> tuple[object, Formula, Formula, dict[int, bool]
     return wts, f, bounded, keeps
 
 
-def test_planner_matches_exhaustive_enumeration() -> None:
-    rng = random.Random(20170524)
+@pytest.mark.parametrize("seed", [20170524, 5])
+def test_planner_matches_exhaustive_enumeration(seed: int) -> None:
+    rng = random.Random(seed)
     counts = {"feasible": 0, "infeasible": 0}
     for k in range(120):
         wts, f, bounded, keeps = _case(rng)
@@ -106,3 +109,15 @@ def test_planner_matches_exhaustive_enumeration() -> None:
             counts["feasible"] += 1
     print(f"planner vs exhaustive enumeration: {counts}")
     assert counts["feasible"] >= 30 and counts["infeasible"] >= 10
+
+
+def test_completion_is_a_property_of_the_prefix_not_of_one_automaton_state() -> None:
+    # From the middle of a b-_-a corridor every move meets a or b within 2 s: the prefix
+    # guarantees the disjunction at time 0, though no single branch of it does.
+    ws = Workspace(cells=(3, 1), l_hat=1, l0=1, labels={1: {"a"}, 3: {"b"}})
+    wts = build_wts(ws, 1, initial=[2])
+    for text in ("F[0,2] a | F[0,2] b", "X[0,2] a | X[0,2] b", "F[0,1] (a | b)"):
+        from grammar import parse
+
+        result = plan(wts, parse(text), PlanOptions(objective="completion"))
+        assert result.objective is not None and result.objective.value == 0, text
