@@ -26,7 +26,11 @@ def free_port() -> int:
 def live_server(data_dir: Path, **env: str) -> Iterator[str]:
     """Start ``uvicorn app.main:app`` on 127.0.0.1; yield its base URL; stop it."""
     port = free_port()
-    environ = {**os.environ, "MITL_DATA_DIR": str(data_dir), "MPLBACKEND": "Agg", **env}
+    # The server's own settings, whatever an earlier test put in this process's environment
+    # (tests/app/conftest.py turns job workers off for in-process apps).
+    environ = {k: v for k, v in os.environ.items() if not k.startswith("MITL_")}
+    environ.update({"MITL_DATA_DIR": str(data_dir), "MITL_JOB_WORKERS": "2",
+                    "MPLBACKEND": "Agg", **env})
     proc = subprocess.Popen(
         [sys.executable, "-m", "uvicorn", "app.main:app", "--host", "127.0.0.1",
          "--port", str(port), "--log-level", "warning"],
