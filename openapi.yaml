@@ -1147,7 +1147,7 @@ components:
           type: number
           exclusiveMinimum: 0.0
           title: Rho S0 Orientation
-          description: rho_s0 on orientations (rad).
+          description: rho_s0 on orientations (rad, roll-pitch-yaw ZYX).
           default: 0.5
         rho_s_inf:
           anyOf:
@@ -1158,7 +1158,8 @@ components:
             maxItems: 6
             minItems: 6
           title: Rho S Inf
-          description: One number for every DOF, or six (x, y, z, roll, pitch, yaw).
+          description: 'One number for every DOF, or six: x, y, z (m) and roll, pitch, yaw (rad; Euler
+            angles roll-pitch-yaw, ZYX convention).'
           default: 0.01
         l_s:
           anyOf:
@@ -1203,7 +1204,8 @@ components:
             maxItems: 6
             minItems: 6
           title: Rho V Inf
-          description: One number for every DOF, or six (x, y, z, roll, pitch, yaw).
+          description: 'One number for every DOF, or six: x, y, z (m) and roll, pitch, yaw (rad; Euler
+            angles roll-pitch-yaw, ZYX convention).'
           default: 0.01
         l_v:
           anyOf:

@@ -12,7 +12,8 @@ from app.models.workspace import InitialIn, Name, Number, WorkspaceIn
 
 PerDof = Annotated[
     float | Annotated[list[float], Field(min_length=6, max_length=6)],
-    Field(description="One number for every DOF, or six (x, y, z, roll, pitch, yaw)."),
+    Field(description="One number for every DOF, or six: x, y, z (m) and roll, pitch, yaw "
+          "(rad; Euler angles roll-pitch-yaw, ZYX convention)."),
 ]
 
 PAPER_SIMULATION_REQUEST: dict[str, Any] = {
@@ -47,7 +48,8 @@ class GainsIn(Strict):
 
     rho_s0_position: float | None = Field(
         None, gt=0, description="rho_s0 on positions (m); none for the paper's rule rho_s0 = l0.")
-    rho_s0_orientation: float = Field(0.5, gt=0, description="rho_s0 on orientations (rad).")
+    rho_s0_orientation: float = Field(
+        0.5, gt=0, description="rho_s0 on orientations (rad, roll-pitch-yaw ZYX).")
     rho_s_inf: PerDof = 0.01
     l_s: PerDof = Field(1.0, description="Funnel decay rate l_s (1/s), one or six numbers.")
     g_s: PerDof = Field(0.1, description="Pose gain g_s (1/s), one or six numbers.")
