@@ -85,10 +85,9 @@ def test_a_worker_killed_mid_job_is_replaced_and_the_job_completes(tmp_path: Pat
 def test_a_job_over_its_time_limit_is_killed_with_reason_timeout(tmp_path: Path) -> None:
     with job_app(tmp_path, job_workers=1, job_time_limit_s=0.5) as c:
         job = c.post("/v1/test-jobs", json={"seconds": 30, "steps": 3}).json()
-        started = time.monotonic()
-        done = wait_job(c, job["id"], timeout=20)
+        done = wait_job(c, job["id"], timeout=20)  # the job would sleep 30 s
         assert done["status"] == "failed" and done["error"] == "timeout"
-        assert done["attempts"] == 1 and time.monotonic() - started < 10
+        assert done["attempts"] == 1
         after = c.post("/v1/test-jobs", json={}).json()  # the worker was replaced
         assert wait_job(c, after["id"], timeout=20)["status"] == "succeeded"
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import random
-import time
 from decimal import Decimal
 from fractions import Fraction
 from functools import cache
@@ -237,7 +236,8 @@ def test_equal_subformulas_are_evaluated_once() -> None:
     assert len(ev._memo) == 8
 
 
-def test_long_words_and_large_formulas_are_fast() -> None:
+def test_long_words_and_large_formulas_evaluate() -> None:
+    # Its speed is measured by bench/semantics.py; here: it finishes and agrees with NNF.
     rng = random.Random(3)
     w = random_lasso(rng, PROPS, max_prefix=200, max_loop=150, delays=(1, 2, Fraction(1, 3)))
     f = parse(
@@ -245,11 +245,8 @@ def test_long_words_and_large_formulas_are_fast() -> None:
         "& G F[100,200] (p & X[0,1] q) & F[0,1000] (r U[900,1000] (G[0,10] p | !q))"
         " & G (q -> (p U[3,9) r) | F[2,inf) G[0,5] !p) & X[0,inf) (WX[0,1] p U G F p)"
     )
-    start = time.perf_counter()
     ev = LassoEvaluator(w)
-    ev.vector(f)
-    ev.vector(nnf(f))
-    assert time.perf_counter() - start < 20
+    assert ev.vector(f) == ev.vector(nnf(f))
 
 
 def test_deep_formulas_do_not_recurse() -> None:
