@@ -25,13 +25,13 @@ True
 
 from __future__ import annotations
 
-import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from decimal import Decimal
 from fractions import Fraction
 
 from planner.errors import WordError
+from planner.exact import exact
 
 __all__ = ["FiniteWord", "LassoWord", "Letter", "LetterLike", "TimeLike", "as_letter", "as_time"]
 
@@ -53,28 +53,9 @@ def as_time(x: object, what: str = "time") -> Fraction:
     >>> as_time(0.1)  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    planner.errors.WordError: time 0.1 is a float, which is not exact: pass Fraction(1, 10) or ...
+    planner.errors.WordError: time 0.1 is a float, which is not exact: pass the string '0.1' ...
     """
-    if isinstance(x, bool):
-        raise WordError(f"{what} {x!r} is a bool, not a number")
-    if isinstance(x, float):
-        if not math.isfinite(x):
-            raise WordError(f"{what} {x!r} is not a finite number")
-        q = Fraction(repr(x))
-        raise WordError(
-            f"{what} {x!r} is a float, which is not exact: "
-            f"pass Fraction({q.numerator}, {q.denominator}) or the string '{x!r}'"
-        )
-    if isinstance(x, (int, Fraction, Decimal)):
-        if isinstance(x, Decimal) and not x.is_finite():
-            raise WordError(f"{what} {x!r} is not a finite number")
-        return Fraction(x)
-    if isinstance(x, str):
-        try:
-            return Fraction(x.strip())
-        except (ValueError, ZeroDivisionError):
-            raise WordError(f"{what} {x!r} is not a number") from None
-    raise WordError(f"{what} {x!r} has type {type(x).__name__}; use int, Fraction or a string")
+    return exact(x, what, error=WordError)
 
 
 def as_letter(x: object, what: str = "letter") -> Letter:
