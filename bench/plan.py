@@ -7,6 +7,13 @@
 * W2, nested deadlines on the same grid without the obstacle:
   ``F[0,T] (a & F[0,T] (b & F[0,T] c))`` with T = 4N (feasible) and T = N/2
   (infeasible).
+* W3, timed recurrence with non-round durations: ``G !o & G F[0,T] a & G F[0,T] c``
+  on the W1 grid (a, c and the obstacle as there), T = 25 (N-1) s, every move's
+  duration drawn uniformly from [4.5, 5.5] s with 0, 1 and 2 decimals (fixed
+  seed; one duration per direction of each edge). Completion is immediate (the
+  task is all invariants): the figure is the search for the shortest cycle.
+* W4, the response pattern ``G (q -> F[0,T] r) & G F q & G !o`` on the W1 grid (q
+  where a is, r where c is), T = 4N, unit moves, objective prefix + cycle.
 
 The baseline is the algorithm of P_MAS_TG, a Python LTL planner: build the whole
 product explicitly as a networkx graph, then run one Dijkstra per accepting
@@ -22,6 +29,7 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import random
 import statistics
 import sys
 import time
@@ -58,6 +66,19 @@ def grid(n: int, obstacle: bool) -> WTS:
     ws = Workspace(cells=(n, n), l_hat=Fraction(0), l0=Fraction(1, 2), numbering="row-major",
                    labels={k: frozenset(v) for k, v in labels.items()}, max_regions=10**6)
     return build_wts(ws, 1)
+
+
+def grid_durations(n: int, decimals: int, seed: int = 7) -> WTS:
+    """The W1 grid (with its obstacle) with per-edge durations in [4.5, 5.5] s."""
+    base = grid(n, True)
+    rng = random.Random(seed * 1000 + n)
+    step = Fraction(1, 10**decimals)
+    lo, hi = Fraction(9, 2), Fraction(11, 2)
+    durations: dict[tuple[int, int], Fraction] = {}
+    for a, b in sorted(base.graph.edges):
+        x = Fraction(rng.uniform(float(lo), float(hi))).limit_denominator(10**6)
+        durations[(a, b)] = min(max(round(x / step) * step, lo), hi)
+    return build_wts(base.workspace, durations=durations)
 
 
 def baseline(wts: WTS, formula: str, alpha: int) -> tuple[Fraction, Fraction, int] | None:
@@ -227,6 +248,79 @@ def run_w2(
     return rows
 
 
+def _row(result: Any, sec: float) -> dict[str, Any]:
+    st = result.statistics
+    return {"status": result.status,
+            "value": None if result.objective is None else float(result.objective.value),
+            "period": None if result.objective is None else float(result.objective.cycle_cost),
+            "product_states": st.product_states, "product_edges": st.product_edges,
+            "plan_s": sec}
+
+
+def run_w3(sizes: list[int], repeats: int, budget: float) -> list[dict[str, Any]]:
+    rows = []
+    print("W3: G !o & G F[0,T] a & G F[0,T] c, T = 25 (N-1), durations in [4.5, 5.5] s")
+    print(f"{'N':>4} {'dec':>4} {'status':>10} {'period':>8} {'states':>8} {'plan s':>8} "
+          f"{'vs 0 dec':>9}")
+    for n in sizes:
+        t = format_number(Fraction(25 * (n - 1)))
+        f = parse(f"G !o & G F[0,{t}] a & G F[0,{t}] c")
+        whole: float | None = None
+        for decimals in (0, 1, 2):
+            wts = grid_durations(n, decimals)
+            options = PlanOptions(max_seconds=budget)
+            try:
+                sec, result = timed(lambda wts=wts, options=options: plan(wts, f, options),
+                                    repeats)
+            except BudgetExceededError as exc:
+                rows.append({"N": n, "decimals": decimals, "status": f"over budget ({exc.budget})"})
+                print(f"{n:>4} {decimals:>4} over budget: {exc}")
+                continue
+            row = {"N": n, "decimals": decimals, "T": float(Fraction(t)), **_row(result, sec)}
+            if decimals == 0:
+                whole = sec
+            elif whole:
+                row["ratio_to_whole"] = sec / whole
+            rows.append(row)
+            ratio = f"{sec / whole:.2f}x" if whole and decimals else "-"
+            period = "-" if row["period"] is None else f"{row['period']:g}"
+            print(f"{n:>4} {decimals:>4} {result.status:>10} {period:>8} "
+                  f"{row['product_states']:>8} {sec:>8.3f} {ratio:>9}")
+    return rows
+
+
+def run_w4(sizes: list[int], repeats: int, budget: float) -> list[dict[str, Any]]:
+    rows = []
+    print("W4: G (q -> F[0,T] r) & G F q & G !o, T = 4N, prefix + cycle")
+    print(f"{'N':>4} {'status':>10} {'value':>7} {'states':>8} {'plan s':>8}")
+    for n in sizes:
+        base = grid(n, True)
+        labels = {r: set(base.labels(r)) for r in base.graph.nodes}
+        a_reg, c_reg = n, 1 + n * (n - 1)  # where W1 puts a and c
+        labels[a_reg] = (labels[a_reg] - {"a"}) | {"q"}
+        labels[c_reg] = (labels[c_reg] - {"c"}) | {"r"}
+        labels[n * n] = labels[n * n] - {"b"}
+        ws = Workspace(cells=(n, n), l_hat=Fraction(0), l0=Fraction(1, 2), numbering="row-major",
+                       labels={k: frozenset(v) for k, v in labels.items() if v},
+                       max_regions=10**6)
+        wts = build_wts(ws, 1)
+        t = format_number(Fraction(4 * n))
+        f = parse(f"G (q -> F[0,{t}] r) & G F q & G !o")
+        options = PlanOptions(max_seconds=budget)
+        try:
+            sec, result = timed(lambda wts=wts, f=f, options=options: plan(wts, f, options),
+                                repeats)
+        except BudgetExceededError as exc:
+            rows.append({"N": n, "status": f"over budget ({exc.budget})"})
+            print(f"{n:>4} over budget: {exc}")
+            continue
+        row = {"N": n, "T": 4 * n, **_row(result, sec)}
+        rows.append(row)
+        value = "-" if row["value"] is None else f"{row['value']:g}"
+        print(f"{n:>4} {result.status:>10} {value:>7} {row['product_states']:>8} {sec:>8.3f}")
+    return rows
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="small sizes only")
@@ -236,15 +330,26 @@ def main() -> None:
     ap.add_argument("--more-w1", type=int, nargs="*", default=[],
                     help="more W1 sizes, to find the largest N within the budget")
     ap.add_argument("--more-w2", type=int, nargs="*", default=[])
+    ap.add_argument("--only", nargs="*", default=["W1", "W2", "W3", "W4"],
+                    help="workloads to run (W1 W2 W3 W4)")
+    ap.add_argument("--output", default="plan.json", help="file name in bench/results/")
     args = ap.parse_args()
-    w1 = [5, 10, 20] if args.quick else [5, 10, 20, 40, 80, *args.more_w1]
-    w2 = [5, 10] if args.quick else [5, 10, 20, 40, *args.more_w2]
-    out = {
+    w1 = [5, 10, 20] if args.quick else [5, 10, 20, 40, 80, 120, *args.more_w1]
+    w2 = [5, 10] if args.quick else [5, 10, 20, 40, 80, *args.more_w2]
+    w3 = [4, 6] if args.quick else [4, 6, 8, 10]
+    w4 = [5, 10] if args.quick else [5, 10, 20, 40]
+    out: dict[str, Any] = {
         "benchmark": "plan", "python": platform.python_version(), "repeats": args.repeats,
-        "W1": run_w1(w1, args.repeats, args.budget, not args.no_baseline),
-        "W2": run_w2(w2, args.repeats, args.budget, not args.no_baseline),
     }
-    path = Path(__file__).resolve().parent / "results" / "plan.json"
+    if "W1" in args.only:
+        out["W1"] = run_w1(w1, args.repeats, args.budget, not args.no_baseline)
+    if "W2" in args.only:
+        out["W2"] = run_w2(w2, args.repeats, args.budget, not args.no_baseline)
+    if "W3" in args.only:
+        out["W3"] = run_w3(w3, args.repeats, args.budget)
+    if "W4" in args.only:
+        out["W4"] = run_w4(w4, args.repeats, args.budget)
+    path = Path(__file__).resolve().parent / "results" / args.output
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps(out, indent=2) + "\n")
     print(f"wrote {path}")

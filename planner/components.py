@@ -225,6 +225,18 @@ class Component:
         """
         return a == b or a == self.initial()
 
+    def discharged(self, state: LocalState) -> bool:
+        """Whether ``state`` owes nothing more: every continuation without new triggers
+        is accepted by this component, whatever its letters and delays.
+
+        The idle state is discharged; subclasses add states whose remaining window
+        lies in the past (a bounded ``G`` whose age reached its upper bound). Every
+        obligation that needs a witness (``F``, ``U``, ``X``) is discharged only once
+        the witness was seen, i.e. when idle. Monotone in :meth:`covers`: a state
+        covering a discharged one is discharged.
+        """
+        return state == self.initial()
+
     def alternatives(self, state: LocalState, triggered: bool) -> tuple[ConcreteAlt, ...]:
         """The concrete alternatives from ``state`` (ages after the delay), memoised."""
         key = (state, triggered)
@@ -406,6 +418,17 @@ class ReleaseComp(Component):
             assert x is not None and y is not None
             return x >= y if self.bounded else x <= y
         return False
+
+    def discharged(self, state: LocalState) -> bool:
+        """Idle, or bounded (``G[0,b]``, ``φ R[0,b] ψ``) with an age at or past ``b``: no
+        future event (strictly later) falls in the window any more."""
+        if state == self.initial():
+            return True
+        if not (self.bounded and state[0] == 1):
+            return False
+        age = state[1][0]
+        assert age is not None and self.iv.hi is not None
+        return age >= self.iv.hi
 
     def _alternatives(self, mode: Hashable, triggered: bool) -> list[SymAlt]:
         iv = self.iv

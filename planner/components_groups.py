@@ -151,6 +151,10 @@ class GWindows(_Groups):
                 return False
         return True
 
+    def discharged(self, state: LocalState) -> bool:
+        """No window left in the future: φ is required at no later event."""
+        return not self.windows(state)
+
     def _alternatives(self, mode: Hashable, triggered: bool) -> list[SymAlt]:
         iv = self.iv
         _start, n = _ring(mode)

@@ -6,8 +6,9 @@ Two objectives:
   prefix ending at an accepting node and the cycle returning to it (as LTL
   planners over a degeneralised product compute it);
 * :func:`best_completion_lasso` minimises the *completion time*: the earliest
-  time of a node that satisfies ``done`` and from which an accepting cycle is
-  reachable; then the period of the cycle; then the time from that node to it.
+  time of a node whose network state is complete and from which an accepting
+  cycle is reachable; then the period of the cycle; then the time from that node
+  to it. It explores everything: the reference of :mod:`planner.search`.
 
 Ties are broken deterministically: among equally cheap paths, the one whose
 sequence of region ids is smallest at the first difference is taken.
@@ -22,6 +23,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from planner.product import ProductGraph
+from planner.translate import NetState
 
 __all__ = ["Lasso", "best_alpha_lasso", "best_completion_lasso", "live_nodes", "scc_ids"]
 
@@ -123,20 +125,34 @@ def _order_key(g: ProductGraph, v: int) -> tuple[int, int]:
     return (g.region(v), v)
 
 
+Expand = Callable[[int], object] | None
+"""Called on a node before its successors are read (a lazily explored graph), or None."""
+
+Cover = Callable[[int, int], bool] | None
+"""``cover(w, a)``: node ``w`` simulates node ``a`` (same region, and every continuation
+``a`` has, ``w`` has): a path from ``a`` to such a ``w`` repeats forever. ``None``: only
+``w == a`` closes a cycle."""
+
+
 def _dijkstra(
     g: ProductGraph,
     start: int,
     allowed: Callable[[int], bool],
     limit: int | None,
     target: int | None,
-) -> tuple[dict[int, int], dict[int, list[int]], int | None, list[int]]:
+    expand: Expand = None,
+    cover: Cover = None,
+) -> tuple[dict[int, int], dict[int, list[int]], int | None, list[int], int]:
     """Distances from ``start`` (tight predecessors kept); with ``target``, also the
     cheapest return to it (``target == start``: the shortest cycle) and the
-    nodes whose edge into it achieves that cost."""
+    nodes whose edge into it achieves that cost. With ``cover``, a node ``w`` with
+    ``cover(w, target)`` counts as a return too (the first cheapest such node is
+    returned last; the preds returned are those into it)."""
     dist: dict[int, int] = {start: 0}
     pred: dict[int, list[int]] = {start: []}
     back: int | None = None
     back_pred: list[int] = []
+    back_node = start
     heap: list[tuple[int, int]] = [(0, start)]
     settled: set[int] = set()
     while heap:
@@ -146,14 +162,16 @@ def _dijkstra(
         if (back is not None and d > back) or (limit is not None and d > limit):
             break
         settled.add(v)
+        if expand is not None:
+            expand(v)
         for w, c, _ in g.succ[v]:
             nd = d + c
             if limit is not None and nd > limit:
                 continue
-            if w == target:
+            if w == target or (cover is not None and target is not None and cover(w, target)):
                 if back is None or nd < back:
-                    back, back_pred = nd, [v]
-                elif nd == back:
+                    back, back_pred, back_node = nd, [v], w
+                elif nd == back and w == back_node:
                     back_pred.append(v)
                 if w == start:
                     continue
@@ -165,7 +183,7 @@ def _dijkstra(
                 heapq.heappush(heap, (nd, w))
             elif nd == old:
                 pred[w].append(v)
-    return dist, pred, back, back_pred
+    return dist, pred, back, back_pred, back_node
 
 
 def _lex_path(
@@ -241,10 +259,28 @@ def _prefix_to(g: ProductGraph, v: int, pred_all: list[list[int]]) -> list[int]:
 
 
 def _shortest_cycle(
-    g: ProductGraph, a: int, comp: list[int], limit: int | None
+    g: ProductGraph, a: int, comp: list[int] | None, limit: int | None, expand: Expand = None,
+    cover: Cover = None,
 ) -> tuple[int, list[int]] | None:
-    c = comp[a]
-    dist, pred, back, back_pred = _dijkstra(g, a, lambda w: comp[w] == c, limit, a)
+    """The cheapest cycle through ``a`` (its cost and nodes), within ``limit``; ``comp``
+    (SCC ids) only narrows the search: a cycle through ``a`` stays in its component.
+    With ``cover``, the cheapest path back to a node covering ``a`` (its last node is
+    that one)."""
+    if cover is not None:
+        dist, pred, back, back_pred, end = _dijkstra(
+            g, a, lambda w: True, limit, a, expand, cover)
+        if back is None:
+            return None
+        if end == a:
+            return back, _lex_path(g, dist.get, pred, [a], back_pred, a, back)
+        dist[end] = back
+        pred[end] = back_pred
+        return back, _lex_path(g, dist.get, pred, [a], back_pred, end, back)
+    if comp is None:
+        dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: True, limit, a, expand)
+    else:
+        c = comp[a]
+        dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: comp[w] == c, limit, a)
     if back is None:
         return None
     return back, _lex_path(g, dist.get, pred, [a], back_pred, a, back)
@@ -283,129 +319,116 @@ def best_alpha_lasso(g: ProductGraph, alpha: Fraction) -> Lasso | None:
     return best_lasso
 
 
+def cycle_lower_bound(moves: Iterable[tuple[int, int, int]]) -> int:
+    """A lower bound on the cost of any cycle over ``moves`` ``(source region, target
+    region, ticks)``: a cycle has a stay (self-loop) move or at least two moves.
+
+    >>> cycle_lower_bound([(1, 2, 5), (2, 1, 5), (2, 2, 3)]), cycle_lower_bound([])
+    (3, 0)
+    """
+    stays: list[int] = []
+    others: list[int] = []
+    for a, b, c in moves:
+        (stays if a == b else others).append(c)
+    return min([*stays, *([2 * min(others)] if others else [])], default=0)
+
+
 def _best_continuation(
-    g: ProductGraph, s: int, comp: list[int], head_set: set[int],
-    best: tuple[int, int] | None,
+    g: ProductGraph, s: int, comp: list[int] | None, head_set: set[int] | None,
+    best: tuple[int, int] | None, cycle_lb: int = 0, expand: Expand = None,
+    cover: Cover = None,
 ) -> tuple[int, int, list[int], list[int]] | None:
     """From node ``s``: the accepting cycle of least period reachable, then the nearest one.
 
-    Returns (period, link cost, link path from ``s``, cycle path) unless nothing beats ``best``.
+    Returns (period, link cost, link path from ``s``, cycle path) unless nothing beats
+    ``best``. Heads (accepting nodes on cycles, ``head_set``; ``None``: every node is
+    accepting and is tried) are taken by increasing distance, then region, then id; the
+    walk stops once no later head can win: the best period is down to ``cycle_lb`` (no
+    cycle is cheaper) and the heads left are no nearer. With ``expand`` the graph is
+    explored lazily, as far as the answer needs.
     """
-    dist, pred, _, _ = _dijkstra(g, s, lambda w: True, None, None)
-    reach = sorted((v for v in dist if v in head_set),
-                   key=lambda v: (dist[v], _order_key(g, v)))
+    dist: dict[int, int] = {s: 0}
+    pred: dict[int, list[int]] = {s: []}
+    heap: list[tuple[int, int, int]] = [(0, g.region(s), s)]
+    settled: set[int] = set()
     found_best: tuple[int, int, list[int], list[int]] | None = None
-    for a in reach:
-        limit = None if best is None else best[0]
-        found = _shortest_cycle(g, a, comp, limit)
+    while heap:
+        d, _r, a = heapq.heappop(heap)
+        if a in settled:
+            continue
+        if best is not None and best[0] <= cycle_lb and d >= best[1]:
+            break
+        settled.add(a)
+        if expand is not None:
+            expand(a)
+        for w, c, _ in g.succ[a]:
+            nd = d + c
+            old = dist.get(w)
+            if old is None or nd < old:
+                dist[w], pred[w] = nd, [a]
+                heapq.heappush(heap, (nd, g.region(w), w))
+            elif nd == old:
+                pred[w].append(a)
+        if head_set is not None and a not in head_set:
+            continue
+        found = _shortest_cycle(g, a, comp, None if best is None else best[0], expand, cover)
         if found is None:
             continue
         cost, cycle = found
-        if best is not None and (cost, dist[a]) >= best:
+        if best is not None and (cost, d) >= best:
             continue
-        link = [s] if a == s else _lex_path(g, dist.get, pred, [s], pred[a], a, dist[a])
-        best = (cost, dist[a])
-        found_best = (cost, dist[a], link, cycle)
+        link = [s] if a == s else _lex_path(g, dist.get, pred, [s], pred[a], a, d)
+        best = (cost, d)
+        found_best = (cost, d, link, cycle)
     return found_best
 
 
 def best_completion_lasso(
-    g: ProductGraph,
-    complete: Callable[[int, frozenset[int]], bool],
-    max_sets: int = 2_000_000,
+    g: ProductGraph, complete: Callable[[NetState], bool],
 ) -> Lasso | None:
-    """The lasso with the earliest completion time, then the shortest period.
+    """The lasso with the earliest completion time, then the shortest period, then the
+    nearest cycle, by exhaustive search of the explored product ``g``.
 
-    Completion is a property of the run's *prefix*, not of one automaton state: the
-    prefix's word reaches a set of product nodes (the network is nondeterministic), and
-    ``complete(region, nodes)`` says whether that set guarantees the formula for every
-    continuation that keeps the invariants. So the search runs Dijkstra over the subset
-    construction ``(region, set of product nodes)`` along WTS paths; the first complete
-    set that holds a node from which an accepting cycle is reachable gives the completion
-    time, and the run continues from the best such node.
+    Completion is a property of one product node (:mod:`planner.objectives`):
+    ``complete(state)`` says whether a network state has discharged the task. The
+    completion time is the least distance of a complete node from which an accepting
+    cycle is reachable. This is the reference the goal-directed search
+    (:mod:`planner.search`) is tested against.
     """
     heads, comp, _ = _cycle_nodes(g)
     if not heads:
         return None
     live = live_nodes(g, heads)
-    head_set = set(heads)
-    by_region: dict[int, list[int]] = {}
-    for v in g.sources:
-        by_region.setdefault(g.region(v), []).append(v)
-    Sub = tuple[int, frozenset[int]]
-    dist: dict[Sub, int] = {}
-    parent: dict[Sub, Sub | None] = {}
-    heap: list[tuple[int, tuple[int, ...], Sub]] = []
-    for r, vs in sorted(by_region.items()):
-        node: Sub = (r, frozenset(vs))
-        dist[node], parent[node] = 0, None
-        heapq.heappush(heap, (0, (r,), node))
-    done_at: int | None = None
-    finals: list[Sub] = []
-    settled: set[Sub] = set()
-    while heap:
-        d, seq, node = heapq.heappop(heap)
-        if node in settled or d > dist[node]:
-            continue
-        if done_at is not None and d > done_at:
-            break
-        settled.add(node)
-        r, members = node
-        if any(live[v] for v in members) and complete(r, members):
-            done_at = d
-            finals.append(node)
-            continue
-        nxt: dict[int, tuple[int, set[int]]] = {}
-        for v in members:
-            for w, c, _ in g.succ[v]:
-                entry = nxt.setdefault(g.region(w), (c, set()))
-                entry[1].add(w)
-        for r2, (c, ws) in sorted(nxt.items()):
-            child: Sub = (r2, frozenset(ws))
-            nd = d + c
-            if child not in dist or nd < dist[child]:
-                if len(dist) >= max_sets:
-                    from planner.errors import BudgetExceededError
-
-                    raise BudgetExceededError(
-                        f"the completion search stored {max_sets} sets of states",
-                        budget="max_states", limit=max_sets,
-                    )
-                dist[child], parent[child] = nd, node
-                heapq.heappush(heap, (nd, (*seq, r2), child))
-    if done_at is None:
+    # every accepting node may start a cycle back to a node covering it
+    head_set = {v for v in range(g.num_nodes) if g.accepting(v)}
+    finals = [v for v in range(g.num_nodes)
+              if live[v] and g.dist[v] >= 0 and complete(g.key[v][1])]
+    if not finals:
         return None
+    done_at = min(g.dist[v] for v in finals)
+    finals = sorted((v for v in finals if g.dist[v] == done_at),
+                    key=lambda v: _order_key(g, v))
+    pred_all = g.predecessors()
     best: tuple[int, int] | None = None
     best_lasso: Lasso | None = None
-    for final in finals:
-        chain: list[Sub] = []
-        at: Sub | None = final
-        while at is not None:
-            chain.append(at)
-            at = parent[at]
-        chain.reverse()
-        for s in sorted((v for v in final[1] if live[v]), key=lambda v: _order_key(g, v)):
-            found = _best_continuation(g, s, comp, head_set, best)
-            if found is None:
-                continue
-            period, link_cost, link, cycle = found
-            best = (period, link_cost)
-            prefix = _prefix_through(g, chain, s)
-            best_lasso = Lasso(tuple(prefix + link[1:]), tuple(cycle[1:]),
-                               g.seconds_of(done_at + link_cost), g.seconds_of(period),
-                               completion=g.seconds_of(done_at))
+    lb = cycle_lower_bound((g.region(v), g.region(w), c) for v, out in enumerate(g.succ)
+                           for w, c, _ in out)
+    covers = g.network._covers
+
+    def cover(w: int, a: int) -> bool:
+        (rw, qw, _), (ra, qa, _) = g.key[w], g.key[a]
+        return rw == ra and g.accepting(w) and (qw == qa or covers(qw.parts, qa.parts))
+
+    for s in finals:
+        found = _best_continuation(g, s, comp, head_set, best, lb, cover=cover)
+        if found is None:
+            continue
+        period, link_cost, link, cycle = found
+        best = (period, link_cost)
+        prefix = _prefix_to(g, s, pred_all)
+        best_lasso = Lasso(tuple(prefix + link[1:]), tuple(cycle[1:]),
+                           g.seconds_of(done_at + link_cost), g.seconds_of(period),
+                           completion=g.seconds_of(done_at))
     return best_lasso
 
 
-def _prefix_through(g: ProductGraph, chain: list[tuple[int, frozenset[int]]], end: int) -> (
-    list[int]
-):
-    """A product path visiting the regions of ``chain`` and ending at node ``end``."""
-    path = [end]
-    for region, members in reversed(chain[:-1]):
-        cur = path[-1]
-        options = [u for u in members if any(w == cur for w, _, _ in g.succ[u])]
-        path.append(min(options, key=lambda u: _order_key(g, u)))
-        del region
-    path.reverse()
-    return path

@@ -3,16 +3,32 @@
 A formula has the *deadline shape* when each of its eventualities (``F``, ``U``)
 is bounded or occurs outside every ``G``/``R``: it is invariants plus tasks
 that end (the paper's ``G !obs & F[0,50] (green & F[0,20] blue)``). Its
-*invariants* are the top-level conjuncts ``G χ`` (interval ``[0,∞)``).
+*invariants* are the top-level conjuncts ``G χ`` (interval ``[0,∞)``); the
+rest is the *task*.
 
-A run's *completion time* is the earliest time ``T`` after which only the
-invariants remain to be kept: the run's prefix up to ``T`` guarantees the
-formula for every continuation of the WTS that keeps the invariants (and at
-least one such continuation exists). On a product node this is checked by
-:class:`CompletionCheck`: every component outside the invariants is idle, or,
-when the invariants are propositional (so "keeping them" means staying in the
-regions that satisfy them), every such continuation leads the network to a
-state where they are idle without ever running out of successors.
+**Completion time.** A run's completion time is the earliest time ``t`` of one of
+its events at which the run's prefix up to ``t`` is *informative* for the task:
+the prefix satisfies the task whatever comes after it, for every timed
+continuation (not only those of the WTS), because every witness the task needs
+has been seen and every window a bounded ``G`` watches lies in the past. (This
+is the informative-prefix notion of Kupferman and Vardi: the three-valued
+evaluation of the task on the prefix, with the future unknown, is true. So a
+task that is true for a reason no witness shows, ``F[0,9] a | G[0,9] !a``, is not
+complete before ``a`` is seen or 9 s have passed.) The invariants must then be
+kept forever, which the plan's cycle does.
+
+On the product this is a property of one node, so no look-ahead over
+continuations is needed: with the invariants given components of their own
+(:func:`~planner.translate.translate` with ``separate_invariants=True``), a node
+is complete when every component of the task is discharged in its network state
+(:meth:`~planner.components.Component.discharged`): idle, or a bounded ``G``
+whose window has closed. :class:`Completion` checks that.
+
+Examples, with 5 s moves from region 1 to region 2 (labelled ``b`` or ``c``):
+``G !o & X[0,10] b`` completes at 5 (when ``b`` is seen, not at 0 while the object
+is still at the start); ``G !o & F[0,20] c`` and ``G (a -> F[0,5] b) & F[0,20] c``
+both at 5; ``G !o & F[2.5,17.5] F[5,15] b`` when ``b`` is first reached (at 15 on
+a path reaching it then); the paper's task at 40 s.
 
 >>> from grammar import parse
 >>> deadline_shape(parse("G !obs & F[0,50] (green & F[0,20] blue)"))
@@ -27,8 +43,6 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from fractions import Fraction
-
-import networkx as nx
 
 from grammar.ast import (
     Always,
@@ -48,10 +62,14 @@ from grammar.ast import (
 from grammar.facts import propositions
 from grammar.normal_forms import nnf
 from grammar.printers import to_ascii
+from planner.components import ReleaseComp
 from planner.translate import NetState, Network
 from planner.wts import WTS
 
-__all__ = ["CompletionCheck", "deadline_shape", "invariants", "lattice_warnings"]
+__all__ = [
+    "Completion", "deadline_shape", "invariants", "keeping_regions", "lattice_warnings",
+    "recurrent_regions",
+]
 
 
 def deadline_shape(f: Formula) -> bool:
@@ -109,157 +127,76 @@ def _eval(f: Formula, letter: frozenset[str]) -> bool:
     return _eval(f.left, letter) or _eval(f.right, letter)
 
 
-def _subformulas(f: Formula, out: set[Formula]) -> None:
-    if f in out:
-        return
-    out.add(f)
-    for c in children(f):
-        _subformulas(c, out)
+def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
+    """The regions every run of ``wts`` must stay in: those satisfying each propositional
+    invariant ``G χ`` of ``f`` (all regions when it has none).
+
+    >>> from grammar import parse
+    >>> from planner.workspace import Workspace
+    >>> from planner.wts import build_wts
+    >>> wts = build_wts(Workspace(cells=(3, 1), l_hat=1, l0=1, labels={2: {"o"}}), 1)
+    >>> sorted(keeping_regions(parse("G !o & F[0,5] p"), wts))
+    [1, 3]
+    """
+    bodies = [b for b in invariants(f) if _propositional(b)]
+    return frozenset(r for r in wts.graph.nodes if all(_eval(b, wts.labels(r)) for b in bodies))
 
 
-class CompletionCheck:
-    """Decides whether a product node ``(region, state)`` has completed the task."""
+def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
+    """Sets of regions every accepting run visits infinitely often: for each invariant
+    ``G χ`` with a conjunct ``F_I ψ`` or ``φ U_I ψ`` of ``χ`` (``ψ`` propositional), the
+    regions where ``ψ`` holds. So every cycle of a plan meets each set.
 
-    def __init__(self, network: Network, wts: WTS, max_lookahead: int = 20_000) -> None:
-        self.network, self.wts = network, wts
-        rewritten = network.rewritten
-        inv_roots: list[Always] = [c for c in _conjuncts(rewritten)
-                                   if isinstance(c, Always) and c.interval.is_full]
-        inside: set[Formula] = set()
-        for root in inv_roots:
-            _subformulas(root, inside)
-        outside: set[Formula] = set()
-        for conjunct in _conjuncts(rewritten):
-            if conjunct not in inv_roots:
-                _subformulas(conjunct, outside)
-        positions = _component_positions(network)
-        self.outside = tuple(sorted(
-            pos for f, pos in positions.items() if f in outside or f not in inside
-        ))
-        self._idle = tuple(network.components[p].initial() for p in self.outside)
-        bodies = [c.arg for c in inv_roots]
-        self.propositional = all(_propositional(b) for b in bodies)
-        self.keeps = {
-            r: all(_eval(b, wts.labels(r)) for b in bodies) for r in wts.graph.nodes
-        } if self.propositional else {}
-        self.viable = self._viable() if self.propositional else set()
-        self._known: dict[_Look, bool] = {}
-        self.max_lookahead = max_lookahead
-
-    def _viable(self) -> set[int]:
-        """Regions keeping the invariants from which an infinite such path exists."""
-        sub = nx.DiGraph(self.wts.graph.subgraph([r for r, ok in self.keeps.items() if ok]))
-        alive: set[int] = set()
-        for scc in nx.strongly_connected_components(sub):
-            if len(scc) > 1 or any(sub.has_edge(r, r) for r in scc):
-                alive |= scc
-        todo = list(alive)
-        while todo:  # everything that reaches a cycle, in one backward sweep
-            r = todo.pop()
-            for p in sub.predecessors(r):
-                if p not in alive:
-                    alive.add(p)
-                    todo.append(p)
-        return alive
-
-    def idle(self, q: NetState) -> bool:
-        """Whether every component outside the invariants is idle in ``q``."""
-        return q.started and all(q.parts[p] == i for p, i in zip(self.outside, self._idle,
-                                                                strict=True))
-
-    def __call__(self, region: int, states: frozenset[NetState]) -> bool:
-        """Whether a prefix ending in ``region`` whose word reaches ``states`` is complete."""
-        if any(self.idle(q) for q in states):
-            return True
-        if not self.propositional:
-            return False
-        return self._guaranteed((region, states))
-
-    def _children(self, node: _Look) -> list[_Look] | None:
-        # ``None``: some continuation leaves the network without a run.
-        """The continuations of ``node`` still to decide; ``None`` if one has no run."""
-        r, states = node
-        out: list[_Look] = []
-        for r2, d in self.wts.successors(r):
-            if r2 not in self.viable:
-                continue
-            letter = self.wts.labels(r2)
-            nxt = frozenset(q2 for s in states for q2, _ in self.network.step(s, letter, d))
-            if not nxt:
-                return None
-            if not any(self.idle(s) for s in nxt):
-                out.append((r2, nxt))
-        return out
-
-    def _guaranteed(self, start: _Look) -> bool:
-        """Whether every invariant-keeping continuation from ``start`` reaches idle states.
-
-        The least fixpoint over the graph of (region, set of network states) met by
-        reading all continuations at once: a node is good when each of its
-        continuations either leaves the network no run (then it is bad), reaches
-        an idle state, or reaches a good node. Cycles that never reach idle are
-        not good. Results are kept across calls.
-        """
-        known = self._known
-        if start in known:
-            return known[start]
-        children: dict[_Look, list[_Look]] = {}
-        parent: dict[_Look, _Look | None] = {start: None}
-        todo = [start]
-        while todo:
-            node = todo.pop()
-            if node in children:
-                continue
-            kids = self._children(node)
-            if kids is None or any(known.get(k) is False for k in kids):
-                # Some continuation has no run: this node and every node on the way
-                # to it are not guaranteed.
-                back: _Look | None = node
-                while back is not None:
-                    known[back] = False
-                    back = parent[back]
-                return False
-            if len(children) >= self.max_lookahead:
-                known[start] = False  # too many continuations to decide: not guaranteed
-                return False
-            children[node] = kids
-            for k in kids:
-                if k not in children and k not in known:
-                    parent.setdefault(k, node)
-                    todo.append(k)
-        waiting: dict[_Look, int] = {}
-        parents: dict[_Look, list[_Look]] = {}
-        ready: list[_Look] = []
-        for node, kids in children.items():
-            assert kids is not None
-            open_kids = [k for k in kids if not known.get(k, False)]
-            if any(k in known and not known[k] for k in kids):
-                continue
-            waiting[node] = len(open_kids)
-            for k in open_kids:
-                parents.setdefault(k, []).append(node)
-            if not open_kids:
-                ready.append(node)
-        good: set[_Look] = set()
-        while ready:
-            node = ready.pop()
-            good.add(node)
-            for p in parents.get(node, ()):
-                if p in waiting:
-                    waiting[p] -= 1
-                    if waiting[p] == 0:
-                        ready.append(p)
-        for node in children:
-            known[node] = node in good
-        return known[start]
+    >>> from grammar import parse
+    >>> from planner.workspace import Workspace
+    >>> from planner.wts import build_wts
+    >>> wts = build_wts(Workspace(cells=(3, 1), l_hat=1, l0=1, labels={3: {"a"}}), 1)
+    >>> recurrent_regions(parse("G !o & G F[0,5] a"), wts)
+    [frozenset({3})]
+    """
+    out: list[frozenset[int]] = []
+    for body in invariants(f):
+        for c in _conjuncts(body):
+            if isinstance(c, (Eventually, Until)) and _propositional(
+                    psi := c.arg if isinstance(c, Eventually) else c.right):
+                out.append(frozenset(r for r in wts.graph.nodes if _eval(psi, wts.labels(r))))
+    return out
 
 
-_Look = tuple[int, frozenset[NetState]]
+class Completion:
+    """Decides whether a network state has completed the task (see the module doc).
 
+    The network must be built with ``separate_invariants=True`` so that the
+    invariants' components are not shared with the rest of the task.
 
-def _component_positions(network: Network) -> dict[Formula, int]:
-    """Each temporal subformula of the rewritten formula and its component's position."""
-    return {f: network._trig_to_pos[cid] for f, cid in network._comp_of.items()}
+    >>> from grammar import parse
+    >>> from planner.translate import translate
+    >>> net = translate(parse("G !o & F[0,9] a"), separate_invariants=True)
+    >>> done = Completion(net)
+    >>> [s0] = net.initial()
+    >>> [done(q) for q, _ in net.step(s0, frozenset(), 0)]
+    [False]
+    >>> [done(q) for q, _ in net.step(s0, frozenset({"a"}), 0)]
+    [True]
+    """
+
+    def __init__(self, network: Network) -> None:
+        self.network = network
+        self.outside = tuple(p for p, inv in enumerate(network.in_invariant) if not inv)
+        self._components = tuple(network.components[p] for p in self.outside)
+
+    def can_stay_open(self) -> bool:
+        """Whether a run can satisfy the task without ever completing it: only an
+        unbounded release (``φ R ψ``: ψ kept forever, φ never seen) can; every other
+        component of the deadline shape is discharged at a finite time on every
+        accepting run. When this is ``False``, no complete node means no plan."""
+        return any(isinstance(c, ReleaseComp) and not c.bounded for c in self._components)
+
+    def __call__(self, q: NetState) -> bool:
+        """Whether every component outside the invariants is discharged in ``q``."""
+        return q.started and all(
+            c.discharged(q.parts[p]) for p, c in zip(self.outside, self._components, strict=True)
+        )
 
 
 def lattice_warnings(f: Formula, step: Fraction, labelled: Iterable[str]) -> list[str]:

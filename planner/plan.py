@@ -34,11 +34,18 @@ from typing import Literal
 from grammar.ast import Formula
 from planner.errors import BudgetExceededError, PlannerError
 from planner.lasso import Lasso, best_alpha_lasso, best_completion_lasso
-from planner.objectives import CompletionCheck, deadline_shape, lattice_warnings
+from planner.objectives import (
+    Completion,
+    deadline_shape,
+    keeping_regions,
+    lattice_warnings,
+    recurrent_regions,
+)
 from planner.product import ProductBudget, ProductGraph, explore
 from planner.run import TimedRun, Visit
+from planner.search import SearchResult, completion_search
 from planner.semantics import holds
-from planner.translate import Budget, translate
+from planner.translate import Budget, Network, translate
 from planner.wts import WTS
 
 __all__ = ["Objective", "PlanOptions", "PlanResult", "PlanStatistics", "plan"]
@@ -48,9 +55,16 @@ ObjectiveKind = Literal["completion", "weighted"]
 
 @dataclass(frozen=True, slots=True)
 class PlanOptions:
-    """How to plan: the objective, its weight α, and the budgets."""
+    """How to plan: the objective, its weight α, the budgets, and the search.
+
+    ``search="goal"`` (default) finds the completion objective by the goal-directed
+    search of :mod:`planner.search`; ``"exhaustive"`` explores the whole product
+    first (the reference it is tested against; same objective, slower). The
+    weighted objective always explores the whole product.
+    """
 
     objective: Literal["auto", "completion", "weighted"] = "auto"
+    search: Literal["goal", "exhaustive"] = "goal"
     alpha: Fraction = Fraction(1)
     max_states: int = 2_000_000
     max_seconds: float = 60.0
@@ -105,24 +119,56 @@ class PlanResult:
     shape: str = field(default="general")
 
 
-def _visits(g: ProductGraph, nodes: tuple[int, ...], start: Fraction) -> list[Visit]:
+def _visits(wts: WTS, regions: tuple[int, ...], start: Fraction) -> list[Visit]:
     out = []
     t = start
     prev: int | None = None
-    for v in nodes:
+    for region in regions:
         if prev is not None:
-            t += g.wts.duration(g.region(prev), g.region(v))
-        region = g.region(v)
-        center = g.wts.graph.nodes[region]["center"]
-        out.append(Visit(region, t, g.wts.labels(region), center))
-        prev = v
+            t += wts.duration(prev, region)
+        center = wts.graph.nodes[region]["center"]
+        out.append(Visit(region, t, wts.labels(region), center))
+        prev = region
     return out
 
 
-def _run(g: ProductGraph, lasso: Lasso) -> TimedRun:
-    prefix = _visits(g, lasso.prefix, Fraction(0))
-    chain = _visits(g, (lasso.prefix[-1], *lasso.cycle), prefix[-1].time)
-    return TimedRun(tuple(prefix), tuple(chain[1:]), lasso.cycle_cost)
+def _run(wts: WTS, prefix_regions: tuple[int, ...], cycle_regions: tuple[int, ...],
+         period: Fraction) -> TimedRun:
+    prefix = _visits(wts, prefix_regions, Fraction(0))
+    chain = _visits(wts, (prefix_regions[-1], *cycle_regions), prefix[-1].time)
+    return TimedRun(tuple(prefix), tuple(chain[1:]), period)
+
+
+def _from_graph(g: ProductGraph, lasso: Lasso) -> tuple[tuple[int, ...], tuple[int, ...]]:
+    return tuple(g.region(v) for v in lasso.prefix), tuple(g.region(v) for v in lasso.cycle)
+
+
+@dataclass(frozen=True, slots=True)
+class _Found:
+    """A lasso as regions, with its exact costs (s)."""
+
+    prefix: tuple[int, ...]
+    cycle: tuple[int, ...]
+    prefix_cost: Fraction
+    cycle_cost: Fraction
+    completion: Fraction | None
+
+
+def _goal(wts: WTS, network: Network, formula: Formula, budget: ProductBudget) -> tuple[
+    _Found | None, int, int
+]:
+    """The goal-directed completion search: the lasso (or None), nodes stored, edges."""
+    found, search = completion_search(wts, network, keeping_regions(formula, wts), budget,
+                                      recurrent_regions(formula, wts))
+    nodes, edges = search.stored(), search.edges
+    if found is None:
+        return None, nodes, edges
+    return _found_from_search(found, search.tick_scale), nodes, edges
+
+
+def _found_from_search(r: SearchResult, scale: int) -> _Found:
+    return _Found(r.prefix, r.cycle, Fraction(r.completion_ticks + r.link_ticks, scale),
+                  Fraction(r.period_ticks, scale), Fraction(r.completion_ticks, scale))
 
 
 def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> PlanResult:
@@ -148,45 +194,59 @@ def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> Plan
     network = translate(formula, budget=Budget(
         max_components=options.max_components, max_clocks=options.max_clocks,
         max_states=options.max_states,
-    ))
+    ), separate_invariants=kind == "completion", time_denominator=wts.tick_scale)
     remaining = options.max_seconds - (time.monotonic() - started)
     if remaining <= 0:
         raise BudgetExceededError("no time left for the product search",
                                   budget="max_seconds", limit=options.max_seconds)
-    g = explore(wts, network, ProductBudget(options.max_states, remaining))
-    lasso: Lasso | None
-    if kind == "completion":
-        check = CompletionCheck(network, wts)
-        lasso = best_completion_lasso(
-            g, lambda r, nodes: check(r, frozenset(g.key[v][1] for v in nodes)),
-            max_sets=options.max_states,
-        )
-        if lasso is None and options.objective == "auto":
-            # No run completes the task, yet some run may satisfy it forever after.
+    budget = ProductBudget(options.max_states, remaining)
+    found: _Found | None = None
+    nodes = edges = 0
+    exhausted = True
+    if kind == "completion" and options.search == "goal":
+        found, nodes, edges = _goal(wts, network, formula, budget)
+        exhausted = False
+    fallback = options.objective == "auto" and Completion(network).can_stay_open()
+    if found is None and (kind != "completion" or options.search == "exhaustive" or fallback):
+        remaining = options.max_seconds - (time.monotonic() - started)
+        g = explore(wts, network, ProductBudget(options.max_states, max(remaining, 0.001)))
+        nodes, edges, exhausted = nodes + g.num_nodes, edges + g.num_edges, True
+        lasso: Lasso | None = None
+        if kind == "completion":
+            if options.search == "exhaustive":
+                lasso = best_completion_lasso(g, Completion(network))
+            if lasso is None and fallback:
+                # No run completes the task, yet some run may satisfy it forever after.
+                lasso = best_alpha_lasso(g, Fraction(options.alpha))
+                if lasso is not None:
+                    kind = "weighted"
+                    warnings.append("no run completes the task in finite time (it keeps an "
+                                    "obligation open forever); the plan minimises prefix + "
+                                    "alpha x cycle instead")
+        else:
             lasso = best_alpha_lasso(g, Fraction(options.alpha))
-            if lasso is not None:
-                kind = "weighted"
-                warnings.append("no run completes the task in finite time (it keeps an "
-                                "obligation open forever); the plan minimises prefix + "
-                                "alpha x cycle instead")
-    else:
-        lasso = best_alpha_lasso(g, Fraction(options.alpha))
+        if lasso is not None:
+            pre, cyc = _from_graph(g, lasso)
+            found = _Found(pre, cyc, lasso.prefix_cost, lasso.cycle_cost, lasso.completion)
     stats = PlanStatistics(
         components=network.num_components,
         clocks=sum(c.nslots for c in network.components),
         acceptance_sets=network.num_acceptance_sets,
         network_states=network.states_explored,
-        product_states=g.num_nodes,
-        product_edges=g.num_edges,
+        product_states=nodes,
+        product_edges=edges,
         seconds=time.monotonic() - started,
     )
     shape_name = "deadline" if shape else "general"
-    if lasso is None:
+    if found is None:
+        how = (f"all {nodes} reachable product states were explored ({edges} transitions)"
+               if exhausted else
+               f"the search exhausted the product ({nodes} states kept, the others dominated "
+               "or unable to meet a deadline)")
         return PlanResult(
             "infeasible", None, None, stats, tuple(warnings),
             explanation=(
-                f"no run of the WTS satisfies the formula: all {g.num_nodes} reachable "
-                f"product states were explored ({g.num_edges} transitions) and none lies on "
+                f"no run of the WTS satisfies the formula: {how} and none lies on "
                 "an accepting cycle" + (
                     " that can be reached after the task is complete" if kind == "completion"
                     else ""
@@ -194,15 +254,15 @@ def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> Plan
             ),
             shape=shape_name,
         )
-    run = _run(g, lasso)
+    run = _run(wts, found.prefix, found.cycle, found.cycle_cost)
     if not holds(formula, run.word()):
         raise PlannerError("internal error: the planned run fails the exact evaluator")
-    if kind == "completion" and lasso.completion is not None:
-        objective = Objective("completion", lasso.completion, lasso.prefix_cost,
-                              lasso.cycle_cost, completion_time=lasso.completion)
+    if kind == "completion" and found.completion is not None:
+        objective = Objective("completion", found.completion, found.prefix_cost,
+                              found.cycle_cost, completion_time=found.completion)
     else:
         alpha = Fraction(options.alpha)
-        objective = Objective("weighted", lasso.prefix_cost + alpha * lasso.cycle_cost,
-                              lasso.prefix_cost, lasso.cycle_cost, alpha=alpha)
+        objective = Objective("weighted", found.prefix_cost + alpha * found.cycle_cost,
+                              found.prefix_cost, found.cycle_cost, alpha=alpha)
     return PlanResult("feasible", run, objective, stats, tuple(warnings), certified=True,
                       shape=shape_name)

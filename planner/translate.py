@@ -247,7 +247,10 @@ class Network:
     ``F_⟨a,b⟩`` in dense form), ``acceptance_names``.
     """
 
-    def __init__(self, formula: Formula, *, dense: bool = False, budget: Budget = Budget()) -> None:
+    def __init__(
+        self, formula: Formula, *, dense: bool = False, budget: Budget = Budget(),
+        separate_invariants: bool = False, time_denominator: int = 1,
+    ) -> None:
         self.formula = formula
         self.budget = budget
         self.rewritten = rewrite(formula)
@@ -257,13 +260,26 @@ class Network:
         self._propset = frozenset(props)
         consts: set[Fraction] = set()
         _constants(self.rewritten, consts)
-        self.scale = math.lcm(1, *(c.denominator for c in consts))
+        self.scale = math.lcm(time_denominator, *(c.denominator for c in consts))
         self.skeletons = Skeletons(budget.max_dnf_terms)
-        self._comp_of: dict[Formula, int] = {}
+        self._comp_of: dict[tuple[bool, Formula], int] = {}
         comps: list[Component] = []
         self._build_list = comps
         self._dense = dense
-        self.root = self._skel(self.rewritten)
+        self._in_invariant = False
+        scopes: list[bool] = []
+        self._scopes = scopes
+        if separate_invariants:
+            # The top-level invariants get components of their own, never shared with the
+            # rest of the task, so that "the rest is discharged" is a property of a state.
+            root = self.skeletons.const(True)
+            for conjunct in _top_conjuncts(self.rewritten):
+                self._in_invariant = isinstance(conjunct, Always) and conjunct.interval.is_full
+                root = self.skeletons.conj(root, self._skel(conjunct))
+            self._in_invariant = False
+            self.root = root
+        else:
+            self.root = self._skel(self.rewritten)
         # Children are built before their parents: reverse creation order is topological.
         self.components: tuple[Component, ...] = tuple(reversed(comps))
         self.symbolic: tuple[Component, ...] = tuple(
@@ -271,6 +287,12 @@ class Network:
         )
         index = {id(c): k for k, c in enumerate(self.components)}
         self._trig_to_pos = {cid: index[id(comps[cid])] for cid in range(len(comps))}
+        inv = [False] * len(comps)
+        for cid, in_inv in enumerate(scopes):
+            inv[self._trig_to_pos[cid]] = in_inv
+        self.in_invariant: tuple[bool, ...] = tuple(inv)
+        """Per component position: built for a top-level invariant ``G χ`` (only with
+        ``separate_invariants``; otherwise all ``False``)."""
         self.skeletons.renumber(self._trig_to_pos)
         names: list[str] = []
         for c in self.components:
@@ -314,7 +336,7 @@ class Network:
         return sk.trig(self._component(f))
 
     def _component(self, f: Formula) -> int:
-        cid = self._comp_of.get(f)
+        cid = self._comp_of.get((self._in_invariant, f))
         if cid is not None:
             return cid
         name = _text(f)
@@ -351,7 +373,8 @@ class Network:
             )
         cid = len(self._build_list)
         self._build_list.append(comp)
-        self._comp_of[f] = cid
+        self._scopes.append(self._in_invariant)
+        self._comp_of[(self._in_invariant, f)] = cid
         return cid
 
     # ---- facts
@@ -470,9 +493,32 @@ class Network:
         return "; ".join(bits) or "idle"
 
 
-def translate(f: Formula, *, dense: bool = False, budget: Budget = Budget()) -> Network:
-    """The component network of ``f``; ``dense=True`` uses the dense ``F_⟨a,b⟩`` groups."""
-    return Network(f, dense=dense, budget=budget)
+def translate(
+    f: Formula, *, dense: bool = False, budget: Budget = Budget(),
+    separate_invariants: bool = False, time_denominator: int = 1,
+) -> Network:
+    """The component network of ``f``; ``dense=True`` uses the dense ``F_⟨a,b⟩`` groups.
+
+    ``separate_invariants=True`` gives the top-level conjuncts ``G χ`` components of
+    their own (not shared with the rest of the formula), marked in
+    :attr:`Network.in_invariant`: the planner's completion time needs that split.
+    ``time_denominator`` is folded into the time unit (``1/scale`` s): with the WTS's
+    tick scale, every delay and clock age is a whole number of units (fast, exact ints).
+    """
+    return Network(f, dense=dense, budget=budget, separate_invariants=separate_invariants,
+                   time_denominator=time_denominator)
+
+
+def _top_conjuncts(f: Formula) -> list[Formula]:
+    out: list[Formula] = []
+    todo = [f]
+    while todo:
+        g = todo.pop()
+        if isinstance(g, And):
+            todo += [g.right, g.left]
+        else:
+            out.append(g)
+    return out
 
 
 def _text(f: Formula) -> str:

@@ -22,6 +22,7 @@ import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
+from functools import cached_property
 
 import networkx as nx
 
@@ -79,6 +80,10 @@ class WTS:
 
     def durations(self) -> frozenset[Fraction]:
         """Every distinct transition duration."""
+        return self._durations
+
+    @cached_property
+    def _durations(self) -> frozenset[Fraction]:
         out: set[Fraction] = set()
         for _, _, data in self.graph.edges(data=True):
             out.add(data["duration"])
@@ -87,6 +92,22 @@ class WTS:
     def time_step(self) -> Fraction:
         """``g``, the gcd of the durations: every reachable time is a multiple of it."""
         return fraction_gcd(self.durations())
+
+    @cached_property
+    def tick_scale(self) -> int:
+        """Ticks per second: the lcm of the durations' denominators, so that every
+        duration is a whole number of ticks (the search's integer time)."""
+        return math.lcm(*(d.denominator for d in self.durations()))
+
+    @cached_property
+    def tick_moves(self) -> dict[int, tuple[tuple[int, Fraction, int], ...]]:
+        """Per region, ``(target, duration, duration in ticks)`` sorted by target."""
+        scale = self.tick_scale
+        out: dict[int, list[tuple[int, Fraction, int]]] = {r: [] for r in self.graph.nodes}
+        for a, b, data in self.graph.edges(data=True):
+            d: Fraction = data["duration"]
+            out[a].append((b, d, d.numerator * (scale // d.denominator)))
+        return {r: tuple(sorted(v)) for r, v in out.items()}
 
 
 def build_wts(

@@ -2,16 +2,15 @@
 
 For a formula ``G inv & φ`` with ``inv`` a literal and ``φ`` bounded (its truth
 at position 0 is fixed by the positions up to time ``horizon(φ)``), the
-completion time is the earliest time ``T`` at which some run's prefix up to
-``T`` guarantees the formula for every continuation that keeps the invariant,
-at least one such continuation existing. The oracle enumerates every path of
-the WTS until its time passes the horizon, judges each full-depth path with
-the three-valued finite-word evaluator, and aggregates bottom-up.
+completion time is the earliest time ``T`` of an event of some run at which the
+run's prefix up to ``T`` is informative for ``φ`` (satisfies it whatever timed
+continuation follows: the three-valued finite-word evaluator says SATISFIED),
+the run keeping the invariant and able to keep it forever. The oracle
+enumerates the paths of the WTS and judges every prefix with that evaluator.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from fractions import Fraction
 
 import networkx as nx
@@ -33,20 +32,18 @@ def horizon(f: Formula) -> Fraction:
     return own + max((horizon(c) for c in children(f)), default=Fraction(0))
 
 
-@dataclass
-class _Node:
-    region: int
-    time: Fraction
-    ok: bool = True
-    nonempty: bool = False
-
-
 def completion_time(
     wts: WTS, bounded: Formula, keeps: dict[int, bool]
 ) -> Fraction | None:
     """The optimal completion time of ``G inv & bounded`` from ``wts.initial[0]``, or None.
 
-    ``keeps[r]`` says whether region ``r`` satisfies the invariant literal.
+    ``keeps[r]`` says whether region ``r`` satisfies the invariant literal. The
+    completion time of a run is the time of the first event at which its prefix is
+    informative for ``bounded``: the three-valued finite-word evaluator (the future
+    unknown) says SATISFIED. A run counts when it keeps the invariant and can go on
+    keeping it forever. Every path is enumerated, each until it is informative or
+    past the horizon (then the verdict is fixed: a prefix not satisfied by then never
+    will be).
     """
     start = wts.initial[0]
     sub = wts.graph.subgraph([r for r, ok in keeps.items() if ok])
@@ -60,26 +57,20 @@ def completion_time(
     if start not in viable:
         return None
     h = horizon(bounded)
-    best: list[Fraction | None] = [None]
-
-    def visit(path: list[int], times: list[Fraction]) -> tuple[bool, bool]:
-        """(every viable full-depth extension satisfies, some viable one exists)."""
-        if times[-1] > h:
-            word = FiniteWord([wts.labels(r) for r in path], times)
-            verdict = evaluate_finite(bounded, word)
-            assert verdict is not Verdict.UNDETERMINED, (path, times)
-            ok, nonempty = verdict is Verdict.SATISFIED, True
-        else:
-            ok, nonempty = True, False
-            for r2, d in wts.successors(path[-1]):
-                if r2 not in viable:
-                    continue
-                c_ok, c_nonempty = visit([*path, r2], [*times, times[-1] + d])
-                ok = ok and c_ok
-                nonempty = nonempty or c_nonempty
-        if ok and nonempty and (best[0] is None or times[-1] < best[0]):
-            best[0] = times[-1]
-        return ok, nonempty
-
-    visit([start], [Fraction(0)])
-    return best[0]
+    best: Fraction | None = None
+    todo: list[tuple[list[int], list[Fraction]]] = [([start], [Fraction(0)])]
+    while todo:
+        path, times = todo.pop()
+        if best is not None and times[-1] >= best:
+            continue
+        word = FiniteWord([wts.labels(r) for r in path], times)
+        verdict = evaluate_finite(bounded, word)
+        if verdict is Verdict.SATISFIED:
+            best = times[-1]
+            continue
+        if verdict is Verdict.VIOLATED or times[-1] > h:
+            continue
+        for r2, d in wts.successors(path[-1]):
+            if r2 in viable:
+                todo.append(([*path, r2], [*times, times[-1] + d]))
+    return best

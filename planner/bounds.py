@@ -1,0 +1,272 @@
+"""Lower bounds on the time a run still needs to complete a task (the search's heuristic).
+
+For each component of the task (those outside the invariants, see
+:mod:`planner.objectives`) the bounds say how long, at least, a run must still
+go from a region before the component is discharged:
+
+* a component that needs a *witness* (``F``, ``U``, ``X``, the release of an
+  unbounded ``R``) is discharged no earlier than the next event at a region where
+  its witness skeleton can hold, plus what the witness itself triggers there (its
+  children must be discharged in turn: the maximum over a term's triggers, the
+  minimum over the terms);
+* a bounded ``G`` (or ``R``) is discharged no earlier than the end of its window.
+
+Distances are shortest WTS times (exact integer ticks) restricted to the regions
+every run must stay in (the propositional invariants), computed once per request
+with one backward Dijkstra per component. A node's bound is the largest over its
+pending components, so it is admissible (never above the true remaining time)
+and, along a transition, drops by at most the transition's duration: the search
+that uses it stays exact. :meth:`Bounds.dead` also says when a pending deadline
+(``F[0,b]``, ``U[0,b]``, ``F[a,b]``) can no longer be met, whatever the run does.
+
+>>> from grammar import parse
+>>> from planner.translate import translate
+>>> from planner.workspace import Workspace
+>>> from planner.wts import build_wts
+>>> wts = build_wts(Workspace(cells=(4, 1), l_hat=1, l0=1, labels={4: {"a"}}), 2)
+>>> net = translate(parse("F[0,9] a"), separate_invariants=True)
+>>> b = Bounds(net, wts, frozenset(wts.graph.nodes), tick_scale=1)
+>>> [s0] = net.initial()
+>>> [(q, _)] = net.step(s0, wts.labels(1), 0)
+>>> b.remaining(1, q), b.remaining(3, q)
+(6, 2)
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Iterable
+from fractions import Fraction
+
+from planner.components import (
+    Component,
+    LocalState,
+    NextComp,
+    ReleaseComp,
+    UntilOldest,
+    UntilYoungest,
+)
+from planner.components_groups import FGroups, FLattice, GWindows
+from planner.translate import NetState, Network
+from planner.wts import WTS
+
+__all__ = ["Bounds"]
+
+_INF = math.inf
+"""Unreachable. Every finite value here is an exact Python ``int`` (ticks); ``inf`` is
+only ever the sentinel, and int/float comparisons in Python are exact."""
+
+
+class _AfterMove:
+    """``min over moves r -> s of duration + at[s]``, per region on demand: a value from
+    the next event on."""
+
+    __slots__ = ("_at", "_memo", "_moves")
+
+    def __init__(self, moves: dict[int, list[tuple[int, int]]], at: dict[int, float]) -> None:
+        self._moves, self._at, self._memo = moves, at, dict[int, float]()
+
+    def get(self, region: int) -> float:
+        out = self._memo.get(region)
+        if out is None:
+            at = self._at
+            out = min((c + at.get(s, _INF) for s, c in self._moves.get(region, ())),
+                      default=_INF)
+            self._memo[region] = out
+        return out
+
+
+class Bounds:
+    """Per-request lower bounds (in ticks of ``1 / tick_scale`` s) for the task's components.
+
+    ``keep`` is the set of regions runs may visit (the others are never entered).
+    """
+
+    def __init__(self, network: Network, wts: WTS, keep: frozenset[int], tick_scale: int) -> None:
+        self.network, self.wts = network, wts
+        self.tick_scale = tick_scale
+        # network time units -> ticks: exact ratio
+        self._ratio = Fraction(tick_scale, network.scale)
+        regions = sorted(r for r in wts.graph.nodes if r in keep)
+        self._regions = regions
+        self._moves: dict[int, list[tuple[int, int]]] = {
+            r: [(t, c) for t, _d, c in wts.tick_moves[r] if t in keep] for r in regions
+        }
+        self._back: dict[int, list[tuple[int, int]]] = {r: [] for r in regions}
+        for r, out in self._moves.items():
+            for t, c in out:
+                self._back[t].append((r, c))
+        self.outside = tuple(p for p, inv in enumerate(network.in_invariant) if not inv)
+        n = len(network.components)
+        self._cost: dict[tuple[int, frozenset[str]], float] = {}  # (skeleton, letter) -> C
+        self._fresh_const: list[float | None] = [None] * n  # a bound the same everywhere
+        self._fresh: list[tuple[_AfterMove, dict[int, float], bool, int] | None] = [None] * n
+        # from the next event on: least time to a witness (and its triggers), or to a
+        # region where the witness can hold at all; per region, filled on demand
+        self._witness_at: list[dict[int, float]] = [{} for _ in range(n)]
+        self._possible_at: list[dict[int, float]] = [{} for _ in range(n)]
+        self.next_witness: list[_AfterMove] = [_AfterMove(self._moves, {}) for _ in range(n)]
+        self.next_possible: list[_AfterMove] = [_AfterMove(self._moves, {}) for _ in range(n)]
+        # Children come after their parents in processing order: build them first.
+        for p in reversed(range(n)):
+            self._build(p)
+
+    # ------------------------------------------------------------ construction
+    def _ticks(self, units: Fraction | int) -> int:
+        """Network time units as whole ticks, rounded up (a lower bound stays one)."""
+        return math.ceil(Fraction(units) * self._ratio)
+
+    def skeleton_cost(self, skel: int, region: int) -> float:
+        """Least time, from an event at ``region`` making ``skel`` true, until every
+        component it triggers is discharged; ``inf`` when it cannot hold there."""
+        letter = self.wts.labels(region)
+        key = (skel, letter)
+        out = self._cost.get(key)
+        if out is None:
+            terms = self.network.skeletons.letter_dnf((skel,), letter)
+            if all(self._fresh_const[q] is not None for t in terms for q in t):
+                out = min((max((self._fresh_const[q] or 0 for q in t), default=0)
+                           for t in terms), default=_INF)
+                self._cost[key] = out
+                return out
+            return min((max((self.fresh(q, region) for q in t), default=0)
+                        for t in terms), default=_INF)
+        return out
+
+    def _witness(self, c: Component) -> int | None:
+        if isinstance(c, (UntilOldest, UntilYoungest)):
+            return c.right
+        if isinstance(c, (FLattice, FGroups, NextComp)):
+            return c.arg
+        if isinstance(c, ReleaseComp) and not c.bounded:
+            return c.left
+        return None
+
+    def _backward(self, seeds: Iterable[tuple[int, float]]) -> dict[int, float]:
+        """Least ``dist(x, r') + cost(r')`` over the seeds, for every region ``x``."""
+        dist: dict[int, float] = {}
+        heap = [(c, r) for r, c in seeds if c < _INF]
+        heapq.heapify(heap)
+        while heap:
+            d, r = heapq.heappop(heap)
+            if r in dist:
+                continue
+            dist[r] = d
+            for p, c in self._back[r]:
+                if p not in dist:
+                    heapq.heappush(heap, (d + c, p))
+        return dist
+
+
+    def _build(self, p: int) -> None:
+        c = self.network.components[p]
+        if isinstance(c, (ReleaseComp, GWindows)) and (not isinstance(c, ReleaseComp)
+                                                       or c.bounded):
+            hi = c.iv.hi
+            assert hi is not None
+            self._fresh_const[p] = self._ticks(hi)
+            return
+        wit = self._witness(c)
+        if wit is None or (isinstance(c, NextComp) and c.weak):
+            self._fresh_const[p] = 0
+            return
+        here = {r: self.skeleton_cost(wit, r) for r in self._regions}
+        if isinstance(c, NextComp):
+            nxt = _AfterMove(self._moves, here)
+            possible = _AfterMove(self._moves, {r: 0 for r, v in here.items() if v < _INF})
+        else:
+            nxt = _AfterMove(self._moves, self._backward(here.items()))
+            possible = _AfterMove(
+                self._moves, self._backward((r, 0) for r, v in here.items() if v < _INF))
+        self.next_witness[p], self.next_possible[p] = nxt, possible
+        # A release may come at the trigger itself; U and F with 0 in the interval too.
+        zero = isinstance(c, ReleaseComp) or (
+            isinstance(c, (UntilOldest, UntilYoungest)) and c.iv.contains_zero)
+        # The witness of F[a,b], U[a,inf) and X[a,b] comes at a delay >= a.
+        if isinstance(c, ReleaseComp):
+            lo: Fraction | int = 0
+        else:
+            assert isinstance(c, (UntilOldest, UntilYoungest, FLattice, FGroups, NextComp))
+            lo = c.iv.lo
+        floor = self._ticks(lo) if lo > 0 else 0
+        self._fresh[p] = (nxt, here, zero, floor)
+
+    def fresh(self, p: int, region: int) -> float:
+        """Least time from an event at ``region`` that triggers component ``p`` until it
+        is discharged."""
+        const = self._fresh_const[p]
+        if const is not None:
+            return const
+        entry = self._fresh[p]
+        assert entry is not None
+        nxt, here, zero, floor = entry
+        v = nxt.get(region)
+        if zero:
+            v = min(v, here.get(region, _INF))
+        return max(v, floor) if v < _INF else _INF
+
+    # ------------------------------------------------------------ queries
+    def pending(self, p: int, region: int, state: LocalState) -> float:
+        """Least time from the event at ``region`` until component ``p`` (in local
+        ``state``, not discharged) is discharged; ``inf`` if it never can be."""
+        c = self.network.components[p]
+        ages = state[1]
+        if isinstance(c, ReleaseComp) and c.bounded:
+            age = ages[0]
+            assert age is not None and c.iv.hi is not None
+            return max(0, self._ticks(c.iv.hi - age))
+        if isinstance(c, GWindows):
+            ends = [hi for _lo, _lc, hi, _hc in c.windows(state)]
+            return self._ticks(max(ends)) if ends else 0
+        if isinstance(c, NextComp) and c.weak:
+            return 0
+        v = self.next_witness[p].get(region)
+        if isinstance(c, FLattice):
+            waits = [w for w in ages if w is not None]
+            if waits:  # the youngest waiting request needs a witness at age >= a
+                v = max(v, self._ticks(c.iv.lo - min(waits)))
+        elif isinstance(c, UntilYoungest) and c.nslots and ages[0] is not None:
+            v = max(v, self._ticks(c.iv.lo - ages[0]))
+        return v
+
+    def dead(self, p: int, region: int, state: LocalState) -> bool:
+        """Whether the pending deadline of component ``p`` can no longer be met: its
+        oldest request's age plus the least time to a possible witness passes the
+        upper bound."""
+        c = self.network.components[p]
+        age: Fraction | int | None
+        if isinstance(c, UntilOldest):
+            age = state[1][0]
+        elif isinstance(c, FLattice):
+            act, waits = state
+            age = act if act is not None else (waits[0] if waits else None)  # type: ignore[assignment]
+        else:
+            return False
+        hi = c.iv.hi
+        if age is None or hi is None:
+            return False
+        t = self.next_possible[p].get(region)
+        if t == _INF:
+            return True
+        arrival = Fraction(age) + Fraction(int(t)) / self._ratio
+        return arrival > hi or (arrival == hi and not c.iv.hi_closed)
+
+    def remaining(self, region: int, q: NetState) -> int | None:
+        """The bound for a node: the largest over the task's pending components, in
+        ticks; ``None`` when some deadline can no longer be met."""
+        worst: float = 0
+        comps = self.network.components
+        for p in self.outside:
+            s = q.parts[p]
+            c = comps[p]
+            if c.discharged(s):
+                continue
+            if self.dead(p, region, s):
+                return None
+            v = self.pending(p, region, s)
+            if v == _INF:
+                return None
+            if v > worst:
+                worst = v
+        return int(worst)
