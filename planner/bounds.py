@@ -9,7 +9,8 @@ go from a region before the component is discharged:
   its witness skeleton can hold, plus what the witness itself triggers there (its
   children must be discharged in turn: the maximum over a term's triggers, the
   minimum over the terms);
-* a bounded ``G`` (or ``R``) is discharged no earlier than the end of its window.
+* a bounded ``G`` is discharged no earlier than the end of its window; a bounded
+  ``R`` no earlier than the end of its window or its release, whichever comes first.
 
 Distances are shortest WTS times (exact integer ticks) restricted to the regions
 every run must stay in (the propositional invariants), computed once per request
@@ -139,8 +140,8 @@ class Bounds:
             return c.right
         if isinstance(c, (FLattice, FGroups, NextComp)):
             return c.arg
-        if isinstance(c, ReleaseComp) and not c.bounded:
-            return c.left
+        if isinstance(c, ReleaseComp):
+            return c.left  # the release; a bounded one also ends with its window
         return None
 
     def _backward(self, seeds: Iterable[tuple[int, float]]) -> dict[int, float]:
@@ -161,8 +162,7 @@ class Bounds:
 
     def _build(self, p: int) -> None:
         c = self.network.components[p]
-        if isinstance(c, (ReleaseComp, GWindows)) and (not isinstance(c, ReleaseComp)
-                                                       or c.bounded):
+        if isinstance(c, GWindows):
             hi = c.iv.hi
             assert hi is not None
             self._fresh_const[p] = self._ticks(hi)
@@ -204,6 +204,10 @@ class Bounds:
         v = nxt.get(region)
         if zero:
             v = min(v, here.get(region, _INF))
+        c = self.network.components[p]
+        if isinstance(c, ReleaseComp) and c.bounded:
+            assert c.iv.hi is not None
+            v = min(v, self._ticks(c.iv.hi))
         return max(v, floor) if v < _INF else _INF
 
     # ------------------------------------------------------------ queries
@@ -212,10 +216,10 @@ class Bounds:
         ``state``, not discharged) is discharged; ``inf`` if it never can be."""
         c = self.network.components[p]
         ages = state[1]
-        if isinstance(c, ReleaseComp) and c.bounded:
+        if isinstance(c, ReleaseComp) and c.bounded:  # the window closes, or a release
             age = ages[0]
             assert age is not None and c.iv.hi is not None
-            return max(0, self._ticks(c.iv.hi - age))
+            return min(max(0, self._ticks(c.iv.hi - age)), self.next_witness[p].get(region))
         if isinstance(c, GWindows):
             ends = [hi for _lo, _lc, hi, _hc in c.windows(state)]
             return self._ticks(max(ends)) if ends else 0

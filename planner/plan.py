@@ -241,8 +241,9 @@ def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> Plan
     if found is None:
         how = (f"all {nodes} reachable product states were explored ({edges} transitions)"
                if exhausted else
-               f"the search exhausted the product ({nodes} states kept, the others dominated "
-               "or unable to meet a deadline)")
+               f"the goal-directed search explored {nodes} product states ({edges} "
+               "transitions; every other state was covered by one reached earlier or could "
+               "no longer meet a deadline)")
         return PlanResult(
             "infeasible", None, None, stats, tuple(warnings),
             explanation=(

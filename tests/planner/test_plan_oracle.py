@@ -3,7 +3,8 @@
 Random small grids (up to 4x4, random labels and per-edge durations) and random
 formulas of bounded horizon (bounded operators, plus ``G`` of a literal;
 horizon at most 8 moves): the planner and the oracle of ``tests/planner/oracle``
-agree on whether a plan exists and on the optimal completion time.
+agree on whether a plan exists and on the optimal completion time (the earliest
+time at which a run's prefix is informative for the task).
 """
 
 from __future__ import annotations
@@ -111,13 +112,13 @@ def test_planner_matches_exhaustive_enumeration(seed: int) -> None:
     assert counts["feasible"] >= 30 and counts["infeasible"] >= 10
 
 
-def test_completion_is_a_property_of_the_prefix_not_of_one_automaton_state() -> None:
-    # From the middle of a b-_-a corridor every move meets a or b within 2 s: the prefix
-    # guarantees the disjunction at time 0, though no single branch of it does.
+def test_completion_waits_for_the_witness_of_a_disjunction() -> None:
+    # From the middle of a b-_-a corridor every move meets a or b within 2 s, but the
+    # prefix at time 0 has seen no witness: the task completes at the first move (1 s).
     ws = Workspace(cells=(3, 1), l_hat=1, l0=1, labels={1: {"a"}, 3: {"b"}})
     wts = build_wts(ws, 1, initial=[2])
     for text in ("F[0,2] a | F[0,2] b", "X[0,2] a | X[0,2] b", "F[0,1] (a | b)"):
         from grammar import parse
 
         result = plan(wts, parse(text), PlanOptions(objective="completion"))
-        assert result.objective is not None and result.objective.value == 0, text
+        assert result.objective is not None and result.objective.value == 1, text
