@@ -270,7 +270,7 @@ def run_w3(sizes: list[int], repeats: int, budget: float) -> list[dict[str, Any]
             wts = grid_durations(n, decimals)
             options = PlanOptions(max_seconds=budget)
             try:
-                sec, result = timed(lambda wts=wts, options=options: plan(wts, f, options),
+                sec, result = timed(lambda wts=wts, f=f, options=options: plan(wts, f, options),
                                     repeats)
             except BudgetExceededError as exc:
                 rows.append({"N": n, "decimals": decimals, "status": f"over budget ({exc.budget})"})

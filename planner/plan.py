@@ -8,9 +8,13 @@ evaluator rejects is never returned.
 Objectives:
 
 * ``"completion"`` (the default for the deadline shape, see
-  :mod:`planner.objectives`): the earliest completion time, then the shortest
-  cycle, then the shortest way from completion to the cycle;
-* ``"weighted"`` (the default otherwise): ``prefix cost + α · cycle cost``.
+  :mod:`planner.objectives`): the earliest completion time (the first time the
+  run's prefix is informative for the task), then the shortest cycle, then the
+  shortest way from completion to the cycle; found by the goal-directed search of
+  :mod:`planner.search`, or, with ``search="exhaustive"``, by exploring the whole
+  product first (the reference; same answer);
+* ``"weighted"`` (the default otherwise): ``prefix cost + α · cycle cost``, over the
+  whole explored product.
 
 >>> from grammar import parse
 >>> from planner.workspace import Workspace

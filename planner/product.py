@@ -29,7 +29,6 @@ budget of nodes and seconds, and keeps the explicit graph for the lasso search.
 from __future__ import annotations
 
 import heapq
-import math
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -138,11 +137,11 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
     """
     budget = budget or ProductBudget()
     started = time.monotonic()
-    scale = math.lcm(*(d.denominator for d in wts.durations()))
+    scale = wts.tick_scale
     g = ProductGraph(wts, network, (1 << network.num_acceptance_sets) - 1, scale)
     moves = {
-        r: [(t, d, int(d * scale), wts.labels(t)) for t, d in wts.successors(r)]
-        for r in wts.graph.nodes
+        r: [(t, d, ticks, wts.labels(t)) for t, d, ticks in out]
+        for r, out in wts.tick_moves.items()
     }
     heap: list[tuple[int, int]] = []
     [q0] = network.initial()

@@ -100,13 +100,15 @@ class WTS:
         return math.lcm(*(d.denominator for d in self.durations()))
 
     @cached_property
-    def tick_moves(self) -> dict[int, tuple[tuple[int, Fraction, int], ...]]:
-        """Per region, ``(target, duration, duration in ticks)`` sorted by target."""
+    def tick_moves(self) -> dict[int, tuple[tuple[int, Fraction | int, int], ...]]:
+        """Per region, ``(target, duration, duration in ticks)`` sorted by target; a whole
+        duration is an ``int`` (the same number, and cheaper to hash in the search's memos)."""
         scale = self.tick_scale
-        out: dict[int, list[tuple[int, Fraction, int]]] = {r: [] for r in self.graph.nodes}
+        out: dict[int, list[tuple[int, Fraction | int, int]]] = {r: [] for r in self.graph.nodes}
         for a, b, data in self.graph.edges(data=True):
             d: Fraction = data["duration"]
-            out[a].append((b, d, d.numerator * (scale // d.denominator)))
+            exact: Fraction | int = d.numerator if d.denominator == 1 else d
+            out[a].append((b, exact, d.numerator * (scale // d.denominator)))
         return {r: tuple(sorted(v)) for r, v in out.items()}
 
 

@@ -91,7 +91,7 @@ def _case(rng: random.Random) -> tuple[object, Formula, Formula, dict[int, bool]
     return wts, f, bounded, keeps
 
 
-@pytest.mark.parametrize("seed", [20170524, 5])
+@pytest.mark.parametrize("seed", [20170524, 5, 11, 42])
 def test_planner_matches_exhaustive_enumeration(seed: int) -> None:
     rng = random.Random(seed)
     counts = {"feasible": 0, "infeasible": 0}
@@ -99,6 +99,9 @@ def test_planner_matches_exhaustive_enumeration(seed: int) -> None:
         wts, f, bounded, keeps = _case(rng)
         expected = completion_time(wts, bounded, keeps)  # type: ignore[arg-type]
         result = plan(wts, f, PlanOptions(objective="completion"))  # type: ignore[arg-type]
+        ref = plan(wts, f, PlanOptions(objective="completion", search="exhaustive"))  # type: ignore[arg-type]
+        assert (ref.objective and ref.objective.value) == (
+            result.objective and result.objective.value)
         text = to_ascii(f)
         if expected is None:
             assert result.status == "infeasible", (k, text, result.objective)

@@ -29,7 +29,7 @@ from planner.wts import WTS, build_wts
 from tests.planner.test_plan_oracle import _formula
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from bench.plan import grid, grid_durations  # noqa: E402
+from bench.plan import grid, grid_durations
 
 PAPER = "G !obs & F[0,50] (green & F[0,20] blue)"
 
