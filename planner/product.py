@@ -155,6 +155,8 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
                 heapq.heappush(heap, (0, v))
     settled: set[int] = set()
     pops = 0
+    step, index, dist = network.step, g.index, g.dist
+    levels: dict[tuple[int, frozenset[int]], tuple[int, bool]] = {}
     while heap:
         d, v = heapq.heappop(heap)
         if v in settled or d > g.dist[v]:
@@ -170,13 +172,19 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
         region, q, level = g.key[v]
         out = g.succ[v]
         for target, duration, ticks, letter in moves[region]:
-            for q2, sets in network.step(q, letter, duration):
-                level2, acc = g.level_after(level, sets)
-                w = g._node((target, q2, level2), budget)
-                out.append((w, ticks, acc))
-                nd = d + ticks
-                if g.dist[w] == _UNREACHED or nd < g.dist[w]:
-                    g.dist[w] = nd
+            nd = d + ticks
+            for q2, sets in step(q, letter, duration):
+                after = levels.get((level, sets))
+                if after is None:
+                    after = levels[(level, sets)] = g.level_after(level, sets)
+                k = (target, q2, after[0])
+                w = index.get(k)
+                if w is None:
+                    w = g._node(k, budget)
+                out.append((w, ticks, after[1]))
+                old = dist[w]
+                if old == _UNREACHED or nd < old:
+                    dist[w] = nd
                     heapq.heappush(heap, (nd, w))
     g.seconds = time.monotonic() - started
     return g
