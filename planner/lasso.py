@@ -125,9 +125,6 @@ def _order_key(g: ProductGraph, v: int) -> tuple[int, int]:
     return (g.region(v), v)
 
 
-Expand = Callable[[int], object] | None
-"""Called on a node before its successors are read (a lazily explored graph), or None."""
-
 Cover = Callable[[int, int], bool] | None
 """``cover(w, a)``: node ``w`` simulates node ``a`` (same region, and every continuation
 ``a`` has, ``w`` has): a path from ``a`` to such a ``w`` repeats forever. ``None``: only
@@ -140,7 +137,6 @@ def _dijkstra(
     allowed: Callable[[int], bool],
     limit: int | None,
     target: int | None,
-    expand: Expand = None,
     cover: Cover = None,
 ) -> tuple[dict[int, int], dict[int, list[int]], int | None, list[int], int]:
     """Distances from ``start`` (tight predecessors kept); with ``target``, also the
@@ -162,8 +158,6 @@ def _dijkstra(
         if (back is not None and d > back) or (limit is not None and d > limit):
             break
         settled.add(v)
-        if expand is not None:
-            expand(v)
         for w, c, _ in g.succ[v]:
             nd = d + c
             if limit is not None and nd > limit:
@@ -259,8 +253,7 @@ def _prefix_to(g: ProductGraph, v: int, pred_all: list[list[int]]) -> list[int]:
 
 
 def _shortest_cycle(
-    g: ProductGraph, a: int, comp: list[int] | None, limit: int | None, expand: Expand = None,
-    cover: Cover = None,
+    g: ProductGraph, a: int, comp: list[int] | None, limit: int | None, cover: Cover = None,
 ) -> tuple[int, list[int]] | None:
     """The cheapest cycle through ``a`` (its cost and nodes), within ``limit``; ``comp``
     (SCC ids) only narrows the search: a cycle through ``a`` stays in its component.
@@ -268,7 +261,7 @@ def _shortest_cycle(
     that one)."""
     if cover is not None:
         dist, pred, back, back_pred, end = _dijkstra(
-            g, a, lambda w: True, limit, a, expand, cover)
+            g, a, lambda w: True, limit, a, cover)
         if back is None:
             return None
         if end == a:
@@ -277,7 +270,7 @@ def _shortest_cycle(
         pred[end] = back_pred
         return back, _lex_path(g, dist.get, pred, [a], back_pred, end, back)
     if comp is None:
-        dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: True, limit, a, expand)
+        dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: True, limit, a)
     else:
         c = comp[a]
         dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: comp[w] == c, limit, a)
@@ -335,8 +328,7 @@ def cycle_lower_bound(moves: Iterable[tuple[int, int, int]]) -> int:
 
 def _best_continuation(
     g: ProductGraph, s: int, comp: list[int] | None, head_set: set[int] | None,
-    best: tuple[int, int] | None, cycle_lb: int = 0, expand: Expand = None,
-    cover: Cover = None,
+    best: tuple[int, int] | None, cycle_lb: int = 0, cover: Cover = None,
 ) -> tuple[int, int, list[int], list[int]] | None:
     """From node ``s``: the accepting cycle of least period reachable, then the nearest one.
 
@@ -344,8 +336,7 @@ def _best_continuation(
     ``best``. Heads (accepting nodes on cycles, ``head_set``; ``None``: every node is
     accepting and is tried) are taken by increasing distance, then region, then id; the
     walk stops once no later head can win: the best period is down to ``cycle_lb`` (no
-    cycle is cheaper) and the heads left are no nearer. With ``expand`` the graph is
-    explored lazily, as far as the answer needs.
+    cycle is cheaper) and the heads left are no nearer.
     """
     dist: dict[int, int] = {s: 0}
     pred: dict[int, list[int]] = {s: []}
@@ -359,8 +350,6 @@ def _best_continuation(
         if best is not None and best[0] <= cycle_lb and d >= best[1]:
             break
         settled.add(a)
-        if expand is not None:
-            expand(a)
         for w, c, _ in g.succ[a]:
             nd = d + c
             old = dist.get(w)
@@ -371,7 +360,7 @@ def _best_continuation(
                 pred[w].append(a)
         if head_set is not None and a not in head_set:
             continue
-        found = _shortest_cycle(g, a, comp, None if best is None else best[0], expand, cover)
+        found = _shortest_cycle(g, a, comp, None if best is None else best[0], cover)
         if found is None:
             continue
         cost, cycle = found
