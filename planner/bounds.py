@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from fractions import Fraction
 
 from planner.components import (
@@ -84,8 +84,12 @@ class Bounds:
     ``keep`` is the set of regions runs may visit (the others are never entered).
     """
 
-    def __init__(self, network: Network, wts: WTS, keep: frozenset[int], tick_scale: int) -> None:
+    def __init__(
+        self, network: Network, wts: WTS, keep: frozenset[int], tick_scale: int,
+        check_time: Callable[[], None] = lambda: None,
+    ) -> None:
         self.network, self.wts = network, wts
+        self._check_time = check_time
         self.tick_scale = tick_scale
         # network time units -> ticks: exact ratio
         self._ratio = Fraction(tick_scale, network.scale)
@@ -112,6 +116,7 @@ class Bounds:
         # Children come after their parents in processing order: build them first.
         for p in reversed(range(n)):
             self._build(p)
+            check_time()  # one pass over the regions per component: the budget applies
 
     # ------------------------------------------------------------ construction
     def _ticks(self, units: Fraction | int) -> int:

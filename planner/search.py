@@ -430,9 +430,18 @@ def completion_search(
     """Run the goal-directed search (see the module doc); the result and the search state
     (for its statistics)."""
     scale = wts.tick_scale
+    started = time.monotonic()
+
+    def check_time() -> None:
+        if time.monotonic() - started > budget.max_seconds:
+            raise BudgetExceededError(
+                f"the search's bounds took more than {budget.max_seconds:g} s to compute",
+                budget="max_seconds", limit=budget.max_seconds)
+
+    bounds = Bounds(network, wts, keep, scale, check_time)
     search = CompletionSearch(
-        wts, network, Completion(network), Bounds(network, wts, keep, scale), keep, budget,
-        scale, recurrent or [],
+        wts, network, Completion(network), bounds, keep, budget, scale, recurrent or [],
+        started=started,
     )
     return search.run(), search
 
