@@ -80,11 +80,13 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--processes", type=int, help="worker processes (default: MITL_JOB_WORKERS)")
     sm = sub.add_parser(
         "simulate",
-        help="simulate in this process: a JSON body as for POST /v1/simulations (no job)",
+        help="simulate in this process: a JSON body as for POST /v1/simulations (no job); "
+        "exit status 0 when the execution satisfies every verdict, 1 when it is violated, "
+        "2 when it could not run",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sm.add_argument("request", help="a JSON file (- for stdin), or 'paper' for the paper's example")
-    sm.add_argument("--out", help="write the result JSON and the plots (PNG, SVG) to this folder")
+    sm.add_argument("--out", help="write the result JSON and the plots to this folder")
     d = sub.add_parser(
         "demo", help="the paper's example end to end: plan, simulate, verdicts, plots",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -220,6 +222,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     summary = result["execution"]["summary"]
     report = {
         "ok": result["execution"]["ok"],
+        "outcome": result["outcome"],
+        "warnings": result["warnings"],
         "objective": (result.get("plan") or {}).get("objective"),
         "mitl": summary["mitl"]["verdict"] if isinstance(summary.get("mitl"), dict) else None,
         "verdicts": {v["name"]: v["holds"] for v in summary["verdicts"]},
@@ -237,7 +241,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         report["written"] = sorted(["result.json", *plots])
         report["folder"] = str(folder)
     print(json.dumps(report, indent=2, ensure_ascii=False))
-    return 0 if report["ok"] else 1
+    # Exit status: 0 satisfied, 1 violated (an execution that ran and failed), 2 not run.
+    return 0 if result["outcome"]["verdict"] == "satisfied" else 1
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:

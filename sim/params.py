@@ -32,6 +32,7 @@ from sim.errors import ParameterError
 from sim.kinematics import FloatArray, Grasp
 
 __all__ = [
+    "MAX_AGENTS",
     "STANDARD_GRAVITY",
     "Agent",
     "CoupledSystem",
@@ -41,6 +42,9 @@ __all__ = [
     "paper_rod_initial_state",
     "paper_rod_system",
 ]
+
+MAX_AGENTS: int = 16
+"""Most agents :func:`paper_rod_system` builds (the API's bound)."""
 
 STANDARD_GRAVITY: float = 9.81
 """Gravitational acceleration (m/s^2), along ``-z`` of the inertial frame."""
@@ -264,8 +268,16 @@ class CoupledSystem:
         return replace(self, payload=payload, agents=tuple(quiet))
 
 
-def paper_rod_system(seed: int | np.random.SeedSequence = 0) -> CoupledSystem:
+def paper_rod_system(seed: int | np.random.SeedSequence = 0, agents: int = 3) -> CoupledSystem:
     """The paper's three agents holding a 0.4 m rod; disturbances drawn from ``seed``.
+
+    With ``agents`` other than 3 (1 to 16): the first ``min(agents, 3)`` are the paper's,
+    the others copies of the paper's third (grasp at the centre, its masses and errors) with
+    their own disturbances, and the load shares are equal (the paper's 0.5 / 0.35 / 0.15 only
+    for its three). The first three agents' disturbances do not depend on ``agents``.
+
+    >>> paper_rod_system(agents=2).load_shares
+    (0.5, 0.5)
 
     From the paper: rod length 0.4 m, grasps at the ends ``(-0.2, 0, 0)``, ``(0.2, 0, 0)``
     and the centre, yaw offsets ``0, pi, -pi/2`` (the platforms face the rod from
@@ -280,8 +292,10 @@ def paper_rod_system(seed: int | np.random.SeedSequence = 0) -> CoupledSystem:
     >>> [a.load_share for a in paper_rod_system().agents]
     [0.5, 0.35, 0.15]
     """
+    if not (isinstance(agents, int) and 1 <= agents <= MAX_AGENTS):
+        raise ParameterError("agents", f"must be 1 to {MAX_AGENTS} agents, got {agents!r}")
     seeds = np.random.SeedSequence(seed) if isinstance(seed, int) else seed
-    s_obj, *s_agents = seeds.spawn(4)
+    s_obj, *s_agents = seeds.spawn(1 + agents)
     radius, length, m = 0.02, 0.4, 1.0
     i_ax, i_tr = 0.5 * m * radius**2, m * (3.0 * radius**2 + length**2) / 12.0
     rod = RigidObject(m, (i_ax, i_tr, i_tr), SinusoidalDisturbance.from_seed(s_obj))
@@ -291,7 +305,9 @@ def paper_rod_system(seed: int | np.random.SeedSequence = 0) -> CoupledSystem:
         ((0.2, 0.0, 0.0), math.pi, (5.0, 5.0, 1.5), (0.025, 0.025, 0.015), 0.04, 0.35),
         ((0.0, 0.0, 0.0), -math.pi / 2, (4.0, 4.0, 1.2), (0.02, 0.02, 0.012), 0.03, 0.15),
     ]
-    agents = tuple(
+    specs = [specs[min(k, 2)] for k in range(agents)]
+    equal = agents != 3
+    members = tuple(
         Agent(
             grasp=Grasp(offset, (0.0, 0.0, yaw)),
             translational_mass=mass,
@@ -301,14 +317,14 @@ def paper_rod_system(seed: int | np.random.SeedSequence = 0) -> CoupledSystem:
             angular_damping=damp,
             uncertainty=unc,
             disturbance=SinusoidalDisturbance.from_seed(s),
-            load_share=share,
+            load_share=None if equal else share,
             name=f"agent {n}",
         )
         for n, ((offset, yaw, mass, inertia, damp, share), s) in enumerate(
             zip(specs, s_agents, strict=True), start=1
         )
     )
-    return CoupledSystem(rod, agents)
+    return CoupledSystem(rod, members)
 
 
 def paper_rod_initial_state() -> FloatArray:

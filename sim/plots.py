@@ -7,12 +7,18 @@ safe in a server thread); :func:`render` turns it into PNG or SVG bytes, and eac
 * :func:`plot_workspace`: the partition from above with region ids and labels; with a result,
   also the desired path, the object's path and the ball ``B(p_O, L_hat)`` at the switches
   (the paper's Fig. 4b and Fig. 5 in one view). Without a result it is the workspace preview.
-* :func:`plot_tracking`: ``p_O`` against ``p_d`` per axis with the ``l0`` tube (Fig. 5).
+* :func:`plot_tracking`: ``p_O`` against ``p_d`` per axis inside the shrinking position
+  funnel ``p_d +/- rho_s`` and the ``l0`` bounds (Fig. 5).
+* :func:`plot_tube`: the paper's claim itself, ``||p_O - p_d||`` against ``l0`` over time
+  (x-y on a planar grid), with the switching times marked.
 * :func:`plot_inputs`: the inputs ``u_i`` of each agent (Fig. 6): forces (rows 1-3, N) and
-  the Euler-rate moments (rows 4-6, N m).
-* :func:`plot_funnels`: each error ``e_s,k``, ``e_v,k`` against ``+/- rho`` (its funnel).
+  the Euler-rate moments (rows 4-6, N m), at most four agents a row.
+* :func:`plot_funnels`: each error ``e_s,k``, ``e_v,k`` against ``+/- rho`` (its funnel), and
+  ``xi`` against ``+/- 1``.
 
-:func:`render_all` gives all four of an execution as ``{file name: bytes}``.
+Legends sit outside the data (above the panels or beside the map) and every panel has its
+time axis labelled. :func:`figure` builds one of :data:`FIGURES` by name; :func:`render_all`
+gives all of an execution as ``{file name: bytes}``.
 """
 
 from __future__ import annotations
@@ -33,21 +39,26 @@ from planner.workspace import Workspace
 from sim.verify import ExecutionResult
 
 __all__ = [
+    "FIGURES",
+    "figure",
     "funnels_image",
     "inputs_image",
     "plot_funnels",
     "plot_inputs",
     "plot_tracking",
+    "plot_tube",
     "plot_workspace",
     "render",
     "render_all",
     "tracking_image",
+    "tube_image",
     "workspace_image",
 ]
 
 ImageFormat = Literal["png", "svg"]
 _COLOURS = {"obs": "#d62728", "blue": "#1f77b4", "green": "#2ca02c"}
 _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
+_TIME = "t (s)"
 
 
 def render(fig: Figure, fmt: ImageFormat = "png", dpi: int = 110) -> bytes:
@@ -115,79 +126,160 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None) 
                                 lw=0.8))
         ax.plot([], [], color="#9467bd", lw=0.8, label="B(p_O, L_hat) at switches")
         ax.plot([], [], color="#d62728", lw=0.8, label="B(p_d, l0)")
-        ax.legend(loc="upper right", fontsize=7)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=7,
+                  frameon=False)
         title = "Executed run: " + " -> ".join(str(v.region) for v in result.visits)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
     return fig
 
 
+def _switches(ax: object, result: ExecutionResult, *, label: bool = False) -> None:
+    """Dotted vertical lines at the switching times (the visits' times)."""
+    times = sorted({float(v.time) for v in result.visits})
+    for k, t in enumerate(times):
+        ax.axvline(t, color="0.55", ls=":", lw=0.8,  # type: ignore[attr-defined]
+                   label="switch t_j" if label and k == 0 else None)
+
+
+def _top_legend(fig: Figure, ax: object, ncol: int) -> None:
+    handles, labels = ax.get_legend_handles_labels()  # type: ignore[attr-defined]
+    fig.legend(handles, labels, loc="upper center", ncol=ncol, fontsize=7, frameon=False,
+               bbox_to_anchor=(0.5, 0.995))
+
+
 def plot_tracking(result: ExecutionResult) -> Figure:
-    """``p_O`` (black) against ``p_d`` (green) per axis, with the tube ``p_d +/- l0`` (red)."""
+    """``p_O`` (black) against ``p_d`` (green) per axis, inside the shrinking position funnel
+    ``p_d +/- rho_s`` (red band) and the fixed ``p_d +/- l0`` (dashed)."""
     s = result.samples
     l0 = float(result.workspace.l0)
-    fig = Figure(figsize=(7.0, 6.5))
+    fig = Figure(figsize=(7.0, 7.0))
     axes = [fig.add_subplot(3, 1, k + 1) for k in range(3)]
     for k, ax in enumerate(axes):
-        ax.fill_between(s.t, s.x_d[:, k] - l0, s.x_d[:, k] + l0, color="#d62728", alpha=0.15,
-                        label="p_d +/- l0")
+        ax.fill_between(s.t, s.x_d[:, k] - s.rho_s[:, k], s.x_d[:, k] + s.rho_s[:, k],
+                        color="#d62728", alpha=0.18, lw=0, label="funnel p_d +/- rho_s")
+        for sign in (-1.0, 1.0):
+            ax.plot(s.t, s.x_d[:, k] + sign * l0, color="#d62728", lw=0.7, ls="--",
+                    label="p_d +/- l0" if sign > 0 else None)
         ax.plot(s.t, s.x_d[:, k], color="#2ca02c", lw=1.5, label="p_d")
         ax.plot(s.t, s.x[:, k], color="k", lw=0.9, label="p_O")
+        _switches(ax, result, label=k == 0)
         ax.set_ylabel(f"{'xyz'[k]} (m)")
-    axes[0].legend(loc="upper right", fontsize=7)
-    axes[0].set_title("Object position against the desired trajectory and the l0 tube",
-                      fontsize=9)
-    axes[-1].set_xlabel("t (s)")
-    fig.tight_layout()
+        ax.set_xlabel(_TIME, fontsize=8)
+    _top_legend(fig, axes[0], 5)
+    fig.suptitle("Object position against the desired trajectory and its funnel", fontsize=9,
+                 y=0.955)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.93))
+    return fig
+
+
+def _tube_rows(result: ExecutionResult) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Times, ``||p_O - p_d||`` and the per-axis funnel's bound ``||rho_s(pos)||`` at the
+    samples and the solver's steps (the steps catch the short peaks after a switch)."""
+    dim = 2 if result.workspace.planar else 3
+    parts = [tr for tr in (result.samples, result.steps) if len(tr)]
+    if not parts:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    t = np.concatenate([p.t for p in parts])
+    dist = np.concatenate([np.linalg.norm(p.x[:, :dim] - p.x_d[:, :dim], axis=1)
+                           for p in parts])
+    bound = np.concatenate([np.linalg.norm(p.rho_s[:, :dim], axis=1) for p in parts])
+    order = np.argsort(t, kind="stable")
+    return t[order], dist[order], bound[order]
+
+
+def plot_tube(result: ExecutionResult) -> Figure:
+    """``||p_O - p_d||`` (black; x-y on a planar grid) against ``l0`` (red), with the bound
+    the per-axis funnel gives, ``||rho_s||`` (dashed), and the switching times (dotted)."""
+    t, dist, bound = _tube_rows(result)
+    l0 = float(result.workspace.l0)
+    fig = Figure(figsize=(7.0, 3.8))
+    ax = fig.add_subplot(1, 1, 1)
+    ax.axhline(l0, color="#d62728", lw=1.2, label=f"l0 = {l0:g} m")
+    if len(t):
+        ax.plot(t, bound, color="#ff7f0e", lw=0.8, ls="--", label="||rho_s|| (funnel bound)")
+        ax.plot(t, dist, color="k", lw=0.9, label="||p_O - p_d||")
+        k = int(np.argmax(dist))
+        ax.plot([t[k]], [dist[k]], "o", color="#1f77b4", ms=4,
+                label=f"max {dist[k]:.3g} m at t = {t[k]:.3g} s")
+    _switches(ax, result, label=True)
+    ax.set_ylim(0.0, max(1.15 * l0, float(dist.max()) * 1.05 if len(dist) else 0.0))
+    ax.set_xlabel(_TIME)
+    ax.set_ylabel("m")
+    _top_legend(fig, ax, 3)
+    plane = " (x-y)" if result.workspace.planar else ""
+    fig.suptitle(f"The tube: ||p_O - p_d||{plane} < l0 at all times", fontsize=9, y=0.89)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.86))
     return fig
 
 
 def plot_inputs(result: ExecutionResult) -> Figure:
-    """Per agent: the force rows ``u_i(1..3)`` (N) and the moment rows ``u_i(4..6)`` (N m)."""
+    """Per agent: the force rows ``u_i(1..3)`` (N) and the moment rows ``u_i(4..6)`` (N m);
+    four agents a row at most."""
     s = result.samples
     n = result.agents
-    fig = Figure(figsize=(3.2 * n, 5.5))
+    cols = min(n, 4)
+    rows = -(-n // cols)
+    fig = Figure(figsize=(max(3.2 * cols, 5.0), 5.0 * rows + 0.4))
+    first = None
     for i in range(n):
-        top = fig.add_subplot(2, n, i + 1)
-        bottom = fig.add_subplot(2, n, n + i + 1)
+        r, c = divmod(i, cols)
+        top = fig.add_subplot(2 * rows, cols, 2 * r * cols + c + 1)
+        bottom = fig.add_subplot(2 * rows, cols, (2 * r + 1) * cols + c + 1)
         for k in range(3):
-            top.plot(s.t, s.u[:, i, k], lw=0.8, label=f"u_{i + 1}({k + 1})")
-            bottom.plot(s.t, s.u[:, i, 3 + k], lw=0.8, label=f"u_{i + 1}({k + 4})")
+            top.plot(s.t, s.u[:, i, k], lw=0.8, color=f"C{k}",
+                     label=f"u({k + 1}) / u({k + 4}): {'xyz'[k]} / {_AXES[3 + k]}")
+            bottom.plot(s.t, s.u[:, i, 3 + k], lw=0.8, color=f"C{k}")
         top.set_title(f"agent {i + 1}: force", fontsize=9)
         bottom.set_title(f"agent {i + 1}: moment (Euler-rate dual)", fontsize=9)
         top.set_ylabel("N")
         bottom.set_ylabel("N m")
-        bottom.set_xlabel("t (s)")
-        top.legend(fontsize=6, loc="upper right")
-        bottom.legend(fontsize=6, loc="upper right")
-    fig.tight_layout()
+        for ax in (top, bottom):
+            ax.set_xlabel(_TIME, fontsize=8)
+            ax.tick_params(labelsize=7)
+        first = first or top
+    assert first is not None
+    _top_legend(fig, first, 3)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.5 / (5.0 * rows + 0.4)))
     return fig
 
 
 def plot_funnels(result: ExecutionResult) -> Figure:
     """``e_s,k`` and ``e_v,k`` (black) against ``+/- rho_s,k``, ``+/- rho_v,k`` (red), and the
-    normalized errors ``xi`` below each (at most ~2500 points per curve)."""
+    normalized errors ``xi`` against ``+/- 1`` below each (at most ~2500 points per curve)."""
     s = result.samples
     k_step = max(1, len(s) // 2500)  # 24 panels: thin the smooth curves for rendering speed
     s = s.select(np.arange(len(s)) % k_step == 0) if k_step > 1 else s
-    fig = Figure(figsize=(11.0, 7.5))
+    fig = Figure(figsize=(11.0, 8.2))
+    first = None
     for row, (name, err, rho, unit) in enumerate((
         ("e_s", s.e_s, s.rho_s, ("m", "rad")), ("e_v", s.e_v, s.rho_v, ("m/s", "rad/s")),
     )):
         for k in range(6):
             ax = fig.add_subplot(4, 6, 12 * row + k + 1)
-            ax.plot(s.t, rho[:, k], color="#d62728", lw=0.8)
+            ax.plot(s.t, rho[:, k], color="#d62728", lw=0.8, label="+/- rho (funnel)")
             ax.plot(s.t, -rho[:, k], color="#d62728", lw=0.8)
-            ax.plot(s.t, err[:, k], color="k", lw=0.8)
+            ax.plot(s.t, err[:, k], color="k", lw=0.8, label="error e")
             ax.set_title(f"{name},{_AXES[k]} ({unit[0] if k < 3 else unit[1]})", fontsize=8)
-            ax.tick_params(labelsize=6)
             low = fig.add_subplot(4, 6, 12 * row + k + 7)
             xi = err[:, k] / rho[:, k]
-            low.plot(s.t, xi, color="#1f77b4", lw=0.8)
-            low.set_ylim(-1.05, 1.05)
+            for sign in (-1.0, 1.0):
+                low.axhline(sign, color="#d62728", lw=0.7, ls="--",
+                            label="+/- 1" if sign > 0 else None)
+            low.plot(s.t, xi, color="#1f77b4", lw=0.8, label="xi = e / rho")
+            low.set_ylim(-1.1, 1.1)
             low.set_title(f"xi_{name[-1]},{_AXES[k]}", fontsize=8)
-            low.tick_params(labelsize=6)
-    fig.tight_layout()
+            for a in (ax, low):
+                a.tick_params(labelsize=6)
+                a.set_xlabel(_TIME, fontsize=6, labelpad=1)
+            if first is None:
+                first = (ax, low)
+    assert first is not None
+    handles, labels = first[0].get_legend_handles_labels()
+    more_h, more_l = first[1].get_legend_handles_labels()
+    fig.legend(handles + more_h, labels + more_l, loc="upper center", ncol=4, fontsize=7,
+               frameon=False, bbox_to_anchor=(0.5, 0.998))
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.97))
     return fig
 
 
@@ -212,13 +304,28 @@ def funnels_image(result: ExecutionResult, fmt: ImageFormat = "png") -> bytes:
     return render(plot_funnels(result), fmt)
 
 
+def tube_image(result: ExecutionResult, fmt: ImageFormat = "png") -> bytes:
+    """:func:`plot_tube` rendered."""
+    return render(plot_tube(result), fmt)
+
+
+FIGURES: tuple[str, ...] = ("workspace", "tracking", "tube", "inputs", "funnels")
+"""The figures of an execution, by name (the plots' file names without extension)."""
+
+
+def figure(name: str, result: ExecutionResult) -> Figure:
+    """The figure ``name`` (one of :data:`FIGURES`) of an execution."""
+    if name == "workspace":
+        return plot_workspace(result.workspace, result)
+    makers = {"tracking": plot_tracking, "tube": plot_tube, "inputs": plot_inputs,
+              "funnels": plot_funnels}
+    if name not in makers:
+        raise ValueError(f"figure must be one of {FIGURES}, got {name!r}")
+    return makers[name](result)
+
+
 def render_all(result: ExecutionResult, fmt: ImageFormat = "png") -> dict[str, bytes]:
     """Every figure of an execution: ``{"workspace.png": ..., "tracking.png": ...,
-    "inputs.png": ..., "funnels.png": ...}`` (``.svg`` names for ``fmt="svg"``)."""
-    figures = {
-        "workspace": plot_workspace(result.workspace, result),
-        "tracking": plot_tracking(result),
-        "inputs": plot_inputs(result),
-        "funnels": plot_funnels(result),
-    }
-    return {f"{name}.{fmt}": render(fig, fmt) for name, fig in figures.items()}
+    "tube.png": ..., "inputs.png": ..., "funnels.png": ...}`` (``.svg`` names for
+    ``fmt="svg"``)."""
+    return {f"{name}.{fmt}": render(figure(name, result), fmt) for name in FIGURES}

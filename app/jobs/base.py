@@ -44,6 +44,9 @@ class Job:
     idempotency_key: str | None = None
     worker: str | None = None
     artifacts: list[str] = field(default_factory=list)
+    outcome: dict[str, Any] | None = None
+    """What a succeeded job's result says, when its runner gives one (``result["outcome"]``,
+    kept next to the status: a simulation's ``satisfied`` or ``violated``)."""
 
     @property
     def done(self) -> bool:

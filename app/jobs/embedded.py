@@ -13,6 +13,8 @@ Storage (``<data_dir>/jobs.sqlite``)::
          created_at, updated_at, started_at, finished_at, expires_at REAL)
     results(job_id TEXT PRIMARY KEY → jobs ON DELETE CASCADE, result TEXT)          -- JSON
     artifacts(job_id → jobs ON DELETE CASCADE, name TEXT, data BLOB, PRIMARY KEY(job_id, name))
+    outcomes(job_id TEXT PRIMARY KEY → jobs ON DELETE CASCADE, outcome TEXT)  -- the result's
+                                                                      -- "outcome" (JSON)
 
 Every change is one transaction (``BEGIN IMMEDIATE``; ``synchronous=FULL``), so a job is on
 disk before ``submit`` returns. A worker claims the oldest queued job with one
@@ -94,12 +96,17 @@ CREATE TABLE IF NOT EXISTS artifacts (
     data BLOB NOT NULL,
     PRIMARY KEY (job_id, name)
 );
+CREATE TABLE IF NOT EXISTS outcomes (
+    job_id TEXT PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
+    outcome TEXT NOT NULL
+);
 """
 
 _COLUMNS = (
     "id, kind, inputs, status, progress, attempts, max_attempts, created_at, updated_at, "
     "started_at, finished_at, expires_at, error, cancel_requested_at, idempotency_key, worker, "
-    "(SELECT group_concat(name, char(31)) FROM artifacts WHERE job_id = jobs.id) AS names"
+    "(SELECT group_concat(name, char(31)) FROM artifacts WHERE job_id = jobs.id) AS names, "
+    "(SELECT outcome FROM outcomes WHERE job_id = jobs.id) AS outcome"
 )
 
 HOST = socket.gethostname()
@@ -193,6 +200,7 @@ class SqliteJobs(JobBackend):
             cancel_requested=row["cancel_requested_at"] is not None,
             idempotency_key=row["idempotency_key"], worker=row["worker"],
             artifacts=sorted(names.split("\x1f")) if names else [],
+            outcome=json.loads(row["outcome"]) if row["outcome"] else None,
         )
 
     def _get(self, db: sqlite3.Connection, job_id: str) -> Job:
@@ -358,6 +366,10 @@ class SqliteJobs(JobBackend):
             db.executemany(
                 "INSERT OR REPLACE INTO artifacts (job_id, name, data) VALUES (?, ?, ?)",
                 [(job_id, name, data) for name, data in artifacts.items()])
+            outcome = result.get("outcome") if isinstance(result, dict) else None
+            if isinstance(outcome, dict):
+                db.execute("INSERT OR REPLACE INTO outcomes (job_id, outcome) VALUES (?, ?)",
+                           (job_id, json.dumps(outcome, allow_nan=False)))
         return True
 
     def end(self, job_id: str, worker: str | None, status: str, error: str | None) -> bool:

@@ -135,12 +135,14 @@ class RqJobs(JobBackend):
         status: Status = _STATUS.get(rq_status, "queued")
         error = None
         artifacts: list[str] = []
+        outcome: Any = None
         if status == "succeeded":
             value = rq.return_value()
             if isinstance(value, dict) and not value.get("ok", False):
                 status, error = "failed", str(value.get("error"))
             elif isinstance(value, dict):
                 artifacts = list(value.get("artifacts") or [])
+                outcome = value.get("outcome")
         elif status == "failed":
             error = _failure_text(rq.exc_info or "")
         most = int(meta.get("max_attempts", self.max_attempts))
@@ -161,7 +163,7 @@ class RqJobs(JobBackend):
             error=error,
             cancel_requested=bool(self._call(self.redis.exists, _CANCEL.format(rq.id))),
             idempotency_key=meta.get("idempotency_key"), worker=rq.worker_name,
-            artifacts=artifacts,
+            artifacts=artifacts, outcome=outcome if isinstance(outcome, dict) else None,
         )
 
     @_guarded
@@ -353,7 +355,8 @@ def perform(kind: str, inputs: dict[str, Any], options: dict[str, Any]) -> dict[
         conn.set(_ART.format(rq.id, name), data, ex=ttl)
     rq.meta.update(progress=1.0, updated_at=time.time())
     rq.save_meta()  # type: ignore[no-untyped-call]
-    return {"ok": True, "result": result, "artifacts": sorted(artifacts)}
+    outcome = result.get("outcome") if isinstance(result, dict) else None
+    return {"ok": True, "result": result, "artifacts": sorted(artifacts), "outcome": outcome}
 
 
 def run_workers(redis_url: str, queue: str, n: int, *, preload: bool = True) -> None:

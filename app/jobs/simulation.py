@@ -1,10 +1,12 @@
 """The ``simulation`` runner: plan (when asked), then :func:`sim.execute.execute` the run.
 
 Inputs are ``{"request": <SimulationRequest body>, "limits": {...}}``. The result is
-``{"plan": <PlanResponse body> | None, "simulated_time": s, "execution":
-<ExecutionResult.as_dict()>}``; the plots come from :mod:`sim.plots` when that module exists
-(:func:`sim.plots.render_all`: ``workspace``, ``tracking``, ``inputs`` and ``funnels``, each
-as ``.png`` and ``.svg``).
+``{"plan": <PlanResponse body> | None, "simulated_time": s, "outcome": {...}, "warnings":
+[...], "execution": <ExecutionResult.as_dict()>}`` (``outcome`` from
+:func:`sim.outcome.outcome`: ``satisfied`` or ``violated`` with the first failed verdict; the
+job backends keep it next to the job's status). The plots come from :mod:`sim.plots`
+(``workspace``, ``tracking``, ``tube``, ``inputs`` and ``funnels``), as ``.png`` and, when
+``settings.plot_formats`` asks, ``.svg``.
 """
 
 from __future__ import annotations
@@ -56,19 +58,33 @@ def _timed_run(ws: Any, run: dict[str, Any]) -> Any:
 
 
 def _system(settings: dict[str, Any]) -> Any:
+    """The coupled system: the paper's rod and agents, with the request's object and agents.
+
+    No ``agents``: the paper's three, load shares 0.5 / 0.35 / 0.15. ``agents`` given (N):
+    agent ``i`` starts from the paper's agent ``min(i, 3)`` (its grasp only for ``i <= 3``),
+    the request's fields replace its values, and the shares are the request's or equal.
+    """
+    from sim.kinematics import Grasp
     from sim.params import RigidObject, paper_rod_system
 
-    system = paper_rod_system(seed=int(settings.get("seed", 0)))
+    agents = settings.get("agents")
+    seed = int(settings.get("seed", 0))
+    system = paper_rod_system(seed=seed, agents=len(agents) if agents else 3)
     obj = settings.get("object")
     if obj:
         payload = RigidObject(obj["mass"], tuple(obj["inertia"]), system.payload.disturbance)
         system = replace(system, payload=payload)
-    agents = settings.get("agents")
     if agents:
         changed = []
         for agent, over in zip(system.agents, agents, strict=True):
             fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
-                                      for k, v in over.items() if v is not None}
+                                      for k, v in over.items()
+                                      if v is not None and k != "grasp"}
+            grasp = over.get("grasp")
+            if grasp is not None:
+                fields["grasp"] = Grasp(tuple(grasp["offset"]),
+                                        tuple(grasp.get("orientation") or (0.0, 0.0, 0.0)))
+            fields.setdefault("load_share", None)
             changed.append(replace(agent, **fields))
         system = replace(system, agents=tuple(changed))
     return system
@@ -95,14 +111,30 @@ def _controller(settings: dict[str, Any]) -> tuple[Any, Any]:
     return gains, options
 
 
-def _plots(result: Any, make: bool) -> Artifacts:
-    """The execution's figures, PNG and SVG (``workspace``, ``tracking``, ``inputs``,
-    ``funnels``), from :func:`sim.plots.render_all`."""
+def _plots(result: Any, make: bool, formats: list[str], progress: Progress,
+           start: float) -> Artifacts:
+    """The execution's figures (``workspace``, ``tracking``, ``tube``, ``inputs``,
+    ``funnels``) in ``formats`` (PNG by default; SVG only when asked), from
+    :func:`sim.plots.figures`; progress goes from ``start`` to 1 as they render."""
     if not make:
         return {}
     from sim import plots
 
-    return {**plots.render_all(result, "png"), **plots.render_all(result, "svg")}
+    names = plots.FIGURES
+    out: Artifacts = {}
+    done, total = 0, len(names) * len(formats)
+    for name in names:
+        fig = plots.figure(name, result)
+        for fmt in formats:
+            out[f"{name}.{fmt}"] = plots.render(fig, fmt)  # type: ignore[arg-type]
+            done += 1
+            progress(start + (1.0 - start) * done / total)
+    return out
+
+
+PLOT_SHARE = 0.2
+"""Share of a simulation job's progress given to rendering its plots (the rest: simulated
+time)."""
 
 
 def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
@@ -113,6 +145,7 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     from grammar import parse
     from sim.errors import SimulationError
     from sim.execute import execute
+    from sim.outcome import DEFAULT_MAX_FORCE, obstacles_of, outcome, warnings
 
     request, limits = inputs["request"], inputs["limits"]
     plan_out = None
@@ -145,21 +178,38 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
         x0 = np.array([*p, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
     f = None if formula is None else parse(
         formula, max_length=limits["max_formula_length"], max_depth=limits["max_formula_depth"])
+    obstacles = settings.get("obstacles")
+    if obstacles is None:
+        obstacles = ["obs"] if f is None else sorted(obstacles_of(f))
+    make_plots = bool(settings.get("plots", True))
+    share = PLOT_SHARE if make_plots else 0.0
+
+    def sim_progress(fraction: float) -> None:
+        progress((1.0 - share) * fraction)
+
     try:
         result = execute(
             run, ws, system=_system(settings), initial_state=x0, gains=gains, options=options,
-            cycles=cycles, formula=f, obstacles=frozenset(settings.get("obstacles", ["obs"])),
+            cycles=cycles, formula=f, obstacles=frozenset(obstacles),
             profile=settings.get("profile", "quintic"),
-            sample_rate=float(settings.get("sample_rate", 20.0)), progress=progress,
+            sample_rate=float(settings.get("sample_rate", 20.0)), progress=sim_progress,
         )
     except SimulationError as exc:
         raise JobFailed(f"{type(exc).__name__}: {exc}") from None
+    execution = result.as_dict(include_samples=bool(settings.get("include_samples", False)))
+    notes = warnings(result, float(settings.get("max_input_force", DEFAULT_MAX_FORCE)))
+    summary = execution["summary"]
+    assert isinstance(summary, dict)
+    summary["warnings"] = notes
     out = {
         "plan": plan_out,
         "simulated_time": float(duration),
-        "execution": result.as_dict(include_samples=bool(settings.get("include_samples", True))),
+        "outcome": outcome(result),
+        "warnings": notes,
+        "execution": execution,
     }
-    return out, _plots(result, bool(settings.get("plots", True)))
+    formats = list(settings.get("plot_formats") or ["png"])
+    return out, _plots(result, make_plots, formats, progress, 1.0 - share)
 
 
 _WARM_UP = {

@@ -23,13 +23,30 @@ class JobLinks(Out):
     plots: list[str] = Field(default_factory=list, description="The job's plots (PNG and SVG).")
 
 
+class JobOutcome(Out):
+    """What a simulation job found, next to its status (``succeeded`` only says it ran)."""
+
+    verdict: Literal["satisfied", "violated", "not-run"] = Field(
+        ..., description="'satisfied': every verdict held (the MITL one too, when checked); "
+        "'violated': one failed (see failed_verdict, time, cause); 'not-run': the job failed "
+        "or was cancelled before an execution (see cause).", examples=["violated"])
+    failed_verdict: str | None = Field(
+        None, description="The first verdict to fail: 'initial', 'funnel_s', 'funnel_v', "
+        "'tube', 'containment', 'arrival', 'obstacles', 'wrench_limits', 'completed' or "
+        "'mitl'.", examples=["funnel_s"])
+    time: float | None = Field(None, description="When it failed (simulated s); none for "
+                               "the MITL verdict.", examples=[3.25])
+    cause: str | None = Field(None, description="Why, in words.")
+
+
 class JobSummary(Out):
     """A job: status, progress, attempts, the reason of a failure, times (UTC)."""
 
     id: str = Field(..., description="UUID4.")
     kind: str = Field(..., description="'simulation'.")
     status: JobStatus
-    progress: float = Field(..., ge=0, le=1, description="Fraction of the simulated time done.")
+    progress: float = Field(..., ge=0, le=1, description="Fraction of the work done (a "
+                            "simulation: its simulated time, then its plots).")
     attempts: int = Field(..., description="Times a worker started the job.")
     max_attempts: int = Field(..., description="Attempts before a job whose worker died fails.")
     error: str | None = Field(None, description="Why the job failed ('timeout', ...); for a "
@@ -42,6 +59,9 @@ class JobSummary(Out):
     expires_at: datetime | None = Field(None, description="When the job and its result are "
                                         "deleted (retention).")
     worker: str | None = Field(None, description="The worker running (or that last ran) it.")
+    outcome: JobOutcome | None = Field(
+        None, description="A simulation's outcome once it ended: satisfied, violated or "
+        "not-run (none while it is queued or running, and for other kinds).")
     links: JobLinks
 
 
@@ -87,6 +107,14 @@ def _links(job: Job) -> JobLinks:
     )
 
 
+def _outcome(job: Job) -> JobOutcome | None:
+    if job.outcome is not None:
+        return JobOutcome(**{k: job.outcome.get(k) for k in JobOutcome.model_fields})
+    if job.kind == "simulation" and job.status in ("failed", "cancelled"):
+        return JobOutcome(verdict="not-run", cause=job.error or job.status)
+    return None
+
+
 def job_summary(job: Job) -> JobSummary:
     """The wire form of a job, without its inputs."""
     return JobSummary(
@@ -95,7 +123,8 @@ def job_summary(job: Job) -> JobSummary:
         cancel_requested=job.cancel_requested, created_at=_time(job.created_at),
         updated_at=_time(job.updated_at),
         started_at=_time(job.started_at), finished_at=_time(job.finished_at),
-        expires_at=_time(job.expires_at), worker=job.worker, links=_links(job),
+        expires_at=_time(job.expires_at), worker=job.worker, outcome=_outcome(job),
+        links=_links(job),
     )
 
 

@@ -16,6 +16,8 @@ PerDof = Annotated[
           "(rad; Euler angles roll-pitch-yaw, ZYX convention)."),
 ]
 
+PlotFormat = Literal["png", "svg"]
+
 PAPER_SIMULATION_REQUEST: dict[str, Any] = {
     "plan": PAPER_PLAN_REQUEST,
     "cycles": 1,
@@ -91,15 +93,64 @@ class ObjectIn(Strict):
                                  description="Principal moments in the object frame (kg m^2).")
 
 
-class AgentIn(Strict):
-    """Overrides for one of the paper's three agents (fields left out keep their value)."""
+class GraspIn(Strict):
+    """Where and how an agent holds the object, in the object's frame (rigid grasp)."""
 
+    offset: list[float] = Field(..., min_length=3, max_length=3,
+                                description="Grasp point in the object frame (m).",
+                                examples=[[0.2, 0.0, 0.0]])
+    orientation: list[float] = Field(
+        default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3,
+        description="End-effector frame relative to the object frame: roll, pitch, yaw "
+        "(rad; ZYX convention).", examples=[[0.0, 0.0, 3.141592653589793]])
+
+
+SHARE_TOLERANCE = 1e-9
+"""The load shares must sum to 1 within this (floats: 0.1 + 0.2 + 0.7 is accepted)."""
+
+
+class AgentIn(Strict):
+    """One agent. Agents 1 to 3 default to the paper's (grasps at the rod's ends and centre,
+    their masses); agents 4 to 16 copy the paper's third agent's masses and need a ``grasp``.
+    Fields left out keep those defaults."""
+
+    grasp: GraspIn | None = Field(None, description="Grasp on the object; default: the "
+                                  "paper's agent of the same index (agents 1-3 only).")
     translational_mass: list[float] | None = Field(None, min_length=3, max_length=3,
                                                    description="kg, inertial x, y, z.")
     rotational_inertia: list[float] | None = Field(None, min_length=3, max_length=3,
                                                    description="kg m^2, principal.")
     gravity_mass: float | None = Field(None, ge=0, description="Weight carried (kg).")
-    load_share: float | None = Field(None, ge=0, le=1, description="c_i; the shares sum to 1.")
+    load_share: float | None = Field(
+        None, ge=0, le=1, description="c_i, in [0, 1]; give it for every agent or for none "
+        "(then the shares are equal); the shares sum to 1 within 1e-9.")
+
+    @model_validator(mode="after")
+    def _positive(self) -> AgentIn:
+        for name in ("translational_mass", "rotational_inertia"):
+            values = getattr(self, name)
+            if values is not None and not all(v > 0 for v in values):
+                raise ValueError(f"{name}: every entry must be > 0, got {values}")
+        return self
+
+
+def _check_agents(agents: list[AgentIn]) -> None:
+    """The rules across agents: grasps beyond the paper's three, shares all-or-none, sum 1."""
+    for k, agent in enumerate(agents):
+        if k >= 3 and agent.grasp is None:
+            raise ValueError(f"agents[{k}].grasp: required for agent {k + 1} (only the paper's "
+                             "three agents have a default grasp)")
+    shares = [a.load_share for a in agents]
+    given = [k for k, v in enumerate(shares) if v is not None]
+    if given and len(given) != len(agents):
+        missing = [k for k, v in enumerate(shares) if v is None]
+        raise ValueError(f"agents[{missing[0]}].load_share: give a load share for every agent "
+                         "or for none (equal shares)")
+    if given:
+        total = sum(v for v in shares if v is not None)
+        if abs(total - 1.0) > SHARE_TOLERANCE:
+            raise ValueError(f"agents[].load_share: the shares sum to {total:.12g}, they must "
+                             f"sum to 1 (within {SHARE_TOLERANCE:g})")
 
 
 class SimulationSettingsIn(Strict):
@@ -112,13 +163,38 @@ class SimulationSettingsIn(Strict):
     gains: GainsIn = Field(default_factory=GainsIn)
     options: ControllerOptionsIn = Field(default_factory=ControllerOptionsIn)
     object: ObjectIn | None = Field(None, description="Default: the paper's rod.")
-    agents: list[AgentIn] | None = Field(None, min_length=3, max_length=3,
-                                         description="Overrides of the paper's three agents.")
-    obstacles: list[Name] = Field(default_factory=lambda: ["obs"],
-                                  description="Propositions whose regions must never be touched.")
-    include_samples: bool = Field(True, description="Include the sampled traces in the result.")
-    plots: bool = Field(True, description="Render the plots (workspace, tracking, inputs, "
-                        "funnels; PNG and SVG).")
+    agents: list[AgentIn] | None = Field(
+        None, min_length=1, max_length=16,
+        description="The agents holding the object, 1 to 16. Left out: the paper's three "
+        "with its load shares 0.5 / 0.35 / 0.15. Given: each agent's grasp, masses and load "
+        "share (equal shares when none is given).",
+        examples=[[{"grasp": {"offset": [-0.2, 0, 0]}},
+                   {"grasp": {"offset": [0.2, 0, 0], "orientation": [0, 0, 3.141592653589793]}}]])
+    obstacles: list[Name] | None = Field(
+        None, description="Propositions whose regions must never be touched (the "
+        "'obstacles' verdict). Default: those the formula forbids everywhere, i.e. p in a "
+        "top-level invariant G !p or G (!p & !q ...); 'obs' when there is no formula.")
+    max_input_force: float = Field(
+        100.0, gt=0, description="Warn when an agent's peak force ||f_i|| is above this (N); "
+        "only a warning, never applied.")
+    include_samples: bool = Field(False, description="Include the sampled traces in the "
+                                  "result (large: 25 numbers per sample and agent).")
+    plots: bool = Field(True, description="Render the plots (workspace, tracking, tube, "
+                        "inputs, funnels).")
+    plot_formats: list[PlotFormat] = Field(
+        default_factory=lambda: list[PlotFormat](["png"]), min_length=1, max_length=2,
+        description="Formats of the plots: PNG by default; add 'svg' to get SVGs too.")
+
+    @model_validator(mode="after")
+    def _agents(self) -> SimulationSettingsIn:
+        if self.agents is not None:
+            _check_agents(self.agents)
+        limits = self.options.wrench_limits
+        n = 3 if self.agents is None else len(self.agents)
+        if limits is not None and len(limits) != n:
+            raise ValueError(f"options.wrench_limits: {len(limits)} limits for {n} agents "
+                             "(one per agent)")
+        return self
 
 
 class SimulationRequest(Strict):

@@ -95,6 +95,7 @@ def test_render_refuses_other_formats() -> None:
 
 def test_render_all(result: ExecutionResult) -> None:
     images = plots.render_all(result)
-    assert sorted(images) == ["funnels.png", "inputs.png", "tracking.png", "workspace.png"]
+    assert sorted(images) == ["funnels.png", "inputs.png", "tracking.png", "tube.png",
+                              "workspace.png"]
     for data in images.values():
         not_blank(data)
