@@ -3,8 +3,8 @@
 Runs the chosen plan (``fastest``: 1-8-9-16-15-14-11-12-5, or ``paper``: the paper's own
 run, both closed by the cycle 12 -> 5) on the planar reading of the paper's workspace with
 the paper's gains, prints the verdicts and figures, and writes ``workspace.png``,
-``tracking.png``, ``inputs.png``, ``funnels.png``, ``preview.png`` and ``result.json`` (the
-summary and settings; ``--samples`` adds the 100 Hz traces).
+``tracking.png``, ``tube.png``, ``inputs.png``, ``funnels.png``, ``preview.png`` and
+``result.json`` (the summary and settings; ``--samples`` adds the 100 Hz traces).
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from pathlib import Path
 from sim import plots
 from sim.controller import ControllerOptions
 from sim.execute import execute
+from sim.outcome import outcome, warnings
 from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 from sim.results import plain
 
@@ -49,6 +50,7 @@ def main(argv: list[str] | None = None) -> int:
         "workspace.png": plots.workspace_image(ws, result),
         "preview.png": plots.workspace_image(ws),
         "tracking.png": plots.tracking_image(result),
+        "tube.png": plots.tube_image(result),
         "inputs.png": plots.inputs_image(result),
         "funnels.png": plots.funnels_image(result),
     }
@@ -69,6 +71,9 @@ def main(argv: list[str] | None = None) -> int:
     if result.failure is not None:
         print(f"  FAILURE: {result.failure.cause} at t = {result.failure.time:.6g} s: "
               f"{result.failure.message}")
+    for note in warnings(result):
+        print(f"  WARNING: {note}")
+    print(f"  outcome: {json.dumps(outcome(result))}")
     print(f"  wrote {', '.join(figures)} and result.json to {args.out}")
     return 0 if result.ok else 1
 

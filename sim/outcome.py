@@ -57,11 +57,13 @@ def _transition_failures(result: ExecutionResult) -> list[tuple[float, int, str,
     for order, tr in enumerate(result.transitions):
         for v in tr["verdicts"]:
             if not v["holds"]:
-                at = v["at"] if v["at"] is not None else tr["t0"]
-                why = v["detail"] or f"{v['name']} does not hold"
+                at = next((x for x in (v.get("first_failure"), v["at"]) if x is not None),
+                          tr["t0"])
+                why = f"{v['name']} fails: '{v['detail']}' does not hold" if v["detail"] \
+                    else f"{v['name']} does not hold"
                 margin = v.get("margin")
                 if margin is not None:
-                    why += f" (margin {margin:.3g} {v['unit']})"
+                    why += f" (worst margin {margin:.3g} {v['unit']} at t = {v['at']:.6g} s)"
                 out.append((float(at), order, v["name"],
                             f"transition {tr['from']} -> {tr['to']}: {why}"))
     return out
@@ -70,8 +72,8 @@ def _transition_failures(result: ExecutionResult) -> list[tuple[float, int, str,
 def outcome(result: ExecutionResult) -> dict[str, Any]:
     """``{"verdict": "satisfied" | "violated", "failed_verdict", "time" (s), "cause"}``.
 
-    The failed verdict is the earliest one to fail (by its time; the MITL verdict, which has
-    none, last): ``initial``, a per-transition verdict (``funnel_s``, ``tube``,
+    The failed verdict is the earliest one to fail (by its first failing instant; the MITL
+    verdict, which has none, last): ``initial``, a per-transition verdict (``funnel_s``, ``tube``,
     ``obstacles``, ...), the funnel or solver failure that stopped the run (``funnel_s`` /
     ``funnel_v`` for an error that left its funnel, else ``completed``), or ``mitl``.
     """

@@ -79,7 +79,8 @@ def project_version() -> str:
 @dataclass(frozen=True)
 class Verdict:
     """One checked property: ``holds``, its ``margin`` (in ``unit``; positive when it holds,
-    ``None`` when it does not apply), the worst instant ``at`` (s) and a ``detail``."""
+    ``None`` when it does not apply), the worst instant ``at`` (s), a ``detail`` and, when it
+    fails, the ``first_failure`` (s)."""
 
     name: str
     holds: bool
@@ -87,11 +88,14 @@ class Verdict:
     unit: str
     at: float | None = None
     detail: str = ""
+    first_failure: float | None = None
+    """The first instant (s) where the margin was not positive; ``None`` when it holds."""
 
     def as_dict(self) -> dict[str, object]:
         """Plain-JSON view."""
         out = plain({"name": self.name, "holds": self.holds, "margin": self.margin,
-                     "unit": self.unit, "at": self.at, "detail": self.detail})
+                     "unit": self.unit, "at": self.at, "detail": self.detail,
+                     "first_failure": self.first_failure})
         assert isinstance(out, dict)
         return out
 

@@ -147,6 +147,12 @@ def _worst(values: FloatArray, t: FloatArray) -> tuple[float, float]:
     return float(values[k]), float(t[k])
 
 
+def _first(values: FloatArray, t: FloatArray) -> float | None:
+    """The earliest time (s) where ``values`` is not positive (rows in any order)."""
+    bad = ~(values > 0.0)
+    return float(t[bad].min()) if np.any(bad) else None
+
+
 def _transition_verdicts(
     tr: Trace, rec: TransitionRecord, geo: Geometry, obstacle_ids: list[int],
     ctrl: PPCController,
@@ -157,28 +163,34 @@ def _transition_verdicts(
         m, at = _worst(gap, tr.t)
         k = int(np.argmax(np.abs(xi[int(np.argmin(gap))])))
         out.append(Verdict(name, bool(np.all(gap > 0.0)), m, "1", at,
-                           f"worst DOF {('x', 'y', 'z', 'roll', 'pitch', 'yaw')[k]}"))
+                           f"worst DOF {('x', 'y', 'z', 'roll', 'pitch', 'yaw')[k]}",
+                           _first(gap, tr.t)))
     dim = geo.dim
     dist = np.linalg.norm(tr.x[:, :dim] - tr.x_d[:, :dim], axis=1)
     m, at = _worst(geo.l0 - dist, tr.t)
     out.append(Verdict("tube", m > 0.0, m, "m", at,
                        f"max ||p_O - p_d|| = {float(dist.max()):.6g} m"
-                       + (" in x-y" if dim == 2 else "")))
+                       + (" in x-y" if dim == 2 else ""), _first(geo.l0 - dist, tr.t)))
     lo, hi = geo.union(rec.source, rec.target)
-    m, at = _worst(geo.box_margin(tr.x[:, :3], lo, hi), tr.t)
+    box = geo.box_margin(tr.x[:, :3], lo, hi)
+    m, at = _worst(box, tr.t)
     out.append(Verdict("containment", m > 0.0, m, "m", at,
-                       f"B(p_O, L_hat) in pi_{rec.source} u pi_{rec.target}"))
+                       f"B(p_O, L_hat) in pi_{rec.source} u pi_{rec.target}",
+                       _first(box, tr.t)))
     if rec.completed:
         m = geo.definition1(rec.x_end[:3], rec.target)
         out.append(Verdict("arrival", m > 0.0, m, "m", rec.t1,
-                           f"Definition 1 for pi_{rec.target} at t = {rec.t1:g} s"))
+                           f"Definition 1 for pi_{rec.target} at t = {rec.t1:g} s",
+                           None if m > 0.0 else rec.t1))
     else:
-        out.append(Verdict("arrival", False, None, "m", rec.t1, "transition not completed"))
+        out.append(Verdict("arrival", False, None, "m", rec.t1, "transition not completed",
+                           rec.t1))
     if obstacle_ids:
         d = np.min([geo.distance(tr.x[:, :3], r) for r in obstacle_ids], axis=0) - geo.l_hat
         m, at = _worst(d, tr.t)
         out.append(Verdict("obstacles", m > 0.0, m, "m", at,
-                           f"cells {sorted(obstacle_ids)} never touched by B(p_O, L_hat)"))
+                           f"cells {sorted(obstacle_ids)} never touched by B(p_O, L_hat)",
+                           _first(d, tr.t)))
     else:
         out.append(Verdict("obstacles", True, None, "m", None, "no obstacle cells"))
     limits = ctrl.options.wrench_limits
@@ -196,7 +208,7 @@ def _transition_verdicts(
         first = tr.t[np.flatnonzero(flat <= 0.0)[0]] if np.any(flat <= 0.0) else None
         detail = (f"agent {k // 2 + 1} {'force' if k % 2 == 0 else 'torque'} is the tightest"
                   + (f"; first exceeded at t = {first:.6g} s" if first is not None else ""))
-        out.append(Verdict("wrench_limits", m > 0.0, m, "1", at, detail))
+        out.append(Verdict("wrench_limits", m > 0.0, m, "1", at, detail, _first(flat, tr.t)))
     return out
 
 
@@ -209,7 +221,8 @@ def _combine(per: list[list[Verdict]]) -> list[Verdict]:
         worst = min(with_margin, key=lambda v: v.margin or 0.0) if with_margin else vs[0]
         failed = [v for v in vs if not v.holds]
         detail = worst.detail if not failed else f"fails first at t = {failed[0].at}"
-        out.append(Verdict(name, not failed, worst.margin, worst.unit, worst.at, detail))
+        first = failed[0].first_failure if failed else None
+        out.append(Verdict(name, not failed, worst.margin, worst.unit, worst.at, detail, first))
     return out
 
 

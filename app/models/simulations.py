@@ -149,8 +149,8 @@ def _check_agents(agents: list[AgentIn]) -> None:
     if given:
         total = sum(v for v in shares if v is not None)
         if abs(total - 1.0) > SHARE_TOLERANCE:
-            raise ValueError(f"agents[].load_share: the shares sum to {total:.12g}, they must "
-                             f"sum to 1 (within {SHARE_TOLERANCE:g})")
+            raise ValueError(f"agents[].load_share: the load shares sum to {total:.12g}; they "
+                             f"must sum to 1 (within {SHARE_TOLERANCE:g})")
 
 
 class SimulationSettingsIn(Strict):

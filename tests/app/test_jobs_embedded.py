@@ -262,14 +262,16 @@ def test_simulation_job_runs_the_simulation(tmp_path: Path) -> None:
         execution = result["execution"]
         assert execution["ok"] is True
         assert execution["summary"]["mitl"]["verdict"] == "satisfied"
-        assert execution["samples"]["t"][0] == 0.0
-        names = {"workspace", "tracking", "inputs", "funnels"}
+        assert execution["samples"] is None  # only with settings.include_samples
+        assert result["outcome"]["verdict"] == "satisfied"
+        assert done["outcome"] == {"verdict": "satisfied", "failed_verdict": None,
+                                   "time": None, "cause": None}
+        names = {"workspace", "tracking", "tube", "inputs", "funnels"}
         assert {p.rsplit("/", 1)[1] for p in done["links"]["plots"]} == {
-            f"{n}.{ext}" for n in names for ext in ("png", "svg")}
+            f"{n}.png" for n in names}  # SVGs only with settings.plot_formats
         png = c.get(f"/v1/jobs/{job['id']}/plots/tracking.png")
         assert png.status_code == 200 and png.content.startswith(b"\x89PNG")
-        svg = c.get(f"/v1/jobs/{job['id']}/plots/funnels.svg")
-        assert svg.status_code == 200 and b"<svg" in svg.content
+        assert c.get(f"/v1/jobs/{job['id']}/plots/funnels.svg").status_code == 404
 
 
 def test_simulation_limits_are_refused_with_a_problem(tmp_path: Path) -> None:

@@ -104,6 +104,7 @@ def test_jobs_through_http_with_cli_workers(tmp_path: Path, workers: str) -> Non
         sim = c.post("/v1/simulations", json=body).json()
         result = wait_job(c, sim["id"], timeout=60)
         assert result["status"] == "succeeded", result
+        assert result["outcome"]["verdict"] == "satisfied"  # kept next to the status
         execution = c.get(f"/v1/jobs/{sim['id']}/result").json()["execution"]
         assert execution["ok"] and execution["summary"]["mitl"]["verdict"] == "satisfied"
 
