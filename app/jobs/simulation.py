@@ -64,6 +64,7 @@ def _system(settings: dict[str, Any]) -> Any:
     agent ``i`` starts from the paper's agent ``min(i, 3)`` (its grasp only for ``i <= 3``),
     the request's fields replace its values, and the shares are the request's or equal.
     """
+    from sim.errors import ParameterError
     from sim.kinematics import Grasp
     from sim.params import RigidObject, paper_rod_system
 
@@ -72,20 +73,28 @@ def _system(settings: dict[str, Any]) -> Any:
     system = paper_rod_system(seed=seed, agents=len(agents) if agents else 3)
     obj = settings.get("object")
     if obj:
-        payload = RigidObject(obj["mass"], tuple(obj["inertia"]), system.payload.disturbance)
+        try:
+            payload = RigidObject(obj["mass"], tuple(obj["inertia"]),
+                                  system.payload.disturbance)
+        except ParameterError as exc:
+            raise ParameterError(f"object.{exc.field}", exc.problem) from None
         system = replace(system, payload=payload)
     if agents:
         changed = []
-        for agent, over in zip(system.agents, agents, strict=True):
-            fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v
-                                      for k, v in over.items()
-                                      if v is not None and k != "grasp"}
+        for k, (agent, over) in enumerate(zip(system.agents, agents, strict=True)):
+            fields: dict[str, Any] = {name: tuple(v) if isinstance(v, list) else v
+                                      for name, v in over.items()
+                                      if v is not None and name != "grasp"}
             grasp = over.get("grasp")
-            if grasp is not None:
-                fields["grasp"] = Grasp(tuple(grasp["offset"]),
-                                        tuple(grasp.get("orientation") or (0.0, 0.0, 0.0)))
-            fields.setdefault("load_share", None)
-            changed.append(replace(agent, **fields))
+            try:
+                if grasp is not None:
+                    fields["grasp"] = Grasp(tuple(grasp["offset"]),
+                                            tuple(grasp.get("orientation") or (0.0, 0.0, 0.0)))
+                fields.setdefault("load_share", None)
+                changed.append(replace(agent, **fields))
+            except ParameterError as exc:
+                where = "grasp." if exc.field in ("offset", "angle_offset") else ""
+                raise ParameterError(f"agents[{k}].{where}{exc.field}", exc.problem) from None
         system = replace(system, agents=tuple(changed))
     return system
 

@@ -102,7 +102,20 @@ class GraspIn(Strict):
     orientation: list[float] = Field(
         default_factory=lambda: [0.0, 0.0, 0.0], min_length=3, max_length=3,
         description="End-effector frame relative to the object frame: roll, pitch, yaw "
-        "(rad; ZYX convention).", examples=[[0.0, 0.0, 3.141592653589793]])
+        "(rad; ZYX convention); |pitch| at most 1.2 rad (69 deg), clear of the 80 deg "
+        "roll-pitch-yaw guard.", examples=[[0.0, 0.0, 3.141592653589793]])
+
+    @model_validator(mode="after")
+    def _clear_of_the_guard(self) -> GraspIn:
+        if abs(self.orientation[1]) > MAX_GRASP_PITCH:
+            raise ValueError(f"grasp.orientation: |pitch| = {abs(self.orientation[1]):g} rad is "
+                             f"over {MAX_GRASP_PITCH:g} rad: the end effector would start near "
+                             "the roll-pitch-yaw singularity (80 deg)")
+        return self
+
+
+MAX_GRASP_PITCH = 1.2
+"""Largest ``|pitch|`` (rad) of a grasp's orientation (the kinematic guard is at 80 deg)."""
 
 
 SHARE_TOLERANCE = 1e-9

@@ -128,3 +128,23 @@ def test_a_six_agent_simulation_in_process() -> None:
     assert [r["expected"] for r in summary["force_ratios"]] == pytest.approx([1.0] * 5)
     assert max(r["max_deviation"] for r in summary["force_ratios"]) < 1e-12
     assert plots == {}
+
+
+def test_what_the_simulation_cannot_build_is_a_422_up_front(tmp_path: Path) -> None:
+    ws = '{"cells": [4, 4], "l_hat": "1.5", "l0": "0.5"}'
+    raw = ('{"run": {"prefix": [{"region": 1, "time": 0}], "cycle": [{"region": 8, "time": 5}],'
+           f' "period": 10}}, "workspace": {ws}, "settings": {{"agents": '
+           '[{"grasp": {"offset": [1e400, 0, 0]}}]}}')
+    with job_app(tmp_path, job_workers=0) as c:
+        r = c.post("/v1/simulations", content=raw, headers={"content-type": "application/json"})
+        assert r.status_code == 422, r.text
+        assert r.json()["detail"] == ("settings: agents[0].grasp.offset: must be finite, got "
+                                      "[inf, 0.0, 0.0]")
+        r = c.post("/v1/simulations", json=body_with(object={"mass": 1, "inertia": [1, 1, 5]}))
+        assert r.status_code == 422
+        assert "object.inertia: violates the triangle inequality" in r.json()["detail"]
+        r = c.post("/v1/simulations", json=body_with(
+            agents=[{"grasp": {"offset": [0, 0, 0], "orientation": [0, 1.3, 0]}}]))
+        assert r.status_code == 422
+        assert "|pitch| = 1.3 rad is over 1.2 rad" in r.json()["detail"]
+        assert c.get("/v1/jobs").json()["total"] == 0  # nothing was stored

@@ -17,10 +17,17 @@ router = APIRouter(prefix="/v1", tags=["simulations"], dependencies=[ApiKeyDep])
 
 
 def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> None:
-    """Refuse now what would certainly fail: bad formula or workspace, a run too long."""
-    from app.jobs.simulation import _timed_run, run_duration, too_long
+    """Refuse now what would certainly fail: bad formula or workspace, a run too long, an
+    object or agents the simulation cannot build."""
+    from app.jobs.simulation import _system, _timed_run, run_duration, too_long
     from app.services.convert import initial_region, workspace_from
     from grammar import parse
+    from sim.errors import ParameterError
+
+    try:
+        _system(body.settings.model_dump())
+    except ParameterError as exc:
+        raise ProblemError(422, "validation", f"settings: {exc}") from None
 
     if body.plan is not None:
         parse(body.plan.formula, max_length=limits["max_formula_length"],
