@@ -93,5 +93,6 @@ def test_cli_demo_writes_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str
     assert main(["demo", "--out", str(tmp_path)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["ok"] and report["mitl"] == "satisfied" and all(report["verdicts"].values())
-    for name in ("workspace", "tracking", "inputs", "funnels"):
+    assert report["outcome"]["verdict"] == "satisfied"
+    for name in ("workspace", "tracking", "tube", "inputs", "funnels"):
         assert (tmp_path / f"{name}.png").read_bytes().startswith(b"\x89PNG")

@@ -33,3 +33,4 @@ def test_readme_walkthrough(tmp_path: Path) -> None:
     assert (tmp_path / "paper.tck").read_text().startswith("# TBA exported")
     assert "MITL: satisfied" in out.stdout and "event: end" in out.stdout
     assert (tmp_path / "workspace.png").read_bytes().startswith(b"\x89PNG")
+    assert (tmp_path / "tube.png").read_bytes().startswith(b"\x89PNG")
