@@ -182,3 +182,12 @@ def test_cli_exit_status_follows_the_outcome(tmp_path: Path,
     report = json.loads(capsys.readouterr().out)
     assert report["outcome"]["verdict"] == "violated"
     assert report["outcome"]["failed_verdict"] in ("funnel_s", "funnel_v")
+
+
+def test_doctests() -> None:
+    import doctest
+
+    import sim.outcome
+
+    found = doctest.testmod(sim.outcome)
+    assert found.failed == 0 and found.attempted >= 2
