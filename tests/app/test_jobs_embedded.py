@@ -344,3 +344,12 @@ def test_non_finite_numbers_are_a_validation_problem(tmp_path: Path) -> None:
         r = c.post("/v1/simulations", content=json.dumps(body),
                    headers={"content-type": "application/json"})
         _problem(r, 422, "validation")
+
+
+def test_a_huge_list_offset_is_a_422_not_a_500(tmp_path: Path) -> None:
+    # schemathesis found it: an offset past SQLite's 64-bit integers overflowed in the query
+    with job_app(tmp_path, job_workers=0) as c:
+        body = _problem(c.get("/v1/jobs?offset=92239478244020017236633714688"), 422,
+                        "validation")
+        assert "offset" in body["detail"]
+        assert c.get("/v1/jobs?offset=1000000000").json()["items"] == []
