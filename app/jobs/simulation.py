@@ -124,7 +124,7 @@ def _plots(result: Any, make: bool, formats: list[str], progress: Progress,
            start: float) -> Artifacts:
     """The execution's figures (``workspace``, ``tracking``, ``tube``, ``inputs``,
     ``funnels``) in ``formats`` (PNG by default; SVG only when asked), from
-    :func:`sim.plots.figures`; progress goes from ``start`` to 1 as they render."""
+    :func:`sim.plots.figure`; progress goes from ``start`` to 1 as they render."""
     if not make:
         return {}
     from sim import plots
@@ -217,7 +217,7 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
         "warnings": notes,
         "execution": execution,
     }
-    formats = list(settings.get("plot_formats") or ["png"])
+    formats = list(dict.fromkeys(settings.get("plot_formats") or ["png"]))
     return out, _plots(result, make_plots, formats, progress, 1.0 - share)
 
 

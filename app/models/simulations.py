@@ -191,7 +191,7 @@ class SimulationSettingsIn(Strict):
         100.0, gt=0, description="Warn when an agent's peak force ||f_i|| is above this (N); "
         "only a warning, never applied.")
     include_samples: bool = Field(False, description="Include the sampled traces in the "
-                                  "result (large: 25 numbers per sample and agent).")
+                                  "result (large: 50 + 6 N numbers per sample for N agents).")
     plots: bool = Field(True, description="Render the plots (workspace, tracking, tube, "
                         "inputs, funnels).")
     plot_formats: list[PlotFormat] = Field(
