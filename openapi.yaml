@@ -436,6 +436,7 @@ paths:
         required: false
         schema:
           type: integer
+          maximum: 1000000000
           minimum: 0
           description: Jobs to skip.
           default: 0
@@ -891,6 +892,12 @@ components:
   schemas:
     AgentIn:
       properties:
+        grasp:
+          anyOf:
+          - $ref: '#/components/schemas/GraspIn'
+          - type: 'null'
+          description: 'Grasp on the object; default: the paper''s agent of the same index (agents 1-3
+            only).'
         translational_mass:
           anyOf:
           - items:
@@ -925,11 +932,16 @@ components:
             minimum: 0.0
           - type: 'null'
           title: Load Share
-          description: c_i; the shares sum to 1.
+          description: c_i, in [0, 1]; give it for every agent or for none (then the shares are equal);
+            the shares sum to 1 within 1e-9.
       additionalProperties: false
       type: object
       title: AgentIn
-      description: Overrides for one of the paper's three agents (fields left out keep their value).
+      description: 'One agent. Agents 1 to 3 default to the paper''s (grasps at the rod''s ends and centre,
+
+        their masses); agents 4 to 16 copy the paper''s third agent''s masses and need a ``grasp``.
+
+        Fields left out keep those defaults.'
     AutomatonFacts:
       properties:
         locations:
@@ -1228,6 +1240,39 @@ components:
       type: object
       title: GainsIn
       description: The prescribed-performance controller's gains; the defaults are the paper's.
+    GraspIn:
+      properties:
+        offset:
+          items:
+            type: number
+          type: array
+          maxItems: 3
+          minItems: 3
+          title: Offset
+          description: Grasp point in the object frame (m).
+          examples:
+          - - 0.2
+            - 0.0
+            - 0.0
+        orientation:
+          items:
+            type: number
+          type: array
+          maxItems: 3
+          minItems: 3
+          title: Orientation
+          description: 'End-effector frame relative to the object frame: roll, pitch, yaw (rad; ZYX convention);
+            |pitch| at most 1.2 rad (69 deg), clear of the 80 deg roll-pitch-yaw guard.'
+          examples:
+          - - 0.0
+            - 0.0
+            - 3.141592653589793
+      additionalProperties: false
+      type: object
+      required:
+      - offset
+      title: GraspIn
+      description: Where and how an agent holds the object, in the object's frame (rigid grasp).
     Health:
       properties:
         status:
@@ -1356,7 +1401,7 @@ components:
           maximum: 1.0
           minimum: 0.0
           title: Progress
-          description: Fraction of the simulated time done.
+          description: 'Fraction of the work done (a simulation: its simulated time, then its plots).'
         attempts:
           type: integer
           title: Attempts
@@ -1409,6 +1454,12 @@ components:
           - type: 'null'
           title: Worker
           description: The worker running (or that last ran) it.
+        outcome:
+          anyOf:
+          - $ref: '#/components/schemas/JobOutcome'
+          - type: 'null'
+          description: 'A simulation''s outcome once it ended: satisfied, violated or not-run (none while
+            it is queued or running, and for other kinds).'
         links:
           $ref: '#/components/schemas/JobLinks'
         inputs:
@@ -1431,6 +1482,49 @@ components:
       - inputs
       title: JobOut
       description: A job with its inputs.
+    JobOutcome:
+      properties:
+        verdict:
+          type: string
+          enum:
+          - satisfied
+          - violated
+          - not-run
+          title: Verdict
+          description: '''satisfied'': every verdict held (the MITL one too, when checked); ''violated'':
+            one failed (see failed_verdict, time, cause); ''not-run'': the job failed or was cancelled
+            before an execution (see cause).'
+          examples:
+          - violated
+        failed_verdict:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Failed Verdict
+          description: 'The first verdict to fail: ''initial'', ''funnel_s'', ''funnel_v'', ''tube'',
+            ''containment'', ''arrival'', ''obstacles'', ''wrench_limits'', ''completed'' or ''mitl''.'
+          examples:
+          - funnel_s
+        time:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Time
+          description: When it failed (simulated s); none for the MITL verdict.
+          examples:
+          - 3.25
+        cause:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Cause
+          description: Why, in words.
+      additionalProperties: false
+      type: object
+      required:
+      - verdict
+      title: JobOutcome
+      description: What a simulation job found, next to its status (``succeeded`` only says it ran).
     JobSummary:
       properties:
         id:
@@ -1455,7 +1549,7 @@ components:
           maximum: 1.0
           minimum: 0.0
           title: Progress
-          description: Fraction of the simulated time done.
+          description: 'Fraction of the work done (a simulation: its simulated time, then its plots).'
         attempts:
           type: integer
           title: Attempts
@@ -1508,6 +1602,12 @@ components:
           - type: 'null'
           title: Worker
           description: The worker running (or that last ran) it.
+        outcome:
+          anyOf:
+          - $ref: '#/components/schemas/JobOutcome'
+          - type: 'null'
+          description: 'A simulation''s outcome once it ended: satisfied, violated or not-run (none while
+            it is queued or running, and for other kinds).'
         links:
           $ref: '#/components/schemas/JobLinks'
       additionalProperties: false
@@ -2253,29 +2353,69 @@ components:
           - items:
               $ref: '#/components/schemas/AgentIn'
             type: array
-            maxItems: 3
-            minItems: 3
+            maxItems: 16
+            minItems: 1
           - type: 'null'
           title: Agents
-          description: Overrides of the paper's three agents.
+          description: 'The agents holding the object, 1 to 16. Left out: the paper''s three with its
+            load shares 0.5 / 0.35 / 0.15. Given: each agent''s grasp, masses and load share (equal shares
+            when none is given).'
+          examples:
+          - - grasp:
+                offset:
+                - -0.2
+                - 0
+                - 0
+            - grasp:
+                offset:
+                - 0.2
+                - 0
+                - 0
+                orientation:
+                - 0
+                - 0
+                - 3.141592653589793
         obstacles:
-          items:
-            type: string
-            maxLength: 200
-            minLength: 1
-          type: array
+          anyOf:
+          - items:
+              type: string
+              maxLength: 200
+              minLength: 1
+            type: array
+          - type: 'null'
           title: Obstacles
-          description: Propositions whose regions must never be touched.
+          description: 'Propositions whose regions must never be touched (the ''obstacles'' verdict).
+            Default: those the formula forbids everywhere, i.e. p in a top-level invariant G !p or G (!p
+            & !q ...); ''obs'' when there is no formula.'
+        max_input_force:
+          type: number
+          exclusiveMinimum: 0.0
+          title: Max Input Force
+          description: Warn when an agent's peak force ||f_i|| is above this (N); only a warning, never
+            applied.
+          default: 100.0
         include_samples:
           type: boolean
           title: Include Samples
-          description: Include the sampled traces in the result.
-          default: true
+          description: 'Include the sampled traces in the result (large: 50 + 6 N numbers per sample for
+            N agents).'
+          default: false
         plots:
           type: boolean
           title: Plots
-          description: Render the plots (workspace, tracking, inputs, funnels; PNG and SVG).
+          description: Render the plots (workspace, tracking, tube, inputs, funnels).
           default: true
+        plot_formats:
+          items:
+            type: string
+            enum:
+            - png
+            - svg
+          type: array
+          maxItems: 2
+          minItems: 1
+          title: Plot Formats
+          description: 'Formats of the plots: PNG by default; add ''svg'' to get SVGs too.'
       additionalProperties: false
       type: object
       title: SimulationSettingsIn
