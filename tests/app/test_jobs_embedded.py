@@ -262,14 +262,16 @@ def test_simulation_job_runs_the_simulation(tmp_path: Path) -> None:
         execution = result["execution"]
         assert execution["ok"] is True
         assert execution["summary"]["mitl"]["verdict"] == "satisfied"
-        assert execution["samples"]["t"][0] == 0.0
-        names = {"workspace", "tracking", "inputs", "funnels"}
+        assert execution["samples"] is None  # only with settings.include_samples
+        assert result["outcome"]["verdict"] == "satisfied"
+        assert done["outcome"] == {"verdict": "satisfied", "failed_verdict": None,
+                                   "time": None, "cause": None}
+        names = {"workspace", "tracking", "tube", "inputs", "funnels"}
         assert {p.rsplit("/", 1)[1] for p in done["links"]["plots"]} == {
-            f"{n}.{ext}" for n in names for ext in ("png", "svg")}
+            f"{n}.png" for n in names}  # SVGs only with settings.plot_formats
         png = c.get(f"/v1/jobs/{job['id']}/plots/tracking.png")
         assert png.status_code == 200 and png.content.startswith(b"\x89PNG")
-        svg = c.get(f"/v1/jobs/{job['id']}/plots/funnels.svg")
-        assert svg.status_code == 200 and b"<svg" in svg.content
+        assert c.get(f"/v1/jobs/{job['id']}/plots/funnels.svg").status_code == 404
 
 
 def test_simulation_limits_are_refused_with_a_problem(tmp_path: Path) -> None:
@@ -342,3 +344,12 @@ def test_non_finite_numbers_are_a_validation_problem(tmp_path: Path) -> None:
         r = c.post("/v1/simulations", content=json.dumps(body),
                    headers={"content-type": "application/json"})
         _problem(r, 422, "validation")
+
+
+def test_a_huge_list_offset_is_a_422_not_a_500(tmp_path: Path) -> None:
+    # schemathesis found it: an offset past SQLite's 64-bit integers overflowed in the query
+    with job_app(tmp_path, job_workers=0) as c:
+        body = _problem(c.get("/v1/jobs?offset=92239478244020017236633714688"), 422,
+                        "validation")
+        assert "offset" in body["detail"]
+        assert c.get("/v1/jobs?offset=1000000000").json()["items"] == []
