@@ -22,8 +22,9 @@ from app.api.routes import (
     verify,
     workspaces,
 )
+from app.core.asgi import HeadAsGet, lone_surrogate
 from app.core.config import get_settings
-from app.core.metrics import LATENCY, REQUESTS
+from app.core.metrics import LATENCY, REQUESTS, method_label, route_label
 from app.jobs import start_jobs
 from app.services.planning import PlanningPool
 
@@ -65,6 +66,15 @@ class BodyLimit:
             chunks.append(body)
             more = message.get("more_body", False)
         data = b"".join(chunks)
+        at = lone_surrogate(data)
+        if at is not None:
+            await problems.problem_response(
+                None, 422, "validation",
+                f"body: the string escape at byte {at} is a lone surrogate (half of a UTF-16 "
+                "pair), which is not Unicode text",
+                errors=[{"loc": ["body"], "msg": "lone surrogate", "type": "json_invalid"}],
+            )(scope, receive, send)
+            return
         sent = False
 
         async def replay() -> Message:
@@ -174,13 +184,13 @@ def create_app() -> FastAPI:
     ) -> Response:
         started = time.perf_counter()
         response = await call_next(request)
-        route = request.scope.get("route")
-        path = getattr(route, "path", "unmatched")
-        LATENCY.labels(request.method, path).observe(time.perf_counter() - started)
-        REQUESTS.labels(request.method, path, str(response.status_code)).inc()
+        method, path = method_label(request.scope), route_label(request.scope)
+        LATENCY.labels(method, path).observe(time.perf_counter() - started)
+        REQUESTS.labels(method, path, str(response.status_code)).inc()
         return response
 
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(HeadAsGet)
     return app
 
 

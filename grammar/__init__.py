@@ -20,6 +20,7 @@ from grammar.ast import (
 )
 from grammar.errors import (
     FormulaError,
+    FormulaNumberTooLongError,
     FormulaSyntaxError,
     FormulaTooDeepError,
     FormulaTooLongError,
@@ -35,6 +36,7 @@ __all__ = [
     "Eventually",
     "Formula",
     "FormulaError",
+    "FormulaNumberTooLongError",
     "FormulaSyntaxError",
     "FormulaTooDeepError",
     "FormulaTooLongError",

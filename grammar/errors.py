@@ -8,6 +8,7 @@ from __future__ import annotations
 
 __all__ = [
     "FormulaError",
+    "FormulaNumberTooLongError",
     "FormulaSyntaxError",
     "FormulaTooDeepError",
     "FormulaTooLongError",
@@ -110,3 +111,7 @@ class FormulaTooLongError(FormulaError):
 
 class FormulaTooDeepError(FormulaError):
     """The formula nests deeper than the configured limit."""
+
+
+class FormulaNumberTooLongError(FormulaError):
+    """A number literal with more digits than the configured limit (refused before conversion)."""

@@ -5,7 +5,9 @@ into an LALR parser whose transformer runs inline: the AST is built during the
 parse, without recursion, so very long or very deep input never overflows the
 Python stack. Limits on length and nesting depth are checked on the way and
 answered with :class:`~grammar.errors.FormulaTooLongError` and
-:class:`~grammar.errors.FormulaTooDeepError`.
+:class:`~grammar.errors.FormulaTooDeepError`; a number literal longer than ``max_number_digits``
+digits is refused before it is converted, with
+:class:`~grammar.errors.FormulaNumberTooLongError`.
 
 >>> paper = r'$\phi=(\square_{[0,\infty)}\neg\mathsf{``obs"})\land\lozenge_{[0,50]}(' \
 ...     r'\mathsf{``green"}\land\lozenge_{[0,20]}\mathsf{``blue"})$'
@@ -32,6 +34,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedTok
 from grammar import ast
 from grammar.errors import (
     FormulaError,
+    FormulaNumberTooLongError,
     FormulaSyntaxError,
     FormulaTooDeepError,
     FormulaTooLongError,
@@ -39,7 +42,7 @@ from grammar.errors import (
     excerpt,
 )
 
-__all__ = ["DEFAULT_MAX_DEPTH", "DEFAULT_MAX_LENGTH", "parse"]
+__all__ = ["DEFAULT_MAX_DEPTH", "DEFAULT_MAX_LENGTH", "DEFAULT_MAX_NUMBER_DIGITS", "parse"]
 
 DEFAULT_MAX_LENGTH = 10_000
 """Default limit on the length of a formula, in characters."""
@@ -47,11 +50,15 @@ DEFAULT_MAX_LENGTH = 10_000
 DEFAULT_MAX_DEPTH = 200
 """Default limit on nesting depth: operators and parentheses, counted from the root."""
 
+DEFAULT_MAX_NUMBER_DIGITS = 50
+"""Default limit on the digits of one number literal (an interval bound)."""
+
 
 @dataclass(frozen=True, slots=True)
 class _Limits:
     text: str
     max_depth: int
+    max_digits: int = DEFAULT_MAX_NUMBER_DIGITS
 
 
 @dataclass(frozen=True, slots=True)
@@ -144,7 +151,17 @@ def _check_depth(depth: int, tok: Token | None) -> int:
 
 
 def _number(tok: Token) -> Fraction:
-    return Fraction(str(tok))
+    text = str(tok)
+    limit = _limits.get().max_digits
+    digits = len(text) - text.count(".")
+    if digits > limit:
+        shown = text if len(text) <= 24 else text[:20] + "…"
+        raise _error(
+            FormulaNumberTooLongError,
+            f"number {shown} has {digits} digits, over the limit of {limit}",
+            *_position(tok),
+        )
+    return Fraction(text)
 
 
 _MATHSF = re.compile(
@@ -343,11 +360,13 @@ def parse(
     *,
     max_length: int = DEFAULT_MAX_LENGTH,
     max_depth: int = DEFAULT_MAX_DEPTH,
+    max_number_digits: int = DEFAULT_MAX_NUMBER_DIGITS,
 ) -> ast.Formula:
     """Parse an MITL formula written in ASCII, Unicode or LaTeX.
 
     Raises :class:`~grammar.errors.FormulaError` (a subclass of it) when the
     text is not a formula; the error carries line, column and an excerpt.
+    Each number literal has at most ``max_number_digits`` digits.
 
     >>> parse("!p -> q")
     Implies(left=Not(arg=Prop(name='p')), right=Prop(name='q'))
@@ -367,7 +386,7 @@ def parse(
         raise FormulaSyntaxError(
             "empty formula", line=1, column=1, excerpt=excerpt(text, 1, 1), expected=("a formula",)
         )
-    token = _limits.set(_Limits(text, max_depth))
+    token = _limits.set(_Limits(text, max_depth, max_number_digits))
     try:
         result = _parser().parse(text)
     except UnexpectedInput as exc:

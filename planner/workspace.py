@@ -23,6 +23,7 @@ ids are adjacent: row 1 left to right, row 2 right to left, ...) or in plain
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -310,15 +311,29 @@ class Workspace:
             index.append(i)
         return self._regions[self._by_index[tuple(index)] - 1]
 
-    def regions_overlapping(self, box: Box) -> tuple[int, ...]:
-        """Ids of the regions whose cell overlaps ``box`` with positive measure."""
+    def _box_ranges(self, box: Box) -> list[range]:
+        """Per axis, the grid indices of the cells that overlap ``box`` with positive length."""
         if len(box.lower) < self.dim:
             raise WorkspaceError(f"box: give {self.dim} coordinates for this grid")
-        return tuple(
-            r.id for r in self._regions
-            if all(max(r.lower[k], box.lower[k]) < min(r.upper[k], box.upper[k])
-                   for k in range(self.dim))
-        )
+        out = []
+        for k in range(self.dim):
+            # Cell i spans [i, i + 1) in cell units: it overlaps (lo, hi) iff lo - 1 < i < hi.
+            lo = (box.lower[k] - self.origin[k]) / self.side
+            hi = (box.upper[k] - self.origin[k]) / self.side
+            out.append(range(max(0, math.floor(lo)), min(self.cells[k], math.ceil(hi))))
+        return out
+
+    def box_cells(self, box: Box) -> int:
+        """How many cells ``box`` overlaps (without listing them: constant time)."""
+        return math.prod(len(r) for r in self._box_ranges(box))
+
+    def regions_overlapping(self, box: Box) -> tuple[int, ...]:
+        """Ids of the regions whose cell overlaps ``box`` with positive measure, sorted.
+
+        Found from the box's index ranges: the cost is the number of cells it overlaps.
+        """
+        ranges = self._box_ranges(box)
+        return tuple(sorted(self._by_index[index] for index in itertools.product(*ranges)))
 
     def check_initial(self, position: Sequence[object], region: int | None = None) -> Region:
         """The region the object starts in, checked against Definition 1.

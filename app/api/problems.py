@@ -27,6 +27,7 @@ TITLES: dict[str, str] = {
     "formula-invalid": "The formula is not valid MITL",
     "formula-too-long": "The formula is too long",
     "formula-too-deep": "The formula nests too deeply",
+    "formula-number-too-long": "A number in the formula is too long",
     "workspace-invalid": "The workspace is not valid",
     "initial-pose": "The initial pose is not in its region",
     "word-invalid": "The timed word is not valid",
@@ -114,7 +115,12 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
 
 def formula_problem(exc: FormulaError, field: str = "formula") -> ProblemError:
     """The problem for a formula that cannot be accepted (always 422)."""
-    from grammar.errors import FormulaSyntaxError, FormulaTooDeepError, FormulaTooLongError
+    from grammar.errors import (
+        FormulaNumberTooLongError,
+        FormulaSyntaxError,
+        FormulaTooDeepError,
+        FormulaTooLongError,
+    )
 
     kind = "formula-invalid"
     if isinstance(exc, FormulaSyntaxError):
@@ -123,11 +129,41 @@ def formula_problem(exc: FormulaError, field: str = "formula") -> ProblemError:
         kind = "formula-too-long"
     elif isinstance(exc, FormulaTooDeepError):
         kind = "formula-too-deep"
+    elif isinstance(exc, FormulaNumberTooLongError):
+        kind = "formula-number-too-long"
     expected = list(getattr(exc, "expected", ()) or ()) or None
     return ProblemError(
         422, kind, f"{field}: {exc.message}", line=exc.line, column=exc.column,
         excerpt=exc.excerpt, expected=expected, field=field,
     )
+
+
+def _error_entry(e: Any) -> dict[str, Any]:
+    """One entry of a validation problem's ``errors``: where (``loc`` and the RFC 6901
+    ``pointer`` into the body), what, and for a bound the ``limit``."""
+    loc = [str(x) for x in e.get("loc", ())]
+    entry: dict[str, Any] = {"loc": loc, "msg": str(e.get("msg", "")),
+                             "type": str(e.get("type", ""))}
+    if loc and loc[0] == "body":
+        entry["pointer"] = "".join(
+            "/" + x.replace("~", "~0").replace("/", "~1") for x in loc[1:])
+    ctx = e.get("ctx") or {}
+    if "limit" in ctx:
+        entry["limit"] = ctx["limit"]
+        entry["bound"] = ctx.get("bound")
+    return entry
+
+
+def body_error(cause: BaseException | None) -> str:
+    """Why the JSON decoder could not read a body (its exception), in the client's terms."""
+    if isinstance(cause, RecursionError):
+        return "body: the JSON nests too deeply (arrays and objects more than about 900 levels)"
+    if isinstance(cause, UnicodeError):
+        return "body: malformed JSON (not valid UTF-8 text)"
+    if isinstance(cause, ValueError) and "digits" in str(cause):
+        return ("body: a JSON number has more than 4300 digits (numbers are also bounded by "
+                "max_number_digits)")
+    return "body: malformed JSON"
 
 
 def install(app: FastAPI) -> None:
@@ -163,11 +199,7 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(RequestValidationError)
     async def _validation(request: Request, exc: RequestValidationError) -> JSONResponse:
-        errors = [
-            {"loc": [str(x) for x in e.get("loc", ())], "msg": str(e.get("msg", "")),
-             "type": str(e.get("type", ""))}
-            for e in exc.errors()
-        ]
+        errors = [_error_entry(e) for e in exc.errors()]
         first = errors[0] if errors else {"loc": [], "msg": "invalid request", "type": ""}
         where = ".".join(first["loc"]) or "body"
         detail = f"{where}: {first['msg']}"
@@ -178,15 +210,17 @@ def install(app: FastAPI) -> None:
             errors = [{"loc": ["body"], "msg": detail, "type": "json_invalid"}]
         if len(errors) > 1:
             detail += f" (and {len(errors) - 1} more)"
-        return problem_response(request, 422, "validation", detail, errors=errors)
+        return problem_response(request, 422, "validation", detail, errors=errors,
+                                limit=first.get("limit"))
 
     @app.exception_handler(StarletteHTTPException)
     async def _http(request: Request, exc: StarletteHTTPException) -> JSONResponse:
         if exc.status_code == 400 and "parsing the body" in str(exc.detail):
-            # A body that is not even text (bad encoding): malformed like bad JSON, so 422.
+            # JSON the decoder could not read: malformed like bad JSON, so 422, saying why.
+            detail = body_error(exc.__cause__)
             return problem_response(
-                request, 422, "validation", "body: malformed JSON (not valid UTF-8 text)",
-                errors=[{"loc": ["body"], "msg": "malformed JSON", "type": "json_invalid"}],
+                request, 422, "validation", detail,
+                errors=[{"loc": ["body"], "msg": detail, "type": "json_invalid"}],
             )
         kind = {401: "unauthorized", 404: "not-found", 405: "method-not-allowed",
                 413: "payload-too-large"}.get(exc.status_code, "http-error")

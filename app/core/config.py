@@ -29,6 +29,27 @@ class Settings(BaseSettings):
     max_formula_length: int = Field(10_000, ge=1, description="Longest formula (characters).")
     max_formula_depth: int = Field(200, ge=1, description="Deepest formula nesting.")
     max_grid_cells: int = Field(100_000, ge=1, description="Largest workspace grid (cells).")
+    max_number_digits: int = Field(
+        50, ge=1, le=1000, description="Most digits of one number, in a body (the mantissa, "
+        "or each of p and q in 'p/q') or in a formula; checked on the text, before conversion."
+    )
+    max_number_exponent: int = Field(
+        50, ge=0, le=1000, description="Largest exponent of a number in a body, in magnitude "
+        "('1e-50' at the default); checked on the text, before conversion."
+    )
+    max_label_cells: int = Field(
+        1_000_000, ge=1, description="Budget: cells labelled by a workspace's label_boxes, "
+        "summed over the boxes (a box over the whole grid counts every cell)."
+    )
+    max_lattice_ticks: int = Field(
+        10_000, ge=1, description="Budget: the task's largest interval bound and the shortest "
+        "transition, each in time steps (the greatest common divisor of the durations); a "
+        "finer lattice is refused before planning."
+    )
+    max_preview_picture_cells: int = Field(
+        1_000, ge=0, description="Largest grid previewed with a picture (cells); larger grids "
+        "are previewed with picture 'none'."
+    )
     max_simulation_seconds: float = Field(
         3_600.0, gt=0, description="Longest simulated time of one simulation (s)."
     )

@@ -1,6 +1,19 @@
-"""Prometheus metrics of the service, in a registry of its own."""
+"""Prometheus metrics of the service, in a registry of its own.
+
+The label set is fixed: a method outside the HTTP methods the API knows is counted as
+``OTHER`` and a path that matches no route as ``unmatched`` (routes are their templates,
+``/v1/jobs/{job_id}``, never raw paths), so no client can grow the registry.
+
+>>> method_label({"method": "BREW"}), method_label({"method": "get"})
+('OTHER', 'GET')
+>>> route_label({"path": "/nowhere"})
+'unmatched'
+"""
 
 from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
 
 from prometheus_client import CollectorRegistry, Counter, Histogram
 
@@ -14,3 +27,19 @@ LATENCY = Histogram(
     "mitl_http_request_seconds", "Time to answer an HTTP request.", ["method", "route"],
     registry=REGISTRY,
 )
+
+METHODS = frozenset({"GET", "HEAD", "POST", "PUT", "PATCH", "DELETE", "OPTIONS"})
+"""The methods counted under their own name."""
+
+
+def method_label(scope: Mapping[str, Any]) -> str:
+    """The ``method`` label of a request: its method, or ``OTHER`` for an unknown one
+    (a HEAD answered as GET keeps ``HEAD``)."""
+    method = str(scope.get("mitl.method") or scope.get("method", "")).upper()
+    return method if method in METHODS else "OTHER"
+
+
+def route_label(scope: Mapping[str, Any]) -> str:
+    """The ``route`` label: the template of the route that answered, or ``unmatched``."""
+    path = getattr(scope.get("route"), "path", None)
+    return path if isinstance(path, str) else "unmatched"

@@ -8,7 +8,7 @@ from pydantic import ConfigDict, Field, model_validator
 
 from app.models.base import Strict
 from app.models.plans import PAPER_PLAN_REQUEST, PlanRequest
-from app.models.workspace import InitialIn, Name, Number, WorkspaceIn
+from app.models.workspace import InitialIn, Name, Number, NumberText, WorkspaceIn
 
 PerDof = Annotated[
     float | Annotated[list[float], Field(min_length=6, max_length=6)],
@@ -29,7 +29,7 @@ class VisitIn(Strict):
 
     region: int = Field(..., ge=1, description="Region id.")
     time: Number = Field(..., description="Time (s).")
-    time_exact: str | None = Field(None, description="The same time, exact.")
+    time_exact: NumberText | None = Field(None, description="The same time, exact.")
     labels: list[Name] | None = Field(None, description="Ignored (from the workspace).")
     center: list[float] | None = Field(None, description="Ignored (from the workspace).")
 
@@ -40,7 +40,7 @@ class RunIn(Strict):
     prefix: list[VisitIn] = Field(..., min_length=1, max_length=100_000)
     cycle: list[VisitIn] = Field(..., min_length=1, max_length=100_000)
     period: Number = Field(..., description="Seconds between copies of the cycle.")
-    period_exact: str | None = Field(None, description="The same period, exact.")
+    period_exact: NumberText | None = Field(None, description="The same period, exact.")
 
 
 class GainsIn(Strict):

@@ -2,17 +2,43 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Literal
+from typing import Annotated, Literal, TypeVar
 
-from pydantic import Field, StringConstraints
+from pydantic import AfterValidator, Field, StringConstraints
+from pydantic_core import PydanticCustomError
 
+from app.core.config import get_settings
 from app.models.base import Strict, strict_with_examples
+from planner.exact import NumberBounds, NumberBoundsError, check_number
+
+_N = TypeVar("_N", int, float, str)
+
+
+def bounded(value: _N) -> _N:
+    """A wire number checked on its text against the configured bounds (digits, exponent)
+    before anything converts it; a 422 names the field and the bound."""
+    settings = get_settings()
+    try:
+        check_number(value, "the number",
+                     NumberBounds(settings.max_number_digits, settings.max_number_exponent))
+    except NumberBoundsError as exc:
+        raise PydanticCustomError(
+            "number_too_long", "{detail}",
+            {"detail": str(exc), "bound": exc.bound, "limit": exc.limit},
+        ) from None
+    return value
+
 
 Number = Annotated[
     int | float | str,
-    Field(description="A number; decimal text such as \"0.1\" is kept exact."),
+    AfterValidator(bounded),
+    Field(description="A number; decimal text such as \"0.1\" is kept exact (at most "
+          "max_number_digits digits and an exponent within max_number_exponent)."),
 ]
 """A number: exact when written as a decimal string, read from its shortest decimal otherwise."""
+
+NumberText = Annotated[str, AfterValidator(bounded)]
+"""A number written as text only (the exact spelling of a value)."""
 
 Name = Annotated[str, StringConstraints(min_length=1, max_length=200)]
 

@@ -20,7 +20,8 @@ def parse_formula(text: str, settings: SettingsDep, field: str = "formula") -> F
     """Parse with the configured limits; a bad formula becomes a 422 problem naming ``field``."""
     try:
         return parse(
-            text, max_length=settings.max_formula_length, max_depth=settings.max_formula_depth
+            text, max_length=settings.max_formula_length, max_depth=settings.max_formula_depth,
+            max_number_digits=settings.max_number_digits,
         )
     except FormulaError as exc:
         raise formula_problem(exc, field) from None

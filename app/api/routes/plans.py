@@ -23,6 +23,9 @@ def limits_of(settings: SettingsDep) -> dict[str, Any]:
         "max_grid_cells": settings.max_grid_cells,
         "plan_max_states": settings.plan_max_states,
         "plan_time_budget_s": settings.plan_time_budget_s,
+        "max_number_digits": settings.max_number_digits,
+        "max_label_cells": settings.max_label_cells,
+        "max_lattice_ticks": settings.max_lattice_ticks,
     }
 
 
