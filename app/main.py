@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-import time
-from collections.abc import AsyncIterator, Awaitable, Callable
+from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
 
-from fastapi import FastAPI, Request, Response
+from fastapi import FastAPI
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
 from app import __version__
@@ -24,7 +23,7 @@ from app.api.routes import (
 )
 from app.core.asgi import HeadAsGet, lone_surrogate
 from app.core.config import get_settings
-from app.core.metrics import LATENCY, REQUESTS, method_label, route_label
+from app.core.metrics import MetricsMiddleware
 from app.jobs import start_jobs
 from app.services.planning import PlanningPool
 
@@ -178,17 +177,7 @@ def create_app() -> FastAPI:
     _summaries_from_docstrings(app)
     _problems_in_openapi(app)
 
-    @app.middleware("http")
-    async def _metrics(
-        request: Request, call_next: Callable[[Request], Awaitable[Response]]
-    ) -> Response:
-        started = time.perf_counter()
-        response = await call_next(request)
-        method, path = method_label(request.scope), route_label(request.scope)
-        LATENCY.labels(method, path).observe(time.perf_counter() - started)
-        REQUESTS.labels(method, path, str(response.status_code)).inc()
-        return response
-
+    app.add_middleware(MetricsMiddleware)
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
     app.add_middleware(HeadAsGet)
     return app

@@ -38,6 +38,7 @@ TITLES: dict[str, str] = {
     "method-not-allowed": "Method not allowed",
     "payload-too-large": "The request body is too large",
     "busy": "Every worker is busy",
+    "client-gone": "The client left before the answer",
     "queue-full": "Too many jobs are waiting",
     "idempotency-conflict": "The Idempotency-Key was used with another body",
     "job-state": "The job is not in a state that allows this",

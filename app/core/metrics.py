@@ -12,6 +12,7 @@ The label set is fixed: a method outside the HTTP methods the API knows is count
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from typing import Any
 
@@ -43,3 +44,34 @@ def route_label(scope: Mapping[str, Any]) -> str:
     """The ``route`` label: the template of the route that answered, or ``unmatched``."""
     path = getattr(scope.get("route"), "path", None)
     return path if isinstance(path, str) else "unmatched"
+
+
+class MetricsMiddleware:
+    """Count every HTTP request and time it, by method, route template and status.
+
+    Plain ASGI (not Starlette's ``BaseHTTPMiddleware``): the app below sees the server's own
+    ``receive``, so a route can tell when its client left.
+    """
+
+    def __init__(self, app: Any) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Any, receive: Any, send: Any) -> None:
+        if scope["type"] != "http":
+            await self.app(scope, receive, send)
+            return
+        started = time.perf_counter()
+        status = 500
+
+        async def counting_send(message: Any) -> None:
+            nonlocal status
+            if message["type"] == "http.response.start":
+                status = int(message["status"])
+            await send(message)
+
+        try:
+            await self.app(scope, receive, counting_send)
+        finally:
+            method, path = method_label(scope), route_label(scope)
+            LATENCY.labels(method, path).observe(time.perf_counter() - started)
+            REQUESTS.labels(method, path, str(status)).inc()

@@ -1,25 +1,35 @@
-"""The planning pool: plans run in worker processes, off the event loop, a bounded number at once.
+"""The planning pool: plans and previews run in worker processes, off the event loop, a bounded
+number at once.
 
 A request that finds every slot busy waits up to ``wait_s`` seconds for one
 (at most ``queue`` requests wait); then, or when too many already wait, the
 caller gets :class:`PoolBusy` (the route answers 503 with ``Retry-After``).
-Each plan's time budget is enforced inside the search; the pool adds a
-backstop: a plan that overruns it by a margin gets its worker processes
-replaced and a ``budget-exceeded`` answer.
+
+Each slot is a worker process of its own, so one call can be stopped without touching the
+others: its process is killed (and a new one started for the next call) when
+
+* it overruns the backstop (its time budget, enforced inside the search, plus a margin):
+  the caller gets ``budget-exceeded``;
+* the client goes away (``gone`` says so; it is polled a few times a second): the caller
+  gets :class:`ClientGone`, and nothing keeps computing for nobody.
 """
 
 from __future__ import annotations
 
 import asyncio
 import threading
-from collections.abc import Callable
+import time
+from collections.abc import Awaitable, Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from planner.errors import BudgetExceededError
 
-__all__ = ["PlanningPool", "PoolBusy"]
+__all__ = ["ClientGone", "PlanningPool", "PoolBusy", "new_executor"]
+
+POLL_S = 0.25
+"""How often a call in flight checks whether its client is still there."""
 
 
 class PoolBusy(Exception):
@@ -30,8 +40,17 @@ class PoolBusy(Exception):
         self.retry_after = retry_after
 
 
+class ClientGone(Exception):
+    """The client left while its call was computing; the call was stopped."""
+
+
+def new_executor(workers: int) -> ProcessPoolExecutor:
+    """The process pool of one slot."""
+    return ProcessPoolExecutor(max_workers=workers)
+
+
 class PlanningPool:
-    """A process pool with ``slots`` concurrent calls and a backstop timeout."""
+    """``slots`` worker processes, one call each at a time, with a backstop timeout."""
 
     def __init__(
         self, slots: int, backstop_s: float, wait_s: float = 5.0, queue: int = 32
@@ -44,24 +63,25 @@ class PlanningPool:
         self._busy = 0
         self._waiting = 0
         self._free: asyncio.Semaphore | None = None
-        self._executor: ProcessPoolExecutor | None = None
+        self._idle = list(range(slots))
+        self._executors: list[ProcessPoolExecutor | None] = [None] * slots
 
-    def _pool(self) -> ProcessPoolExecutor:
+    def _executor(self, slot: int) -> ProcessPoolExecutor:
         with self._lock:
-            if self._executor is None:
-                self._executor = ProcessPoolExecutor(max_workers=self.slots)
-            return self._executor
+            executor = self._executors[slot]
+            if executor is None:
+                executor = self._executors[slot] = new_executor(1)
+            return executor
 
-    def _reset(self, broken: ProcessPoolExecutor | None = None) -> None:
-        """Replace the workers (only if ``broken`` is still the current executor)."""
+    def _kill(self, slot: int, executor: ProcessPoolExecutor) -> None:
+        """Stop the process of ``slot`` (only if ``executor`` is still the one it runs)."""
         with self._lock:
-            if broken is not None and self._executor is not broken:
+            if self._executors[slot] is not executor:
                 return
-            executor, self._executor = self._executor, None
-        if executor is not None:
-            for proc in list(getattr(executor, "_processes", {}).values()):
-                proc.kill()
-            executor.shutdown(wait=False, cancel_futures=True)
+            self._executors[slot] = None
+        for proc in list(getattr(executor, "_processes", {}).values()):
+            proc.kill()
+        executor.shutdown(wait=False, cancel_futures=True)
 
     @property
     def busy(self) -> int:
@@ -81,11 +101,17 @@ class PlanningPool:
         finally:
             self._waiting -= 1
 
-    async def run(self, fn: Callable[..., Any], *args: Any) -> Any:
+    async def run(
+        self,
+        fn: Callable[..., Any],
+        *args: Any,
+        gone: Callable[[], Awaitable[bool]] | None = None,
+        backstop_s: float | None = None,
+    ) -> Any:
         """Run ``fn(*args)`` in a worker process; raise :class:`PoolBusy` when full.
 
-        The slot is given back when the worker is done with the call, not when the caller
-        stops waiting (a client that disconnects does not free a slot still computing).
+        The slot is given back when the worker is done with the call, or when its process
+        was killed (overrun of ``backstop_s``, default the pool's; or ``gone()`` true).
         """
         await self._acquire()
         free = self._free
@@ -93,34 +119,60 @@ class PlanningPool:
         loop = asyncio.get_running_loop()
         with self._lock:
             self._busy += 1
-        executor = self._pool()
+            slot = self._idle.pop()
+        released = False
 
         def release(_: object = None) -> None:
+            nonlocal released
             with self._lock:
+                if released:
+                    return
+                released = True
                 self._busy -= 1
+                self._idle.append(slot)
             loop.call_soon_threadsafe(free.release)
 
+        executor = self._executor(slot)
         try:
             future: Future[Any] = executor.submit(fn, *args)
         except BrokenProcessPool:
+            self._kill(slot, executor)
             release()
-            self._reset(executor)
             raise PoolBusy(retry_after=1) from None
         future.add_done_callback(release)
+        waiting = asyncio.wrap_future(future)
+        limit = self.backstop_s if backstop_s is None else backstop_s
+        deadline = time.monotonic() + limit
         try:
-            return await asyncio.wait_for(asyncio.shield(asyncio.wrap_future(future)),
-                                          self.backstop_s)
-        except TimeoutError:
-            self._reset(executor)
-            raise BudgetExceededError(
-                f"planning overran its time budget (backstop {self.backstop_s:g} s)",
-                budget="max_seconds", limit=self.backstop_s,
-            ) from None
+            while True:
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    self._kill(slot, executor)
+                    release()
+                    raise BudgetExceededError(
+                        f"the computation overran its time budget (backstop {limit:g} s)",
+                        budget="max_seconds", limit=limit,
+                    )
+                done, _ = await asyncio.wait({waiting}, timeout=min(POLL_S, left))
+                if done:
+                    return waiting.result()
+                if gone is not None and await gone():
+                    self._kill(slot, executor)
+                    release()
+                    raise ClientGone("the client left; its computation was stopped")
         except BrokenProcessPool:
-            # Another call's overrun restarted the workers: this one may be retried.
-            self._reset(executor)
+            # The worker died under this call (killed from outside, out of memory).
+            self._kill(slot, executor)
+            release()
             raise PoolBusy(retry_after=1) from None
+        except asyncio.CancelledError:
+            # The request's task was cancelled (the server is stopping, or the client left).
+            self._kill(slot, executor)
+            release()
+            raise
 
     def close(self) -> None:
         """Stop the worker processes."""
-        self._reset()
+        for slot, executor in enumerate(list(self._executors)):
+            if executor is not None:
+                self._kill(slot, executor)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from fastapi import APIRouter, Request
@@ -10,7 +11,7 @@ from app.api.deps import ApiKeyDep, SettingsDep
 from app.api.problems import ProblemError, problem_responses
 from app.models.plans import PlanRequest, PlanResponse
 from app.services.convert import run_plan
-from app.services.planning import PlanningPool, PoolBusy
+from app.services.planning import ClientGone, PlanningPool, PoolBusy
 
 router = APIRouter(prefix="/v1", tags=["plans"], dependencies=[ApiKeyDep])
 
@@ -37,10 +38,18 @@ def limits_of(settings: SettingsDep) -> dict[str, Any]:
 )
 async def create_plan(body: PlanRequest, request: Request, settings: SettingsDep) -> Any:
     """Plan a timed run that satisfies the MITL task, or explain why none exists."""
+    return await pooled(request, run_plan, body.model_dump(), limits_of(settings))
+
+
+async def pooled(request: Request, fn: Callable[..., Any], *args: Any,
+                 backstop_s: float | None = None) -> Any:
+    """``fn(*args)`` in the planning pool, stopped if the client leaves; 503 when full."""
     pool: PlanningPool = request.app.state.planning_pool
     try:
-        return await pool.run(run_plan, body.model_dump(), limits_of(settings))
+        return await pool.run(fn, *args, gone=request.is_disconnected, backstop_s=backstop_s)
     except PoolBusy as exc:
         raise ProblemError(
             503, "busy", str(exc), headers={"Retry-After": str(exc.retry_after)}
         ) from None
+    except ClientGone as exc:
+        raise ProblemError(499, "client-gone", str(exc)) from None

@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-import base64
+import math
+from typing import Any
 
-from fastapi import APIRouter
+from fastapi import APIRouter, Request, Response
 
 from app.api.deps import ApiKeyDep, SettingsDep
-from app.api.problems import problem_responses
-from app.models.workspaces import PreviewRequest, PreviewResponse, RegionOut
-from app.services.convert import workspace_from
+from app.api.problems import ProblemError, problem_responses
+from app.api.routes.plans import limits_of, pooled
+from app.models.workspaces import PreviewRequest, PreviewResponse
+from app.services.preview import preview_workspace
 
 router = APIRouter(prefix="/v1/workspaces", tags=["workspaces"], dependencies=[ApiKeyDep])
 
@@ -18,30 +20,22 @@ router = APIRouter(prefix="/v1/workspaces", tags=["workspaces"], dependencies=[A
     "/preview",
     operation_id="previewWorkspace",
     response_model=PreviewResponse,
-    responses=problem_responses(401, 413, 422),
+    responses=problem_responses(401, 413, 422, 503),
 )
-def preview(body: PreviewRequest, settings: SettingsDep) -> PreviewResponse:
-    """Region ids, centres, labels and adjacency of a workspace, with a picture of it."""
-    ws = workspace_from(body.workspace.model_dump(), settings.max_grid_cells)
-    regions = [
-        RegionOut(
-            id=r.id, index=list(r.index), center=[float(c) for c in r.center],
-            lower=[float(c) for c in r.lower], upper=[float(c) for c in r.upper],
-            labels=sorted(r.labels), neighbours=list(ws.neighbours(r.id)),
-        )
-        for r in ws.regions
-    ]
-    picture: str | None = None
-    media: str | None = None
-    if body.picture != "none":
-        from sim.plots import workspace_image
+async def preview(body: PreviewRequest, request: Request, settings: SettingsDep) -> Any:
+    """Region ids, centres, labels and adjacency of a workspace, with a picture of it.
 
-        data = workspace_image(ws, fmt=body.picture)
-        if body.picture == "svg":
-            picture, media = data.decode("utf-8"), "image/svg+xml"
-        else:
-            picture, media = base64.b64encode(data).decode("ascii"), "image/png"
-    return PreviewResponse(
-        planar=ws.planar, side=float(ws.side), regions=regions,
-        propositions=sorted(ws.propositions()), picture_media_type=media, picture=picture,
-    )
+    Computed in a planning worker under the plan budgets (cells, cells covered by label
+    boxes, seconds); a picture is drawn for grids of at most max_preview_picture_cells.
+    """
+    cells = math.prod(body.workspace.cells)
+    limit = settings.max_preview_picture_cells
+    if body.picture != "none" and cells > limit:
+        raise ProblemError(
+            422, "budget-exceeded",
+            f"picture: the grid has {cells} cells, over the limit of {limit} for a picture "
+            "(max_preview_picture_cells); ask for picture 'none'",
+            budget="max_preview_picture_cells", limit=limit)
+    data = await pooled(request, preview_workspace, body.model_dump(), limits_of(settings),
+                        backstop_s=settings.plan_time_budget_s)
+    return Response(data, media_type="application/json")
