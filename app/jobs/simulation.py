@@ -109,8 +109,7 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     """Plan if asked, execute the run, and return the result and the plots."""
     import numpy as np
 
-    from app.services.convert import number, run_plan, workspace_from
-    from grammar import parse
+    from app.services.convert import number, parse_task, run_plan, workspace_from
     from sim.errors import SimulationError
     from sim.execute import execute
 
@@ -135,7 +134,8 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     if reason is not None:
         raise JobFailed(f"simulation-too-long: {reason}")
     position = (initial or {}).get("position")
-    ws = workspace_from(ws_data, limits["max_grid_cells"], position)
+    ws = workspace_from(ws_data, limits["max_grid_cells"], position,
+                        limits.get("max_label_cells", 1_000_000))
     run = _timed_run(ws, run_data)
     settings = request.get("settings") or {}
     gains, options = _controller(settings)
@@ -143,8 +143,7 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     if position is not None:
         p = [float(number(v, "initial.position")) for v in position]
         x0 = np.array([*p, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    f = None if formula is None else parse(
-        formula, max_length=limits["max_formula_length"], max_depth=limits["max_formula_depth"])
+    f = None if formula is None else parse_task(formula, limits)
     try:
         result = execute(
             run, ws, system=_system(settings), initial_state=x0, gains=gains, options=options,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from fastapi import APIRouter, Response
@@ -12,35 +13,58 @@ from app.api.routes.jobs import IdempotencyKey, JobsDep, submit
 from app.api.routes.plans import limits_of
 from app.models.jobs import JobOut
 from app.models.simulations import SimulationRequest
+from planner.errors import WorkspaceError
 
 router = APIRouter(prefix="/v1", tags=["simulations"], dependencies=[ApiKeyDep])
 
 
+QUICK_FORMULA_CHARS = 1_000
+"""Formulas up to this length are parsed at submission (a few ms); longer ones by the job."""
+QUICK_CELLS = 1_000
+"""Workspaces up to this many cells (label boxes included) are built at submission."""
+QUICK_VISITS = 1_000
+"""Explicit runs up to this many visits are checked against their workspace at submission."""
+
+
 def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> None:
-    """Refuse now what would certainly fail: bad formula or workspace, a run too long."""
+    """Refuse now what would certainly fail, at a bounded cost (the submission answers
+    within milliseconds whatever the body): the lattice, a run too long, the grid's size;
+    and, for small inputs (``QUICK_*``), the formula, the workspace and the run themselves.
+    Larger inputs are checked by the job, which fails naming the problem. No planning here.
+    """
     from app.jobs.simulation import _timed_run, run_duration, too_long
-    from app.services.convert import initial_region, workspace_from
-    from grammar import parse
+    from app.services.convert import check_lattice, initial_region, parse_task, workspace_from
+
+    def quick(ws: dict[str, Any]) -> bool:
+        cells = math.prod(ws["cells"])
+        if cells > limits["max_grid_cells"]:
+            raise WorkspaceError(f"workspace.cells: the grid has {cells} cells, over the limit "
+                                 f"of {limits['max_grid_cells']}")
+        return cells * (1 + len(ws.get("label_boxes") or ())) <= QUICK_CELLS
 
     if body.plan is not None:
-        parse(body.plan.formula, max_length=limits["max_formula_length"],
-              max_depth=limits["max_formula_depth"])
         plan = body.plan.model_dump()
-        ws = workspace_from(plan["workspace"], limits["max_grid_cells"],
-                            (plan.get("initial") or {}).get("position"))
-        initial_region(ws, plan.get("initial"))
+        if len(body.plan.formula) <= QUICK_FORMULA_CHARS:
+            formula = parse_task(body.plan.formula, limits)
+            check_lattice(formula, plan.get("transitions"), limits["max_lattice_ticks"])
+        if quick(plan["workspace"]):
+            ws = workspace_from(plan["workspace"], limits["max_grid_cells"],
+                                (plan.get("initial") or {}).get("position"),
+                                limits["max_label_cells"])
+            initial_region(ws, plan.get("initial"))
         return
     assert body.run is not None and body.workspace is not None
     run = body.run.model_dump()
     reason = too_long(run_duration(run, body.cycles), body.cycles, limit)
     if reason is not None:
         raise ProblemError(422, "simulation-too-long", reason, limit=limit)
-    position = body.initial.position if body.initial is not None else None
-    ws = workspace_from(body.workspace.model_dump(), limits["max_grid_cells"], position)
-    _timed_run(ws, run)
-    if body.formula is not None:
-        parse(body.formula, max_length=limits["max_formula_length"],
-              max_depth=limits["max_formula_depth"])
+    data = body.workspace.model_dump()
+    if quick(data) and len(run["prefix"]) + len(run["cycle"]) <= QUICK_VISITS:
+        position = body.initial.position if body.initial is not None else None
+        ws = workspace_from(data, limits["max_grid_cells"], position, limits["max_label_cells"])
+        _timed_run(ws, run)
+    if body.formula is not None and len(body.formula) <= QUICK_FORMULA_CHARS:
+        parse_task(body.formula, limits)
 
 
 @router.post(
@@ -57,7 +81,11 @@ def create_simulation(
     body: SimulationRequest, settings: SettingsDep, jobs: JobsDep, response: Response,
     idempotency_key: IdempotencyKey = None,
 ) -> JobOut:
-    """Submit a simulation: plan the task (or take the given run), then execute it as a job."""
+    """Submit a simulation: plan the task (or take the given run), then execute it as a job.
+
+    The submission validates and stores (in milliseconds, whatever the load); the planning
+    and the checks that cost more than that happen in the job.
+    """
     cap = settings.max_simulation_seconds
     if body.max_duration_s is not None and body.max_duration_s > cap:
         raise ProblemError(
