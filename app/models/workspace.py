@@ -12,6 +12,7 @@ from app.models.base import Strict, strict_with_examples
 from planner.exact import NumberBounds, NumberBoundsError, check_number
 
 _N = TypeVar("_N", int, float, str)
+_SETTING = {"max_digits": "max_number_digits", "max_exponent": "max_number_exponent"}
 
 
 def bounded(value: _N) -> _N:
@@ -24,7 +25,7 @@ def bounded(value: _N) -> _N:
     except NumberBoundsError as exc:
         raise PydanticCustomError(
             "number_too_long", "{detail}",
-            {"detail": str(exc), "bound": exc.bound, "limit": exc.limit},
+            {"detail": str(exc), "bound": _SETTING[exc.bound], "limit": exc.limit},
         ) from None
     return value
 
