@@ -145,7 +145,12 @@ paths:
       tags:
       - workspaces
       summary: Preview
-      description: Region ids, centres, labels and adjacency of a workspace, with a picture of it.
+      description: 'Region ids, centres, labels and adjacency of a workspace, with a picture of it.
+
+
+        Computed in a planning worker under the plan budgets (cells, cells covered by label
+
+        boxes, seconds); a picture is drawn for grids of at most max_preview_picture_cells.'
       operationId: previewWorkspace
       requestBody:
         content:
@@ -183,6 +188,15 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /v1/plans:
     post:
       tags:
@@ -311,7 +325,12 @@ paths:
       tags:
       - simulations
       summary: Create Simulation
-      description: 'Submit a simulation: plan the task (or take the given run), then execute it as a job.'
+      description: 'Submit a simulation: plan the task (or take the given run), then execute it as a job.
+
+
+        The submission validates and stores (in milliseconds, whatever the load); the planning
+
+        and the checks that cost more than that happen in the job.'
       operationId: createSimulation
       parameters:
       - name: Idempotency-Key
@@ -436,6 +455,7 @@ paths:
         required: false
         schema:
           type: integer
+          maximum: 1000000000
           minimum: 0
           description: Jobs to skip.
           default: 0
@@ -1258,7 +1278,8 @@ components:
               - type: integer
               - type: number
               - type: string
-              description: A number; decimal text such as "0.1" is kept exact.
+              description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+                digits and an exponent within max_number_exponent).
             type: array
             maxItems: 3
             minItems: 3
@@ -1538,7 +1559,8 @@ components:
             - type: integer
             - type: number
             - type: string
-            description: A number; decimal text such as "0.1" is kept exact.
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
           type: array
           maxItems: 3
           minItems: 2
@@ -1550,7 +1572,8 @@ components:
             - type: integer
             - type: number
             - type: string
-            description: A number; decimal text such as "0.1" is kept exact.
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
           type: array
           maxItems: 3
           minItems: 2
@@ -1578,7 +1601,8 @@ components:
             - type: integer
             - type: number
             - type: string
-            description: A number; decimal text such as "0.1" is kept exact.
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
           type: array
           maxItems: 3
           minItems: 2
@@ -2330,7 +2354,8 @@ components:
             - type: integer
             - type: number
             - type: string
-            description: A number; decimal text such as "0.1" is kept exact.
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
           - type: 'null'
           title: Duration
           description: Uniform δt (s) of every transition, unless given per edge.
@@ -2347,7 +2372,8 @@ components:
             - type: integer
             - type: number
             - type: string
-            description: A number; decimal text such as "0.1" is kept exact.
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
           - type: 'null'
           title: Stay
           description: Adds a self-loop of this duration (s) to every region (not in the paper).
@@ -2384,7 +2410,8 @@ components:
             - type: integer
             - type: number
             - type: string
-            description: A number; decimal text such as "0.1" is kept exact.
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
           - type: 'null'
           title: Period
           description: 'Lasso: time between copies of the loop (s); > the loop''s span.'
@@ -2552,7 +2579,8 @@ components:
             - type: integer
             - type: number
             - type: string
-            description: A number; decimal text such as "0.1" is kept exact.
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
           type: array
           maxItems: 3
           minItems: 3
@@ -2573,7 +2601,8 @@ components:
             - type: integer
             - type: number
             - type: string
-            description: A number; decimal text such as "0.1" is kept exact.
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
           - type: 'null'
           title: Height
           description: 'Planar grids: the object''s height (m); default origin z + l_hat + l0.'
