@@ -36,7 +36,7 @@ def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> Non
     from app.services.convert import check_lattice, initial_region, parse_task, workspace_from
 
     def quick(ws: dict[str, Any]) -> bool:
-        cells = math.prod(ws["cells"])
+        cells: int = math.prod(ws["cells"])
         if cells > limits["max_grid_cells"]:
             raise WorkspaceError(f"workspace.cells: the grid has {cells} cells, over the limit "
                                  f"of {limits['max_grid_cells']}")
