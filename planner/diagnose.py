@@ -110,6 +110,7 @@ class Diagnosis:
     """The findings of :func:`diagnose`; ``None`` fields were not decided within the caps."""
 
     cause: Cause
+    formula: Formula
     invariants: tuple[Formula, ...]
     conjuncts: tuple[ConjunctVerdict, ...]
     reach: tuple[ReachTime, ...]
@@ -402,7 +403,8 @@ def diagnose(
     else:
         cause = "unknown"
     return Diagnosis(
-        cause=cause, invariants=invs, conjuncts=tuple(verdicts), reach=reach, deadlines=ds,
+        cause=cause, formula=formula, invariants=invs, conjuncts=tuple(verdicts), reach=reach,
+        deadlines=ds,
         stay=step if waiting is not None else None, waiting=waiting,
         unbounded_feasible=unbounded_ok if isinstance(unbounded_ok, bool) else None,
         relaxations=tuple(relaxations), alone_useless=tuple(hopeless), complete=complete,

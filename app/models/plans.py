@@ -32,6 +32,12 @@ class PlanOptionsIn(Strict):
     alpha: Number = Field("1", description="Weight of the cycle's cost in 'weighted' (>= 0).")
     max_states: int | None = Field(None, ge=1, description="Budget: product states.")
     max_seconds: float | None = Field(None, gt=0, description="Budget: seconds.")
+    diagnose: bool = Field(
+        True,
+        description="Explain an infeasible answer in 'diagnosis': the failing part, the "
+        "earliest reach times and the minimal relaxations of the deadlines, found with more "
+        "plan calls (at most 40, within the same time budget); false answers at once.",
+    )
 
 
 class PlanRequest(Strict):
@@ -97,6 +103,115 @@ class PlanStatisticsOut(Out):
     seconds: float
 
 
+class ReachOut(Out):
+    """How early a goal proposition can be reached from the start."""
+
+    proposition: str
+    time: float | None = Field(
+        ..., description="Earliest time (s) at which a region labelled with it is entered, "
+        "over regions that keep the propositional invariants (G !p); null: never.",
+        examples=[25.0],
+    )
+    time_exact: str | None = Field(..., description="The same time, exact.")
+    region: int | None = Field(..., description="The region reached first.")
+    time_ignoring_invariants: float | None = Field(
+        ..., description="The same earliest time (s) over every region."
+    )
+
+
+class ConjunctOut(Out):
+    """Whether one top-level conjunct (not an invariant) is feasible."""
+
+    conjunct: str = Field(..., description="The conjunct, in ASCII.")
+    feasible_with_invariants: bool | None = Field(
+        ..., description="Feasible together with the invariants G χ (null: not decided)."
+    )
+    feasible_alone: bool | None = Field(
+        None, description="When not: feasible without the invariants (null: not decided)."
+    )
+
+
+class DeadlineOut(Out):
+    """A finite upper bound whose widening weakens the task (F, U, X; G, R, WX negated)."""
+
+    index: int
+    subformula: str = Field(..., description="The subformula it bounds, in ASCII.")
+    operator: str
+    interval: str = Field(..., examples=["[0,20]"])
+    bound: float = Field(..., description="The upper bound (s).")
+    bound_exact: str
+
+
+class RelaxedBoundOut(Out):
+    """One deadline's bound in a relaxation."""
+
+    deadline: int = Field(..., description="Index into 'deadlines'.")
+    bound: float = Field(..., description="The relaxed (closed) upper bound (s).")
+    bound_exact: str
+
+
+class RelaxationOut(Out):
+    """The least relaxation of one family that has a plan, and that plan."""
+
+    kind: Literal["factor", "increase", "deadline"] = Field(
+        ..., description="'factor': every deadline times 'value'; 'increase': every deadline "
+        "plus 'value' s; 'deadline': only deadline 'deadline', raised to 'value' s.",
+    )
+    value: float = Field(..., examples=[1.25])
+    value_exact: str
+    deadline: int | None = None
+    bounds: list[RelaxedBoundOut]
+    formula: str = Field(..., description="The relaxed task, in ASCII.",
+                         examples=["G !obs & F[0,25] green"])
+    run: RunOut
+    objective: ObjectiveOut
+
+
+class WaitingOut(Out):
+    """The plan once every region has a stay loop: the task needs waiting."""
+
+    stay: float = Field(..., description="The stay loops' duration (s): transitions.stay.")
+    stay_exact: str
+    run: RunOut
+    objective: ObjectiveOut
+
+
+class DiagnosisSearchOut(Out):
+    """What the diagnosis spent, and whether it finished within its caps."""
+
+    plan_calls: int
+    seconds: float
+    max_calls: int
+    max_seconds: float
+    complete: bool = Field(..., description="False: the caps ran out; null fields are undecided.")
+
+
+class DiagnosisOut(Out):
+    """Why the task is infeasible and what would make it feasible (see docs/relaxation.md)."""
+
+    cause: Literal["completion", "waiting", "deadline", "invariants", "conjunct", "conflict",
+                   "unknown"] = Field(
+        ..., description="completion: a run satisfies the task but none completes it; "
+        "waiting: feasible with stay loops; deadline: feasible without the deadlines; "
+        "invariants: the invariants alone fail; conjunct: a conjunct fails with the "
+        "invariants; conflict: each conjunct is feasible, not all together; unknown: the "
+        "search ran out first.",
+    )
+    invariants: list[str] = Field(..., description="The top-level invariants G χ, in ASCII.")
+    conjuncts: list[ConjunctOut]
+    reach: list[ReachOut]
+    deadlines: list[DeadlineOut]
+    feasible_without_deadlines: bool | None = Field(
+        ..., description="Whether the task is feasible with every deadline removed."
+    )
+    waiting: WaitingOut | None = None
+    relaxations: list[RelaxationOut]
+    alone_useless: list[int] = Field(
+        ..., description="Deadlines whose relaxation alone (others kept) cannot help."
+    )
+    search: DiagnosisSearchOut
+
+
 class PlanResponse(Out):
     """A plan (status 'feasible') or the reason there is none ('infeasible')."""
 
@@ -110,6 +225,10 @@ class PlanResponse(Out):
     statistics: PlanStatisticsOut
     warnings: list[str]
     explanation: str | None = None
+    diagnosis: DiagnosisOut | None = Field(
+        None, description="Infeasible answers: the failing part, reach times, minimal "
+        "relaxations."
+    )
 
 
 class TimedLetter(Strict):

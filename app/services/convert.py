@@ -184,7 +184,12 @@ def run_plan(request: dict[str, Any], limits: dict[str, Any]) -> dict[str, Any]:
                         limits["plan_time_budget_s"]),
     )
     result = plan(wts, formula, options)
-    return plan_to_dict(result, formula, initial)
+    out = plan_to_dict(result, formula, initial)
+    if result.status == "infeasible" and opts.get("diagnose", True):
+        from app.services.diagnosis import add_diagnosis
+
+        add_diagnosis(out, wts, formula, result, options, initial)
+    return out
 
 
 def _time(x: object) -> object:
