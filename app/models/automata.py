@@ -21,6 +21,14 @@ class AutomatonRequest(Strict):
         "acceptance degeneralised into a location label), hoa (untimed formulas only, for "
         "Spot), uppaal (XML for viewing and simulating; UPPAAL has no Büchi query).",
     )
+    non_zeno: bool = Field(
+        True,
+        description="Export the non-Zeno form: one more clock (_zeno) and acceptance set "
+        "('time progress', the edges' copies guarded by _zeno >= one scaled unit, resetting "
+        "it), so every accepting run lets time diverge and an accepting-cycle check such as "
+        "tck-liveness answers for timed words. false: the plain automaton, whose accepting "
+        "cycles may be Zeno. HOA is untimed and needs no such form (ignored there).",
+    )
 
 
 class AutomatonFacts(Out):
@@ -42,4 +50,9 @@ class AutomatonResponse(Out):
     format: str
     media_type: str
     content: str = Field(..., description="The automaton in the requested format.")
+    non_zeno: bool = Field(
+        ..., description="Whether 'content' is the non-Zeno form (then it has one more clock, "
+        "one more acceptance set and twice the edges of 'facts', which describe the "
+        "formula's automaton).",
+    )
     facts: AutomatonFacts

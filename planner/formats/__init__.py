@@ -61,12 +61,12 @@ def _load(module: str, name: str) -> Callable[..., object]:
     return cast(Callable[..., object], getattr(mod, name))
 
 
-def writer(fmt: str) -> Callable[[TBA], str]:
+def writer(fmt: str) -> Callable[..., str]:
     """The writer function of format ``fmt`` (one of :data:`FORMATS`)."""
     spec = _WRITERS.get(fmt) if isinstance(fmt, str) else None
     if spec is None:
         raise FormatNotSupportedError(f"unknown format {fmt!r} (formats: {', '.join(FORMATS)})")
-    return cast(Callable[[TBA], str], _load(*spec))
+    return cast(Callable[..., str], _load(*spec))
 
 
 def reader(fmt: str) -> Callable[[str], TBA]:
@@ -83,9 +83,17 @@ def reader(fmt: str) -> Callable[[str], TBA]:
     return cast(Callable[[str], TBA], _load(*spec))
 
 
-def export(tba: TBA, fmt: str) -> str:
-    """The text of ``tba`` in format ``fmt`` (one of :data:`FORMATS`)."""
-    return writer(fmt)(tba)
+def export(tba: TBA, fmt: str, *, non_zeno: bool | None = None) -> str:
+    """The text of ``tba`` in format ``fmt`` (one of :data:`FORMATS`).
+
+    ``non_zeno`` chooses the non-Zeno form (:mod:`planner.formats.zeno`) or the plain
+    automaton; ``None`` keeps the format's default (non-Zeno for tchecker and uppaal,
+    plain for json and dot). HOA is untimed and has no such form: ``True`` is ignored
+    there (its ``time-progress:`` header says why).
+    """
+    if non_zeno is None or fmt == "hoa":
+        return writer(fmt)(tba)
+    return writer(fmt)(tba, non_zeno=non_zeno)
 
 
 def read(text: str, fmt: str) -> TBA:

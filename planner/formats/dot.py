@@ -5,7 +5,8 @@ initial ones marked by an arrow from a point; edge labels have one line per
 part: the letter guard, the clock guard, the resets (``x := 0``) and the
 acceptance marks (``{0 1}``, the indices of the sets, named in the graph
 label). Edges in some acceptance set are drawn bold. The output depends only
-on the automaton (same TBA, same text).
+on the automaton (same TBA, same text). ``non_zeno=True`` draws the non-Zeno
+form (:func:`~planner.formats.zeno.with_time_progress`); a comment says which.
 
 >>> from fractions import Fraction
 >>> from planner.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
@@ -14,6 +15,7 @@ on the automaton (same TBA, same text).
 >>> print(to_dot(a), end="")
 digraph "tba" {
   // 1 locations, 1 edges, 1 clocks [x:3], 1 acceptance sets
+  // time progress: no (the plain automaton: accepting runs may be Zeno)
   rankdir=LR;
   label="acceptance: {0}";
   node [shape=circle, fontname="Helvetica"];
@@ -28,6 +30,7 @@ digraph "tba" {
 from __future__ import annotations
 
 from planner.formats._common import quote
+from planner.formats.zeno import has_time_progress, with_time_progress
 from planner.tba import TBA, ClockConstraint
 
 __all__ = ["to_dot"]
@@ -37,9 +40,15 @@ def _conj(cs: tuple[ClockConstraint, ...]) -> str:
     return " && ".join(str(c) for c in cs)
 
 
-def to_dot(tba: TBA, name: str = "tba") -> str:
+def to_dot(tba: TBA, name: str = "tba", *, non_zeno: bool = False) -> str:
     """The DOT text of ``tba`` (see the module docstring)."""
-    out = [f"digraph {quote(name)} {{", f"  // {tba.summary()}", "  rankdir=LR;"]
+    if non_zeno:
+        tba = with_time_progress(tba)
+    progress = ("yes (the last set): every accepting run lets time diverge"
+                if has_time_progress(tba)
+                else "no (the plain automaton: accepting runs may be Zeno)")
+    out = [f"digraph {quote(name)} {{", f"  // {tba.summary()}",
+           f"  // time progress: {progress}", "  rankdir=LR;"]
     if tba.num_acceptance_sets:
         sets = [
             f"{{{k}}}" + (f" {tba.acceptance_names[k]}" if tba.acceptance_names else "")

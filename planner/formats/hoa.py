@@ -10,6 +10,11 @@ the order of ``tba.props``). Several initial locations give several ``Start:``
 lines. A timed automaton is refused with
 :class:`~planner.errors.FormatNotSupportedError`.
 
+HOA has no time, so it cannot hold the non-Zeno construction (a clock) and needs
+none: without clock constraints, any accepting run can be timed with unit
+delays, so Zeno runs never change emptiness. The header ``time-progress:``
+(lowercase, so other tools ignore it) says so.
+
 Semantics: HOA automata read an infinite word ``σ0σ1…``, the first letter on a
 transition leaving a start state. Our TBA reads the first letter ``(σ0, 0)`` on
 an edge from an initial location, so without clock constraints a TBA accepts a
@@ -36,6 +41,7 @@ AP: 2 "p" "q"
 acc-name: Buchi
 Acceptance: 1 Inf(0)
 properties: trans-labels explicit-labels trans-acc
+time-progress: "untimed: every accepting run can let time diverge"
 --BODY--
 State: 0 "l0"
 [0&!1] 0 {0}
@@ -54,7 +60,10 @@ from planner.errors import AutomatonFormatError, FormatNotSupportedError, TBAFor
 from planner.formats._common import BoolExpr, quote, to_letter_guard
 from planner.tba import TBA, Edge, LetterGuard, Location
 
-__all__ = ["from_hoa", "is_untimed", "to_hoa"]
+__all__ = ["TIME_PROGRESS", "from_hoa", "is_untimed", "to_hoa"]
+
+TIME_PROGRESS = "untimed: every accepting run can let time diverge"
+"""The value of the ``time-progress:`` header: no non-Zeno construction is needed."""
 
 
 # ------------------------------------------------------------------ writer
@@ -112,6 +121,7 @@ def to_hoa(tba: TBA, name: str | None = None) -> str:
     lines.append(" ".join([f"AP: {len(tba.props)}", *(quote(p) for p in tba.props)]))
     lines += [f"acc-name: {acc_name}", f"Acceptance: {acc}"]
     lines.append("properties: trans-labels explicit-labels trans-acc")
+    lines.append(f"time-progress: {quote(TIME_PROGRESS)}")
     lines.append("--BODY--")
     for loc in tba.locations:
         lines.append(f"State: {loc.id} {quote(loc.name)}")

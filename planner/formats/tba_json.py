@@ -10,6 +10,7 @@ unless marked optional, and no other key is allowed)::
       "clocks": ["x"],                          # clock names, distinct
       "initial": [0],                           # initial location ids, in order
       "acceptance_sets": ["F q", null],         # one entry per set: its name or null
+      "non_zeno": false,                        # optional: see below
       "locations": [                            # location i has "id": i
         {"id": 0, "name": "l0", "initial": true,
          "invariant": [{"clock": "x", "op": "<=", "bound": "5/2"}]}
@@ -35,6 +36,12 @@ unless marked optional, and no other key is allowed)::
 * ``acceptance_sets`` has one entry per transition-based generalized Büchi set:
   all names (strings) or all ``null`` (unnamed). A run accepts iff it takes,
   for every set, infinitely many edges whose ``acceptance`` lists it.
+* ``non_zeno`` says which automaton this is: ``true`` for the non-Zeno form of
+  :func:`~planner.formats.zeno.with_time_progress` (its last set is named
+  ``"time progress: z >= u"``; every accepting run lets time diverge), ``false``
+  for a plain one (accepting runs may be Zeno: a checker must then require time
+  divergence itself). The writer always gives it; the reader requires it, when
+  present, to agree with the last set's name.
 * the per-location ``initial`` flag must agree with the ``initial`` list (the
   list keeps the order, which the TBA value has).
 
@@ -67,6 +74,7 @@ from typing import Any, cast
 from grammar.ast import format_number
 from planner.errors import AutomatonFormatError, TBAFormatError
 from planner.formats._common import parse_guard_text
+from planner.formats.zeno import has_time_progress, with_time_progress
 from planner.tba import TBA, ClockConstraint, ComparisonOp, Cube, Edge, LetterGuard, Location
 
 __all__ = ["FORMAT", "VERSION", "from_json", "to_json", "to_json_obj"]
@@ -97,6 +105,7 @@ def to_json_obj(tba: TBA) -> dict[str, Any]:
         "clocks": list(tba.clocks),
         "initial": list(tba.initial),
         "acceptance_sets": names,
+        "non_zeno": has_time_progress(tba),
         "locations": [
             {"id": loc.id, "name": loc.name, "initial": loc.id in init,
              "invariant": [_constraint(c) for c in loc.invariant]}
@@ -112,9 +121,12 @@ def to_json_obj(tba: TBA) -> dict[str, Any]:
     }
 
 
-def to_json(tba: TBA) -> str:
-    """The JSON text of ``tba``: one location or edge per line, deterministic."""
-    obj = to_json_obj(tba)
+def to_json(tba: TBA, *, non_zeno: bool = False) -> str:
+    """The JSON text of ``tba``: one location or edge per line, deterministic.
+
+    ``non_zeno=True`` writes :func:`~planner.formats.zeno.with_time_progress` of ``tba``.
+    """
+    obj = to_json_obj(with_time_progress(tba) if non_zeno else tba)
 
     def dump(v: Any) -> str:
         return json.dumps(v, ensure_ascii=False)
@@ -253,7 +265,7 @@ class _Reader:
 
     def tba(self, v: Any) -> TBA:
         o = self.obj(v, "", ("format", "version", "propositions", "clocks", "initial",
-                             "acceptance_sets", "locations", "edges"))
+                             "acceptance_sets", "locations", "edges"), ("non_zeno",))
         if o["format"] != FORMAT:
             raise self.fail("format", f"expected {FORMAT!r}, found {o['format']!r}")
         ver = o["version"]
@@ -321,10 +333,20 @@ class _Reader:
                    for j, k in enumerate(acc_raw)]
             edges.append(Edge(src, dst, guard, cg, resets, frozenset(acc)))
         try:
-            return TBA(tuple(locations), initial, clocks, props, tuple(edges), n_acc,
-                       tuple(cast(list[str], names)) if names and names[0] is not None else ())
+            out = TBA(tuple(locations), initial, clocks, props, tuple(edges), n_acc,
+                      tuple(cast(list[str], names)) if names and names[0] is not None else ())
         except TBAFormatError as exc:
             raise self.fail("", str(exc)) from None
+        if "non_zeno" in o:
+            flag = o["non_zeno"]
+            if not isinstance(flag, bool):
+                raise self.fail("non_zeno", f"expected a boolean, found {_kind(flag)}")
+            if flag != has_time_progress(out):
+                raise self.fail("non_zeno", f"{str(flag).lower()} disagrees with the last "
+                                "acceptance set, which is " + (
+                                    "" if has_time_progress(out) else "not ")
+                                + "the time progress set ('time progress: z >= u')")
+        return out
 
 
 def _same_letters(a: LetterGuard, b: LetterGuard, props: tuple[str, ...]) -> bool:

@@ -24,12 +24,19 @@ location ``start``, copies of the edges leaving the TBA's initial locations,
 whose invariants join their guards) and later delays are positive
 (``_delay>0``). TBA clocks are ``c_<name>``; names are escaped by
 :func:`~planner.formats._common.escape_ident` (``_`` doubles, other characters
-become ``_<hex>_``). ``tck-liveness`` looks for accepting cycles of the zone
-graph and does not exclude Zeno runs: the verdict is exact when time progress
-is guaranteed otherwise (e.g. the product with a WTS whose moves take fixed
-positive durations), or with ``to_tchecker(tba, non_zeno=True)``, which adds a
-clock ``_zeno`` and a progress set (an edge copy with ``_zeno>=1`` resetting
-``_zeno``) to the degeneralisation, so every accepting cycle lets time diverge.
+become ``_<hex>_``).
+
+**Zeno runs.** ``tck-liveness`` looks for accepting cycles of the zone graph and
+does not exclude Zeno runs (infinitely many steps in bounded time), which accept
+no timed word. So the export is *non-Zeno* by default: it is the TBA of
+:func:`~planner.formats.zeno.with_time_progress`, with the clock ``_zeno``
+(``c___zeno``) and the acceptance set *time progress* (a copy of every edge
+guarded by ``c___zeno>=1``, in scaled units, that resets it), so that every
+accepting cycle lets time diverge and ``tck-liveness`` answers for timed words.
+The header line ``# time progress: ...`` says which automaton the file holds;
+``non_zeno=False`` writes the plain one (exact only where time progress is
+guaranteed otherwise, e.g. in a product with a WTS whose moves take fixed
+positive durations).
 
 **Acceptance.** The transition-based generalized Büchi condition with ``n``
 sets is degeneralised by a counter into locations labelled ``accepting``:
@@ -41,8 +48,9 @@ is accepting. Only the reachable pairs are written; a comment line
 
 :func:`from_tchecker` reads this form back (line-numbered
 :class:`~planner.errors.AutomatonFormatError` otherwise): the automaton process
-becomes the TBA (``start`` included, initial), ``Env``, ``_delay`` and
-``_zeno`` are dropped, constants are divided by the time scale, edges between the same
+becomes the TBA (``start`` included, initial), ``Env`` and ``_delay`` are
+dropped (the progress clock of a non-Zeno export is kept, as the clock
+``_zeno``), constants are divided by the time scale, edges between the same
 locations with the same clocks and acceptance merge into one DNF guard, and an
 edge entering an ``accepting`` location is in the one acceptance set. The
 result accepts the same timed words as the original TBA (it is not equal to it).
@@ -51,14 +59,16 @@ result accepts the same timed words as the original TBA (it is not equal to it).
 >>> a = TBA((Location(0, "l0"),), (0,), ("x",), ("p",),
 ...         (Edge(0, 0, LetterGuard.cube(["p"]), (ClockConstraint("x", "<", Fraction(1, 2)),),
 ...               ("x",), frozenset({0})),), 1)
->>> text = to_tchecker(a)
+>>> text = to_tchecker(a, non_zeno=False)
 >>> [line for line in text.splitlines() if line.startswith(("edge:TBA", "# time"))]
-['# time scale: 2', 'edge:TBA:start:l0_1:step{provided: _delay<=0 && ap_p==1 && c_x<1 : \
-do: _delay=0; c_x=0}', 'edge:TBA:l0_1:l0_1:step{provided: _delay>0 && ap_p==1 && c_x<1 : \
-do: _delay=0; c_x=0}']
+['# time scale: 2', '# time progress: no (the plain automaton: accepting cycles may be Zeno)', \
+'edge:TBA:start:l0_1:step{provided: _delay<=0 && ap_p==1 && c_x<1 : do: _delay=0; c_x=0}', \
+'edge:TBA:l0_1:l0_1:step{provided: _delay>0 && ap_p==1 && c_x<1 : do: _delay=0; c_x=0}']
 >>> b = from_tchecker(text)
 >>> b.num_locations, b.num_acceptance_sets, b.edges[1].clock_guard
 (2, 1, (ClockConstraint(clock='x', op='<', bound=Fraction(1, 2)),))
+>>> from_tchecker(to_tchecker(a)).clocks  # the default: non-Zeno
+('x', '_zeno')
 """
 
 from __future__ import annotations
@@ -71,6 +81,7 @@ from typing import cast
 
 from planner.errors import AutomatonFormatError, TBAFormatError
 from planner.formats._common import escape_ident, unescape_ident
+from planner.formats.zeno import has_time_progress, with_time_progress
 from planner.tba import TBA, ClockConstraint, ComparisonOp, Cube, Edge, LetterGuard, Location
 
 __all__ = ["ACCEPTING", "from_tchecker", "to_tchecker"]
@@ -79,8 +90,7 @@ ACCEPTING = "accepting"
 """The label of the accepting locations (``tck-liveness -l accepting``)."""
 
 _DELAY = "_delay"
-_ZENO = "_zeno"
-_OURS = (_DELAY, _ZENO)
+_OURS = (_DELAY,)
 _PROC = "TBA"
 _ENV = "Env"
 
@@ -106,23 +116,30 @@ def _one_line(text: str) -> str:
     return " ".join(text.split())
 
 
-def to_tchecker(tba: TBA, name: str = "tba", *, non_zeno: bool = False) -> str:
+def to_tchecker(tba: TBA, name: str = "tba", *, non_zeno: bool = True) -> str:
     """The TChecker model of ``tba`` (see the module docstring); ``name`` names the system.
 
-    ``non_zeno=True`` adds the clock ``_zeno`` and a progress set to the
-    degeneralisation (every edge also has a copy with ``_zeno>=1`` that resets
-    ``_zeno``), so that every accepting cycle lets time diverge.
+    ``non_zeno`` (the default) writes :func:`~planner.formats.zeno.with_time_progress`
+    of ``tba``, so that every accepting cycle lets time diverge; ``False`` writes the
+    plain automaton, whose accepting cycles may be Zeno.
     """
+    if non_zeno:
+        tba = with_time_progress(tba)
     scale = tba.time_scale()
-    n = tba.num_acceptance_sets + (1 if non_zeno else 0)
+    n = tba.num_acceptance_sets
     sets = _one_line(", ".join(tba.acceptance_names)) if tba.acceptance_names else ""
+    progress = (
+        f"yes (the clock {_clock(tba.clocks[-1])} and the last acceptance set): every "
+        "accepting cycle lets time diverge" if has_time_progress(tba)
+        else "no (the plain automaton: accepting cycles may be Zeno)"
+    )
     out = [
         "# TBA exported by planner.formats.tchecker",
         f"# {tba.summary()}",
         f"# time scale: {scale}",
-        f"# acceptance: {tba.num_acceptance_sets} generalized Büchi set(s)"
-        f"{' (' + sets + ')' if sets else ''}"
-        f"{' and time progress (_zeno)' if non_zeno else ''}, "
+        f"# time progress: {progress}",
+        f"# acceptance: {n} generalized Büchi set(s)"
+        f"{' (' + sets + ')' if sets else ''}, "
         f"degeneralised into the location label '{ACCEPTING}'",
         f"# check: tck-liveness -a couvscc -l {ACCEPTING} FILE  (or -a ndfs)",
         f"system:{escape_ident(name)}",
@@ -131,7 +148,6 @@ def to_tchecker(tba: TBA, name: str = "tba", *, non_zeno: bool = False) -> str:
         "event:step",
         "",
         f"clock:1:{_DELAY}",
-        *([f"clock:1:{_ZENO}"] if non_zeno else []),
         *(f"clock:1:{_clock(c)}" for c in tba.clocks),
         *(f"int:1:0:1:0:{_prop(p)}" for p in tba.props),
         "",
@@ -156,33 +172,26 @@ def to_tchecker(tba: TBA, name: str = "tba", *, non_zeno: bool = False) -> str:
             order.append(key)
         return ids[key]
 
-    def emit(src: str, e: Edge, level: int, first: bool, progress: bool) -> None:
-        acc = e.acceptance | {n - 1} if progress else e.acceptance
+    def emit(src: str, e: Edge, level: int, first: bool) -> None:
         j = 0 if level == n else level
-        while j < n and j in acc:
+        while j < n and j in e.acceptance:
             j += 1
         dst = node(e.target, j)
         guard = [*tba.locations[e.source].invariant, *e.clock_guard] if first else e.clock_guard
         clocks = [_constraint(c, scale) for c in sorted(set(guard))]
-        zeno = [f"{_ZENO}>=1"] if progress else []
-        resets = "; ".join([f"{_DELAY}=0", *([f"{_ZENO}=0"] if progress else []),
-                            *(f"{_clock(c)}=0" for c in e.resets)])
+        resets = "; ".join([f"{_DELAY}=0", *(f"{_clock(c)}=0" for c in e.resets)])
         for cube in e.guard.cubes:
-            conj = " && ".join([f"{_DELAY}{'<=0' if first else '>0'}", *zeno, *_cube(cube),
-                                *clocks])
+            conj = " && ".join([f"{_DELAY}{'<=0' if first else '>0'}", *_cube(cube), *clocks])
             edges.append(f"edge:{_PROC}:{src}:{dst}:step{{provided: {conj} : do: {resets}}}")
 
-    variants = (False, True) if non_zeno else (False,)
     for i in dict.fromkeys(tba.initial):
         for e in tba.out_edges(i):
-            for progress in variants:
-                emit("start", e, 0, True, progress)
+            emit("start", e, 0, True)
     k = 0
     while k < len(order):
         loc, level = order[k]
         for e in tba.out_edges(loc):
-            for progress in variants:
-                emit(ids[(loc, level)], e, level, False, progress)
+            emit(ids[(loc, level)], e, level, False)
         k += 1
     for loc, level in order:
         attrs = []

@@ -18,6 +18,12 @@ The model has two templates:
   at time 0; the clock ``t_delay``, reset on every transition, makes later
   delays positive (``t_delay > 0``), as in the TBA's semantics.
 
+**Zeno runs.** By default the model is the non-Zeno TBA of
+:func:`~planner.formats.zeno.with_time_progress` (the clock ``c___zeno`` and the
+set *time progress*: an accepting run must take the copies guarded by
+``c___zeno >= 1`` infinitely often, so its time diverges); ``non_zeno=False``
+keeps the plain automaton. The declaration says which (``// time progress:``).
+
 Clock ``x`` is ``c_x`` and proposition ``p`` is ``ap_p`` (names escaped by
 :func:`~planner.formats._common.escape_ident`); constants are multiplied by
 ``tba.time_scale()`` to make them integers (stated in the declaration).
@@ -27,11 +33,14 @@ The XML is well formed (``xml.etree`` parses it) and deterministic.
 >>> from planner.tba import TBA, Edge, LetterGuard, Location
 >>> a = TBA((Location(0, "l0"),), (0,), (), ("p",),
 ...         (Edge(0, 0, LetterGuard.cube(["p"]), acceptance=frozenset({0})),), 1)
->>> root = ET.fromstring(to_uppaal(a))
+>>> root = ET.fromstring(to_uppaal(a, non_zeno=False))
 >>> [t.findtext("name") for t in root.iter("template")], root.findtext("system")
 (['Env', 'TBA'], 'system Env, TBA;')
 >>> [lab.text for lab in root.iter("label") if lab.get("kind") == "guard"]
 ['t_delay <= 0 && ap_p', 't_delay > 0 && ap_p']
+>>> [lab.text for lab in ET.fromstring(to_uppaal(a)).iter("label") if lab.get("kind") == "guard"]
+['t_delay <= 0 && ap_p', 't_delay <= 0 && ap_p && c___zeno >= 1', 't_delay > 0 && ap_p', \
+'t_delay > 0 && ap_p && c___zeno >= 1']
 """
 
 from __future__ import annotations
@@ -39,6 +48,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 
 from planner.formats._common import escape_ident
+from planner.formats.zeno import has_time_progress, with_time_progress
 from planner.tba import TBA, ClockConstraint, Cube, Edge
 
 __all__ = ["to_uppaal"]
@@ -97,9 +107,17 @@ def _transition(tmpl: ET.Element, src: str, dst: str, guard: str = "", assign: s
         _sub(tr, "label", comment, kind="comments")
 
 
-def to_uppaal(tba: TBA) -> str:
-    """The UPPAAL XML text of ``tba`` (see the module docstring)."""
+def to_uppaal(tba: TBA, *, non_zeno: bool = True) -> str:
+    """The UPPAAL XML text of ``tba`` (see the module docstring); ``non_zeno=False``
+    writes the plain automaton instead of its non-Zeno form."""
+    if non_zeno:
+        tba = with_time_progress(tba)
     scale = tba.time_scale()
+    progress = (
+        f"yes (clock {_clock(tba.clocks[-1])}, the last set): an accepting run lets time "
+        "diverge" if has_time_progress(tba) else "no (plain automaton: accepting runs may be "
+        "Zeno)"
+    )
     names = tba.acceptance_names
     decl = [
         "// TBA exported by planner.formats.uppaal, for viewing and simulating.",
@@ -109,6 +127,7 @@ def to_uppaal(tba: TBA) -> str:
         f"// acceptance: {tba.num_acceptance_sets} transition-based generalized Büchi set(s)",
         *(f"//   set {k}: {' '.join(names[k].split())}" for k in range(len(names))),
         f"// time scale: {scale} (every clock constant is multiplied by {scale})",
+        f"// time progress: {progress}",
         f"clock {_DELAY};  // time since the last letter: later delays must be positive",
         *(f"clock {_clock(c)};  // TBA clock {c}" for c in tba.clocks),
         *(f"bool {_prop(p)} = false;  // proposition {p}" for p in tba.props),

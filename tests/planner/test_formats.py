@@ -131,7 +131,8 @@ def test_json_round_trip_is_exact(make: Callable[[], TBA]) -> None:
 def test_json_schema() -> None:
     obj = json.loads(to_json(timed_tba()))
     assert list(obj) == ["format", "version", "propositions", "clocks", "initial",
-                         "acceptance_sets", "locations", "edges"]
+                         "acceptance_sets", "non_zeno", "locations", "edges"]
+    assert obj["non_zeno"] is False
     assert (obj["format"], obj["version"], obj["initial"]) == ("mitl-planner/tba", 1, [2, 0])
     assert obj["acceptance_sets"] == ["F[2,inf) q", "G F r"]
     assert obj["locations"][0]["invariant"] == [{"clock": "x", "op": "<=", "bound": "2.5"}]
@@ -366,18 +367,23 @@ def _check_tchecker_syntax(text: str) -> None:
 
 
 @pytest.mark.parametrize("make", HAND_BUILT.values(), ids=HAND_BUILT.keys())
-def test_tchecker_follows_the_documented_syntax(make: Callable[[], TBA]) -> None:
+@pytest.mark.parametrize("non_zeno", [True, False])
+def test_tchecker_follows_the_documented_syntax(make: Callable[[], TBA], non_zeno: bool) -> None:
     a = make()
-    text = to_tchecker(a)
+    text = to_tchecker(a, non_zeno=non_zeno)
     _check_tchecker_syntax(text)
     assert f"# time scale: {a.time_scale()}\n" in text
     assert "sync:Env@step:TBA@step" in text and "labels: accepting" in text
+    assert ("# time progress: yes" in text) == non_zeno
+    assert ("# time progress: no" in text) == (not non_zeno)
     b = from_tchecker(text)
-    assert b.props == a.props and b.clocks == a.clocks and b.num_acceptance_sets == 1
+    progress = ("_zeno",) if non_zeno else ()
+    assert b.props == a.props and b.clocks == (*a.clocks, *progress)
+    assert b.num_acceptance_sets == 1
 
 
 def test_tchecker_scales_and_degeneralises() -> None:
-    text = to_tchecker(timed_tba())
+    text = to_tchecker(timed_tba(), non_zeno=False)
     assert "# time scale: 6\n" in text  # lcm of 2, 3
     assert "c_x>2" in text and "c_x<=9" in text and "c_y<42" in text  # 1/3, 3/2, 7
     assert 'location:TBA:l0_0{invariant: c_x<=15}' in text  # 5/2 * 6
@@ -388,22 +394,23 @@ def test_tchecker_scales_and_degeneralises() -> None:
     assert b.locations[0].name == "start" and b.initial == (0,)
     assert {loc.name for loc in b.locations[1:]} == {"start \"q\"", "wait: x", "done"}
     # with no acceptance set every location is accepting
-    text0 = to_tchecker(no_sets_tba())
+    text0 = to_tchecker(no_sets_tba(), non_zeno=False)
     assert text0.count("labels: accepting") == text0.count("location:TBA:") - 1
 
 
 def test_tchecker_non_zeno_progress_set() -> None:
-    """With non_zeno=True, entering an accepting location needs _zeno>=1 (the last set)."""
+    """By default, entering an accepting location needs c___zeno>=1 (the last set)."""
     for a in (timed_tba(), no_sets_tba(), untimed_tba()):
-        text = to_tchecker(a, non_zeno=True)
+        text = to_tchecker(a)
+        assert text == to_tchecker(a, non_zeno=True)
         _check_tchecker_syntax(text)
-        assert "clock:1:_zeno" in text
+        assert "clock:1:c___zeno" in text
         accepting = set(re.findall(r"location:TBA:(\w+)\{[^}]*labels: accepting", text))
         entering = [ln for ln in text.splitlines()
                     if ln.startswith("edge:TBA:") and ln.split(":")[3] in accepting]
-        assert entering and all("_zeno>=1" in ln and "_zeno=0" in ln for ln in entering)
+        assert entering and all("c___zeno>=1" in ln and "c___zeno=0" in ln for ln in entering)
         b = from_tchecker(text)
-        assert b.clocks == a.clocks
+        assert b.clocks == (*a.clocks, "_zeno")
 
 
 @pytest.mark.parametrize(("patch", "message"), [

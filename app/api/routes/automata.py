@@ -34,11 +34,12 @@ def export_automaton(body: AutomatonRequest, settings: SettingsDep) -> Automaton
     budget = Budget(max_clocks=settings.max_tba_clocks, max_locations=settings.max_tba_locations)
     tba = to_tba(translate(f, dense=True, budget=budget), budget=budget)
     try:
-        content = export(tba, body.format)
+        content = export(tba, body.format, non_zeno=body.non_zeno)
     except (FormatNotSupportedError, TBAFormatError) as exc:
         raise ProblemError(422, "formula-invalid", f"format {body.format}: {exc}") from None
     return AutomatonResponse(
         formula=to_ascii(f), format=body.format, media_type=MEDIA[body.format], content=content,
+        non_zeno=body.non_zeno and body.format != "hoa",
         facts=AutomatonFacts(
             locations=tba.num_locations, edges=tba.num_edges, clocks=tba.num_clocks,
             acceptance_sets=tba.num_acceptance_sets,
