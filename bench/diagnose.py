@@ -23,6 +23,7 @@ import platform
 import statistics
 import sys
 import time
+from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
@@ -38,15 +39,17 @@ from planner.wts import WTS, build_wts
 
 
 def paper() -> WTS:
-    ws = Workspace(cells=(4, 4), l_hat="1.5", l0="0.5",
-                   labels={5: {"blue"}, 14: {"green"}, 6: {"obs"}, 10: {"obs"}})
+    ws = Workspace(cells=(4, 4), l_hat=Fraction(3, 2), l0=Fraction(1, 2),
+                   labels={5: frozenset({"blue"}), 14: frozenset({"green"}),
+                           6: frozenset({"obs"}), 10: frozenset({"obs"})})
     return build_wts(ws, 5)
 
 
 def grid(n: int) -> WTS:
     """The W2 grid of bench/plan.py: a at (N-1,0), b at (N-1,N-1), c at (0,N-1)."""
-    ws = Workspace(cells=(n, n), l_hat=1, l0="0.1", numbering="row-major",
-                   labels={n: {"a"}, n * n: {"b"}, n * (n - 1) + 1: {"c"}},
+    ws = Workspace(cells=(n, n), l_hat=Fraction(1), l0=Fraction(1, 10), numbering="row-major",
+                   labels={n: frozenset({"a"}), n * n: frozenset({"b"}),
+                           n * (n - 1) + 1: frozenset({"c"})},
                    max_regions=n * n)
     return build_wts(ws, 1)
 
