@@ -144,6 +144,20 @@ def test_json_schema() -> None:
     assert obj["edges"][4]["cubes"] == [] and obj["edges"][4]["guard"] == "false"
 
 
+def test_json_says_whether_it_is_the_non_zeno_form() -> None:
+    a = timed_tba()
+    text = to_json(a, non_zeno=True)
+    b = from_json(text)
+    assert json.loads(text)["non_zeno"] is True and b.clocks == (*a.clocks, "_zeno")
+    assert b.num_acceptance_sets == 3 and b.acceptance_names[-1] == "time progress: _zeno >= 1/6"
+    assert b.num_edges == 2 * a.num_edges and to_json(b) == text  # the flag survives a trip
+    obj = json.loads(to_json(a))
+    del obj["non_zeno"]  # optional for readers
+    assert from_json(json.dumps(obj)) == a
+    with pytest.raises(AutomatonFormatError, match="false disagrees"):
+        from_json(text.replace('"non_zeno": true', '"non_zeno": false'))
+
+
 def test_json_accepts_guard_only_and_decimal_or_int_bounds() -> None:
     obj = json.loads(to_json(timed_tba()))
     del obj["edges"][0]["cubes"]
@@ -198,6 +212,8 @@ def _broken(path: list[str | int], value: object = None, delete: bool = False) -
     (_broken(["format"], "hoa"), "format: expected 'mitl-planner/tba'"),
     (_broken(["version"], 2), "version: version 2 is not supported"),
     (_broken(["edges"], {}), "edges: expected a list, found an object"),
+    (_broken(["non_zeno"], True), "non_zeno: true disagrees with the last acceptance set"),
+    (_broken(["non_zeno"], "no"), "non_zeno: expected a boolean, found a string"),
     ('{"format": "mitl-planner/tba",\n "version": 1,,}', "line 2 column 15: invalid JSON"),
     ("[]", "$: expected an object, found a list"),
 ])
