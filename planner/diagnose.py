@@ -107,7 +107,10 @@ class ConjunctVerdict:
 
 @dataclass(frozen=True, slots=True)
 class Diagnosis:
-    """The findings of :func:`diagnose`; ``None`` fields were not decided within the caps."""
+    """The findings of :func:`diagnose`; ``None`` fields were not decided within the caps.
+
+    ``stopped`` says why the search stopped early (empty when ``complete``).
+    """
 
     cause: Cause
     formula: Formula
@@ -121,6 +124,7 @@ class Diagnosis:
     relaxations: tuple[Relaxation, ...]
     alone_useless: tuple[int, ...]
     complete: bool
+    stopped: str
     plan_calls: int
     seconds: float
     max_calls: int
@@ -176,8 +180,7 @@ class Diagnosis:
             out.append(f"relaxing '{self.deadlines[i].text}' alone does not help")
         if not self.complete:
             out.append(f"(diagnosis cut short after {self.plan_calls} plan calls and "
-                       f"{self.seconds:.1f} s; caps: {self.max_calls} calls, "
-                       f"{self.max_seconds:g} s)")
+                       f"{self.seconds:.1f} s: {self.stopped})")
         return "; ".join(out) + "." if out else ""
 
 
@@ -342,7 +345,7 @@ def diagnose(
     verdicts: list[ConjunctVerdict] = []
     relaxations: list[Relaxation] = []
     hopeless: list[int] = []
-    complete = True
+    complete, stopped = True, ""
     try:
         if options.objective == "completion":
             state["completion"] = budget.feasible(wts, formula, search) is not None
@@ -380,8 +383,8 @@ def diagnose(
                                                  which=d.index)
                         if rel is not None:
                             relaxations.append(rel)
-    except SearchExhausted:
-        complete = False
+    except SearchExhausted as exc:
+        complete, stopped = False, str(exc)
     waiting = state.get("waiting")
     assert waiting is None or isinstance(waiting, PlanResult)
     unbounded_ok = state.get("unbounded")
@@ -408,6 +411,7 @@ def diagnose(
         stay=step if waiting is not None else None, waiting=waiting,
         unbounded_feasible=unbounded_ok if isinstance(unbounded_ok, bool) else None,
         relaxations=tuple(relaxations), alone_useless=tuple(hopeless), complete=complete,
+        stopped=stopped,
         plan_calls=budget.calls,
         seconds=budget.seconds, max_calls=max_calls, max_seconds=max_seconds,
     )

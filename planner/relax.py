@@ -250,7 +250,8 @@ def relaxed_bounds(ds: Sequence[Deadline], kind: RelaxationKind, value: Fraction
 
 
 class SearchExhausted(Exception):
-    """The search ran out of plan calls or seconds before deciding."""
+    """The search stopped before deciding: out of plan calls or seconds, or a plan call
+    failed (the message says which)."""
 
 
 @dataclass
@@ -273,13 +274,17 @@ class SearchBudget:
     def plan(self, wts: WTS, f: Formula, options: PlanOptions) -> PlanResult:
         """One plan call within the caps; :class:`SearchExhausted` when they are reached."""
         remaining = self.max_seconds - self.seconds
-        if self.calls >= self.max_calls or remaining <= 0:
-            raise SearchExhausted
+        if self.calls >= self.max_calls:
+            raise SearchExhausted(f"the cap of {self.max_calls} plan calls was reached")
+        if remaining <= 0:
+            raise SearchExhausted(f"the cap of {self.max_seconds:g} s was reached")
         self.calls += 1
         try:
             return plan(wts, f, replace(options, max_seconds=remaining))
-        except BudgetExceededError:
-            raise SearchExhausted from None
+        except BudgetExceededError as exc:
+            raise SearchExhausted(f"a plan call ran out of budget: {exc}") from None
+        except PlannerError as exc:
+            raise SearchExhausted(f"a plan call failed: {exc}") from None
 
     def feasible(self, wts: WTS, f: Formula, options: PlanOptions) -> PlanResult | None:
         """The plan of ``f`` when it is feasible, else ``None``."""

@@ -184,6 +184,9 @@ class DiagnosisSearchOut(Out):
     max_calls: int
     max_seconds: float
     complete: bool = Field(..., description="False: the caps ran out; null fields are undecided.")
+    stopped: str | None = Field(
+        None, description="Why the search stopped early (a cap, or a plan call that failed)."
+    )
 
 
 class DiagnosisOut(Out):

@@ -61,7 +61,7 @@ def diagnosis_to_dict(d: Diagnosis, initial: int) -> dict[str, Any]:
         "alone_useless": list(d.alone_useless),
         "search": {"plan_calls": d.plan_calls, "seconds": d.seconds,
                    "max_calls": d.max_calls, "max_seconds": d.max_seconds,
-                   "complete": d.complete},
+                   "complete": d.complete, "stopped": d.stopped or None},
     }
 
 

@@ -126,8 +126,11 @@ def test_the_caps_hold_and_say_so() -> None:
         d = diagnose(wts, f, result, max_calls=cap)
         assert d.plan_calls <= cap and not d.complete and d.cause == "unknown"
         assert "cut short" in d.summary()
+        assert d.stopped == f"the cap of {cap} plan calls was reached"
     d = diagnose(wts, f, result, max_seconds=0)
     assert d.plan_calls == 0 and not d.complete and len(d.reach) == 2  # reach needs no plan
+    assert d.stopped == "the cap of 0 s was reached"
+    assert diagnose(wts, f, result).stopped == ""
     with pytest.raises(ValueError, match="infeasible"):
         diagnose(wts, parse("F green"), plan(wts, parse("F green")))
 
