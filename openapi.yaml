@@ -979,6 +979,15 @@ components:
             degeneralised into a location label), hoa (untimed formulas only, for Spot), uppaal (XML for
             viewing and simulating; UPPAAL has no Büchi query).
           default: json
+        non_zeno:
+          type: boolean
+          title: Non Zeno
+          description: 'Export the non-Zeno form: one more clock (_zeno) and acceptance set (''time progress'',
+            the edges'' copies guarded by _zeno >= one scaled unit, resetting it), so every accepting
+            run lets time diverge and an accepting-cycle check such as tck-liveness answers for timed
+            words. false: the plain automaton, whose accepting cycles may be Zeno. HOA is untimed and
+            needs no such form (ignored there).'
+          default: true
       additionalProperties: false
       type: object
       required:
@@ -1003,6 +1012,11 @@ components:
           type: string
           title: Content
           description: The automaton in the requested format.
+        non_zeno:
+          type: boolean
+          title: Non Zeno
+          description: Whether 'content' is the non-Zeno form (then it has one more clock, one more acceptance
+            set and twice the edges of 'facts', which describe the formula's automaton).
         facts:
           $ref: '#/components/schemas/AutomatonFacts'
       additionalProperties: false
@@ -1012,6 +1026,7 @@ components:
       - format
       - media_type
       - content
+      - non_zeno
       - facts
       title: AutomatonResponse
       description: The exported automaton and its facts.
@@ -1031,6 +1046,31 @@ components:
       - checked_by
       title: CertificateOut
       description: The exact evaluator's verdict on the run's lasso word.
+    ConjunctOut:
+      properties:
+        conjunct:
+          type: string
+          title: Conjunct
+          description: The conjunct, in ASCII.
+        feasible_with_invariants:
+          anyOf:
+          - type: boolean
+          - type: 'null'
+          title: Feasible With Invariants
+          description: 'Feasible together with the invariants G χ (null: not decided).'
+        feasible_alone:
+          anyOf:
+          - type: boolean
+          - type: 'null'
+          title: Feasible Alone
+          description: 'When not: feasible without the invariants (null: not decided).'
+      additionalProperties: false
+      type: object
+      required:
+      - conjunct
+      - feasible_with_invariants
+      title: ConjunctOut
+      description: Whether one top-level conjunct (not an invariant) is feasible.
     ControllerOptionsIn:
       properties:
         feedforward:
@@ -1068,6 +1108,150 @@ components:
       type: object
       title: ControllerOptionsIn
       description: Controller options **not in the paper**, all off by default.
+    DeadlineOut:
+      properties:
+        index:
+          type: integer
+          title: Index
+        subformula:
+          type: string
+          title: Subformula
+          description: The subformula it bounds, in ASCII.
+        operator:
+          type: string
+          title: Operator
+        interval:
+          type: string
+          title: Interval
+          examples:
+          - '[0,20]'
+        bound:
+          type: number
+          title: Bound
+          description: The upper bound (s).
+        bound_exact:
+          type: string
+          title: Bound Exact
+      additionalProperties: false
+      type: object
+      required:
+      - index
+      - subformula
+      - operator
+      - interval
+      - bound
+      - bound_exact
+      title: DeadlineOut
+      description: A finite upper bound whose widening weakens the task (F, U, X; G, R, WX negated).
+    DiagnosisOut:
+      properties:
+        cause:
+          type: string
+          enum:
+          - completion
+          - waiting
+          - deadline
+          - invariants
+          - conjunct
+          - conflict
+          - unknown
+          title: Cause
+          description: 'completion: a run satisfies the task but none completes it; waiting: feasible
+            with stay loops; deadline: feasible without the deadlines; invariants: the invariants alone
+            fail; conjunct: a conjunct fails with the invariants; conflict: each conjunct is feasible,
+            not all together; unknown: the search ran out first.'
+        invariants:
+          items:
+            type: string
+          type: array
+          title: Invariants
+          description: The top-level invariants G χ, in ASCII.
+        conjuncts:
+          items:
+            $ref: '#/components/schemas/ConjunctOut'
+          type: array
+          title: Conjuncts
+        reach:
+          items:
+            $ref: '#/components/schemas/ReachOut'
+          type: array
+          title: Reach
+        deadlines:
+          items:
+            $ref: '#/components/schemas/DeadlineOut'
+          type: array
+          title: Deadlines
+        feasible_without_deadlines:
+          anyOf:
+          - type: boolean
+          - type: 'null'
+          title: Feasible Without Deadlines
+          description: Whether the task is feasible with every deadline removed.
+        waiting:
+          anyOf:
+          - $ref: '#/components/schemas/WaitingOut'
+          - type: 'null'
+        relaxations:
+          items:
+            $ref: '#/components/schemas/RelaxationOut'
+          type: array
+          title: Relaxations
+        alone_useless:
+          items:
+            type: integer
+          type: array
+          title: Alone Useless
+          description: Deadlines whose relaxation alone (others kept) cannot help.
+        search:
+          $ref: '#/components/schemas/DiagnosisSearchOut'
+      additionalProperties: false
+      type: object
+      required:
+      - cause
+      - invariants
+      - conjuncts
+      - reach
+      - deadlines
+      - feasible_without_deadlines
+      - relaxations
+      - alone_useless
+      - search
+      title: DiagnosisOut
+      description: Why the task is infeasible and what would make it feasible (see docs/relaxation.md).
+    DiagnosisSearchOut:
+      properties:
+        plan_calls:
+          type: integer
+          title: Plan Calls
+        seconds:
+          type: number
+          title: Seconds
+        max_calls:
+          type: integer
+          title: Max Calls
+        max_seconds:
+          type: number
+          title: Max Seconds
+        complete:
+          type: boolean
+          title: Complete
+          description: 'False: the caps ran out; null fields are undecided.'
+        stopped:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Stopped
+          description: Why the search stopped early (a cap, or a plan call that failed).
+      additionalProperties: false
+      type: object
+      required:
+      - plan_calls
+      - seconds
+      - max_calls
+      - max_seconds
+      - complete
+      title: DiagnosisSearchOut
+      description: What the diagnosis spent, and whether it finished within its caps.
     EdgeDuration:
       properties:
         source:
@@ -1765,6 +1949,13 @@ components:
           - type: 'null'
           title: Max Seconds
           description: 'Budget: seconds.'
+        diagnose:
+          type: boolean
+          title: Diagnose
+          description: 'Explain an infeasible answer in ''diagnosis'': the failing part, the earliest
+            reach times and the minimal relaxations of the deadlines, found with more plan calls (at most
+            40, within the same time budget); false answers at once.'
+          default: true
       additionalProperties: false
       type: object
       title: PlanOptionsIn
@@ -1859,6 +2050,11 @@ components:
           - type: string
           - type: 'null'
           title: Explanation
+        diagnosis:
+          anyOf:
+          - $ref: '#/components/schemas/DiagnosisOut'
+          - type: 'null'
+          description: 'Infeasible answers: the failing part, reach times, minimal relaxations.'
       additionalProperties: false
       type: object
       required:
@@ -2015,6 +2211,48 @@ components:
       - detail
       title: Problem
       description: An RFC 9457 problem details object.
+    ReachOut:
+      properties:
+        proposition:
+          type: string
+          title: Proposition
+        time:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Time
+          description: 'Earliest time (s) at which a region labelled with it is entered, over regions
+            that keep the propositional invariants (G !p); null: never.'
+          examples:
+          - 25.0
+        time_exact:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Time Exact
+          description: The same time, exact.
+        region:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Region
+          description: The region reached first.
+        time_ignoring_invariants:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Time Ignoring Invariants
+          description: The same earliest time (s) over every region.
+      additionalProperties: false
+      type: object
+      required:
+      - proposition
+      - time
+      - time_exact
+      - region
+      - time_ignoring_invariants
+      title: ReachOut
+      description: How early a goal proposition can be reached from the start.
     RegionOut:
       properties:
         id:
@@ -2068,6 +2306,78 @@ components:
       - neighbours
       title: RegionOut
       description: One region of the partition.
+    RelaxationOut:
+      properties:
+        kind:
+          type: string
+          enum:
+          - factor
+          - increase
+          - deadline
+          title: Kind
+          description: '''factor'': every deadline times ''value''; ''increase'': every deadline plus
+            ''value'' s; ''deadline'': only deadline ''deadline'', raised to ''value'' s.'
+        value:
+          type: number
+          title: Value
+          examples:
+          - 1.25
+        value_exact:
+          type: string
+          title: Value Exact
+        deadline:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Deadline
+        bounds:
+          items:
+            $ref: '#/components/schemas/RelaxedBoundOut'
+          type: array
+          title: Bounds
+        formula:
+          type: string
+          title: Formula
+          description: The relaxed task, in ASCII.
+          examples:
+          - G !obs & F[0,25] green
+        run:
+          $ref: '#/components/schemas/RunOut'
+        objective:
+          $ref: '#/components/schemas/ObjectiveOut'
+      additionalProperties: false
+      type: object
+      required:
+      - kind
+      - value
+      - value_exact
+      - bounds
+      - formula
+      - run
+      - objective
+      title: RelaxationOut
+      description: The least relaxation of one family that has a plan, and that plan.
+    RelaxedBoundOut:
+      properties:
+        deadline:
+          type: integer
+          title: Deadline
+          description: Index into 'deadlines'.
+        bound:
+          type: number
+          title: Bound
+          description: The relaxed (closed) upper bound (s).
+        bound_exact:
+          type: string
+          title: Bound Exact
+      additionalProperties: false
+      type: object
+      required:
+      - deadline
+      - bound
+      - bound_exact
+      title: RelaxedBoundOut
+      description: One deadline's bound in a relaxation.
     RunIn:
       properties:
         prefix:
@@ -2520,6 +2830,28 @@ components:
       - center
       title: VisitOut
       description: The object in a region at a time.
+    WaitingOut:
+      properties:
+        stay:
+          type: number
+          title: Stay
+          description: 'The stay loops'' duration (s): transitions.stay.'
+        stay_exact:
+          type: string
+          title: Stay Exact
+        run:
+          $ref: '#/components/schemas/RunOut'
+        objective:
+          $ref: '#/components/schemas/ObjectiveOut'
+      additionalProperties: false
+      type: object
+      required:
+      - stay
+      - stay_exact
+      - run
+      - objective
+      title: WaitingOut
+      description: 'The plan once every region has a stay loop: the task needs waiting.'
     WorkspaceIn:
       properties:
         cells:
