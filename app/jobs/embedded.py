@@ -35,7 +35,6 @@ import json
 import logging
 import multiprocessing
 import os
-import signal
 import socket
 import sqlite3
 import threading
@@ -46,6 +45,7 @@ from multiprocessing.process import BaseProcess
 from pathlib import Path
 from typing import Any
 
+from app.core.children import die_with_parent
 from app.jobs.base import (
     IdempotencyConflict,
     Job,
@@ -475,12 +475,12 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
     """Entry point of a worker process: claim jobs and run them until the parent goes away."""
     from app.jobs.runners import Cancelled, failure_reason, preload, run_job
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the supervisor's to handle
+    parent = int(options.get("parent") or os.getppid())
+    die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
     if options.get("preload"):
         preload()
     store = SqliteJobs(path, lease_s=options["lease_s"], retention_s=options["retention_s"])
     me = worker_id()
-    parent = os.getppid()
     state: dict[str, Any] = {"job": None, "flag": "ok"}
     lock = threading.Lock()
     beat = max(0.05, min(1.0, options["lease_s"] / 4))
@@ -571,7 +571,8 @@ class Supervisor:
         return [p.pid for p in self._procs if p is not None and p.pid is not None]
 
     def _spawn(self, slot: int) -> None:
-        proc = self._ctx.Process(target=worker_main, args=(str(self.store.path), self._options),
+        options = {**self._options, "parent": os.getpid()}
+        proc = self._ctx.Process(target=worker_main, args=(str(self.store.path), options),
                                  name=f"mitl-job-worker-{slot}", daemon=True)
         proc.start()
         self._procs[slot] = proc

@@ -6,17 +6,24 @@ caller gets :class:`PoolBusy` (the route answers 503 with ``Retry-After``).
 Each plan's time budget is enforced inside the search; the pool adds a
 backstop: a plan that overruns it by a margin gets its worker processes
 replaced and a ``budget-exceeded`` answer.
+
+The workers are started with the ``spawn`` context (:func:`new_executor`): they inherit
+neither the listening socket nor uvicorn's signal handlers, answer SIGTERM, and die with
+the server (:func:`app.core.children.die_with_parent`), even after a ``kill -9``.
 """
 
 from __future__ import annotations
 
 import asyncio
+import multiprocessing
+import os
 import threading
 from collections.abc import Callable
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from app.core.children import die_with_parent
 from planner.errors import BudgetExceededError
 
 __all__ = ["PlanningPool", "PoolBusy"]
@@ -28,6 +35,12 @@ class PoolBusy(Exception):
     def __init__(self, retry_after: int) -> None:
         super().__init__(f"every planning slot is busy; retry after {retry_after} s")
         self.retry_after = retry_after
+
+
+def new_executor(workers: int) -> ProcessPoolExecutor:
+    """A process pool whose workers are spawned (not forked) and die with this process."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=die_with_parent, initargs=(os.getpid(),))
 
 
 class PlanningPool:
@@ -49,7 +62,7 @@ class PlanningPool:
     def _pool(self) -> ProcessPoolExecutor:
         with self._lock:
             if self._executor is None:
-                self._executor = ProcessPoolExecutor(max_workers=self.slots)
+                self._executor = new_executor(self.slots)
             return self._executor
 
     def _reset(self, broken: ProcessPoolExecutor | None = None) -> None:
