@@ -64,6 +64,26 @@ class Settings(BaseSettings):
         "job pays for it."
     )
     rq_queue: str = Field("mitl-jobs", description="Name of the RQ queue (RQ backend).")
+    store_min_free_bytes: int = Field(
+        1 << 20, ge=0, description="Submissions answer 503 (and /readyz too) while the data "
+        "directory's disk has less free space than this (bytes; embedded backend)."
+    )
+    header_timeout_s: float = Field(
+        10.0, gt=0, description="A connection must send its request line and headers within "
+        "this many seconds (of opening, or of its first byte after a keep-alive pause).")
+    body_timeout_s: float = Field(
+        30.0, gt=0, description="A request body must arrive whole within this many seconds "
+        "(then 408, and the connection is closed).")
+    keep_alive_s: float = Field(5.0, gt=0, description="Idle keep-alive connections are "
+                                "closed after this many seconds.")
+    max_connections: int = Field(
+        1_000, ge=1, description="Open connections at once; a new one beyond is answered 503 "
+        "and closed.")
+    max_event_streams: int = Field(
+        100, ge=1, description="Open job event streams (SSE) per server; beyond, 429.")
+    event_poll_s: float = Field(
+        0.25, gt=0, description="How often the server looks for changes of the jobs that "
+        "event streams follow (one query for all of them).")
     enable_test_jobs: bool = Field(
         False, description="Accept the 'test' job kind (sleep with progress, or fail) over "
         "POST /v1/test-jobs: for the test suite and bench/jobs.py only."

@@ -57,6 +57,7 @@ def open_backend(settings: Any) -> JobBackend:
         settings.data_dir / "jobs.sqlite", queue_bound=settings.queue_bound,
         max_attempts=settings.job_max_attempts, time_limit_s=settings.job_time_limit_s,
         retention_s=settings.retention_s, lease_s=settings.job_lease_s,
+        min_free_bytes=settings.store_min_free_bytes,
     )
 
 
@@ -81,7 +82,8 @@ def run_workers(settings: Any, n: int) -> None:
 
         rq_workers(settings.redis_url, settings.rq_queue, n, preload=settings.job_preload)
         return
-    from app.jobs.embedded import SqliteJobs, Supervisor
+    from app.jobs.embedded import SqliteJobs
+    from app.jobs.workers import Supervisor
 
     store = open_backend(settings)
     assert isinstance(store, SqliteJobs)

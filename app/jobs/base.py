@@ -86,7 +86,12 @@ class JobStateError(JobError):
 
 
 class BackendUnavailable(JobError):
-    """The backend's store cannot be reached (e.g. Redis is down)."""
+    """The backend's store cannot be reached or written (Redis is down; the SQLite file was
+    deleted, is read-only, or its disk is full): retry after ``retry_after`` seconds."""
+
+    def __init__(self, detail: str, retry_after: int = 5) -> None:
+        super().__init__(detail)
+        self.retry_after = retry_after
 
 
 def body_hash(kind: str, inputs: Any) -> str:
@@ -155,6 +160,14 @@ class JobBackend(ABC):
             if job.done:
                 return
             await asyncio.sleep(interval_s)
+
+    def check(self) -> None:
+        """Readiness: prove the store takes a write now; raise :class:`BackendUnavailable`."""
+        self.waiting()
+
+    @abstractmethod
+    def waiting(self) -> int:
+        """Jobs queued now."""
 
     def start(self) -> None:  # noqa: B027 - optional hook
         """Start what the backend runs inside the server process (worker pool), if anything."""

@@ -19,12 +19,8 @@ disk before ``submit`` returns. A worker claims the oldest queued job with one
 ``UPDATE … WHERE id = (SELECT … LIMIT 1) AND status = 'queued' RETURNING …`` and renews its
 lease while it runs; its writes (progress, result) only apply while it still owns the job.
 
-Workers are processes started with the ``spawn`` context (the server runs threads). A
-:class:`Supervisor` (a thread in the server, or the ``worker`` command) starts them,
-replaces any that dies (its job is requeued while attempts last, else failed with the
-reason), kills one whose job is past its time limit (the job fails with reason
-``"timeout"``) or was cancelled and does not stop, requeues jobs whose worker vanished
-(lease expired, or its process on this host is gone), and purges jobs past retention.
+Workers and their supervisor are in :mod:`app.jobs.workers`. The store refuses (503) what it
+could not keep: see :mod:`app.jobs.store_health`.
 """
 
 from __future__ import annotations
@@ -33,7 +29,6 @@ import builtins
 import contextlib
 import json
 import logging
-import multiprocessing
 import os
 import socket
 import sqlite3
@@ -41,12 +36,11 @@ import threading
 import time
 import uuid
 from collections.abc import Callable, Iterator
-from multiprocessing.process import BaseProcess
 from pathlib import Path
 from typing import Any
 
-from app.core.children import die_with_parent
 from app.jobs.base import (
+    BackendUnavailable,
     IdempotencyConflict,
     Job,
     JobBackend,
@@ -54,6 +48,13 @@ from app.jobs.base import (
     JobStateError,
     QueueFull,
     body_hash,
+)
+from app.jobs.store_health import (
+    FULL_RETRY_S,
+    FileIdentity,
+    free_bytes,
+    guarded,
+    is_store_error,
 )
 
 log = logging.getLogger("app.jobs")
@@ -87,6 +88,10 @@ CREATE INDEX IF NOT EXISTS jobs_by_expiry ON jobs (expires_at) WHERE expires_at 
 CREATE TABLE IF NOT EXISTS results (
     job_id TEXT PRIMARY KEY REFERENCES jobs (id) ON DELETE CASCADE,
     result TEXT NOT NULL
+);
+CREATE TABLE IF NOT EXISTS health (
+    name TEXT PRIMARY KEY,
+    at REAL NOT NULL
 );
 CREATE TABLE IF NOT EXISTS artifacts (
     job_id TEXT NOT NULL REFERENCES jobs (id) ON DELETE CASCADE,
@@ -141,16 +146,24 @@ class SqliteJobs(JobBackend):
     def __init__(
         self, path: Path | str, *, queue_bound: int = 1000, max_attempts: int = 3,
         time_limit_s: float = 1800.0, retention_s: float = 7 * 86400.0,
-        lease_s: float = 10.0,
+        lease_s: float = 10.0, min_free_bytes: int = 1 << 20,
     ) -> None:
         self.path = Path(path)
+        self.min_free_bytes = min_free_bytes
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.queue_bound, self.max_attempts = queue_bound, max_attempts
         self.time_limit_s, self.retention_s, self.lease_s = time_limit_s, retention_s, lease_s
         self._local = threading.local()
-        self._supervisor: Supervisor | None = None
+        self._supervisor: Any = None  # an app.jobs.workers.Supervisor
         self._workers = 0
-        self._conn().executescript(SCHEMA)
+        self._schema = False
+        try:
+            self._conn()
+        except sqlite3.Error as exc:  # read-only, full...: unavailable (503) until it works
+            if not is_store_error(exc):
+                raise
+            log.warning("the job store %s cannot be used now: %s", self.path, exc)
+        self._identity = FileIdentity(self.path)
 
     # -- connections ------------------------------------------------------------------------
 
@@ -164,8 +177,20 @@ class SqliteJobs(JobBackend):
             db.execute("PRAGMA synchronous=FULL")
             db.execute("PRAGMA busy_timeout=30000")
             db.execute("PRAGMA foreign_keys=ON")
+            if not self._schema:
+                db.executescript(SCHEMA)
+                self._schema = True
             self._local.db = db
         return db
+
+    def drop_connection(self) -> None:
+        """Forget this thread's connection (after a store error: the next call reconnects,
+        e.g. read-write once a read-only file system is writable again)."""
+        db = getattr(self._local, "db", None)
+        self._local.db = None
+        if db is not None:
+            with contextlib.suppress(sqlite3.Error):
+                db.close()
 
     @contextlib.contextmanager
     def _tx(self) -> Iterator[sqlite3.Connection]:
@@ -174,10 +199,31 @@ class SqliteJobs(JobBackend):
         db.execute("BEGIN IMMEDIATE")
         try:
             yield db
+            db.execute("COMMIT")
         except BaseException:
-            db.execute("ROLLBACK")
+            if db.in_transaction:  # a failed COMMIT (disk full) may have rolled back already
+                with contextlib.suppress(sqlite3.Error):
+                    db.execute("ROLLBACK")
             raise
-        db.execute("COMMIT")
+
+    def _writable(self) -> None:
+        """Refuse (:class:`BackendUnavailable`) a write the store could not keep: its file
+        was deleted or replaced, or its disk has less than ``min_free_bytes`` free."""
+        self._identity.check()
+        free = free_bytes(self.path.parent)
+        if free < self.min_free_bytes:
+            raise BackendUnavailable(
+                f"the job store's disk is full ({self.path.parent}: {free} bytes free, under "
+                f"the minimum of {self.min_free_bytes}); nothing was stored",
+                retry_after=FULL_RETRY_S)
+
+    @guarded
+    def check(self) -> None:
+        """Readiness: the file is the one opened, the disk has room, and a write commits."""
+        self._writable()
+        with self._tx() as db:
+            db.execute("INSERT OR REPLACE INTO health (name, at) VALUES ('ready', ?)",
+                       (time.time(),))
 
     # -- rows -------------------------------------------------------------------------------
 
@@ -205,11 +251,13 @@ class SqliteJobs(JobBackend):
 
     # -- the interface ----------------------------------------------------------------------
 
+    @guarded
     def submit(
         self, kind: str, inputs: dict[str, Any], *, idempotency_key: str | None = None,
         fingerprint: Any = None, time_limit_s: float | None = None,
     ) -> tuple[Job, bool]:
         digest = body_hash(kind, inputs if fingerprint is None else fingerprint)
+        self._writable()
         now = time.time()
         job_id = str(uuid.uuid4())
         with self._tx() as db:
@@ -233,9 +281,11 @@ class SqliteJobs(JobBackend):
             )
             return self._get(db, job_id), True
 
+    @guarded
     def get(self, job_id: str) -> Job:
         return self._get(self._conn(), job_id)
 
+    @guarded
     def list(self, *, status: str | None = None, limit: int = 50,
              offset: int = 0) -> tuple[builtins.list[Job], int]:
         db = self._conn()
@@ -250,7 +300,9 @@ class SqliteJobs(JobBackend):
         ).fetchall()
         return [self._job(r) for r in rows], int(total)
 
+    @guarded
     def cancel(self, job_id: str) -> Job:
+        self._identity.check()
         now = time.time()
         with self._tx() as db:
             job = self._get(db, job_id)
@@ -268,13 +320,16 @@ class SqliteJobs(JobBackend):
                 raise JobStateError(job, f"job {job_id} has {job.status} already")
             return self._get(db, job_id)
 
+    @guarded
     def delete(self, job_id: str) -> None:
+        self._identity.check()
         with self._tx() as db:
             job = self._get(db, job_id)
             if job.status == "running":
                 raise JobStateError(job, f"job {job_id} is running: cancel it first")
             db.execute("DELETE FROM jobs WHERE id = ?", (job_id,))
 
+    @guarded
     def result(self, job_id: str) -> Any:
         db = self._conn()
         job = self._get(db, job_id)
@@ -283,6 +338,7 @@ class SqliteJobs(JobBackend):
             raise JobStateError(job, _no_result(job))
         return json.loads(row["result"])
 
+    @guarded
     def artifact(self, job_id: str, name: str) -> bytes:
         db = self._conn()
         self._get(db, job_id)
@@ -292,6 +348,7 @@ class SqliteJobs(JobBackend):
             raise JobNotFound(f"job {job_id} has no artifact {name!r}")
         return bytes(row["data"])
 
+    @guarded
     def waiting(self) -> int:
         """Jobs queued now."""
         (n,) = self._conn().execute(
@@ -447,6 +504,8 @@ class SqliteJobs(JobBackend):
     def start_pool(self, workers: int, *, tick_s: float = 0.25, preload: bool = True) -> None:
         """Start ``workers`` worker processes under a supervisor thread."""
         if workers > 0 and self._supervisor is None:
+            from app.jobs.workers import Supervisor
+
             self._supervisor = Supervisor(self, workers, tick_s=tick_s, preload=preload)
             self._supervisor.start()
 
@@ -466,197 +525,3 @@ def _no_result(job: Job) -> str:
     if job.status == "cancelled":
         return f"job {job.id} was cancelled"
     return f"job {job.id} is {job.status}; its result is not there yet"
-
-
-# -- worker processes -----------------------------------------------------------------------
-
-
-def worker_main(path: str, options: dict[str, Any]) -> None:
-    """Entry point of a worker process: claim jobs and run them until the parent goes away."""
-    from app.jobs.runners import Cancelled, failure_reason, preload, run_job
-
-    parent = int(options.get("parent") or os.getppid())
-    die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
-    if options.get("preload"):
-        preload()
-    store = SqliteJobs(path, lease_s=options["lease_s"], retention_s=options["retention_s"])
-    me = worker_id()
-    state: dict[str, Any] = {"job": None, "flag": "ok"}
-    lock = threading.Lock()
-    beat = max(0.05, min(1.0, options["lease_s"] / 4))
-
-    def heartbeat() -> None:
-        while True:
-            time.sleep(beat)
-            if os.getppid() != parent:
-                os._exit(3)  # the supervisor is gone: stop; the job's lease will lapse
-            with lock:
-                job = state["job"]
-            if job is not None:
-                try:
-                    flag = store.heartbeat(job, me)
-                except sqlite3.Error:
-                    continue
-                with lock:
-                    if state["job"] == job:
-                        state["flag"] = flag
-
-    threading.Thread(target=heartbeat, daemon=True, name="heartbeat").start()
-    idle = 0.01
-    while True:
-        if os.getppid() != parent:
-            return
-        if not store.has_queued():
-            time.sleep(idle)
-            idle = min(0.05, idle * 2)
-            continue
-        claimed = store.claim(me)
-        if claimed is None:
-            continue
-        idle = 0.01
-        job_id, kind, inputs = claimed
-        with lock:
-            state["job"], state["flag"] = job_id, "ok"
-        last = [0.0]
-
-        def progress(fraction: float, job_id: str = job_id, last: list[float] = last) -> None:
-            now = time.monotonic()
-            if now - last[0] >= 0.1 or fraction >= 1.0:
-                last[0] = now
-                try:
-                    flag = store.heartbeat(job_id, me, fraction)
-                except sqlite3.Error:  # progress is best effort; the job goes on
-                    flag = "ok"
-                with lock:
-                    if state["flag"] == "ok":
-                        state["flag"] = flag
-            with lock:
-                flag = state["flag"]
-            if flag != "ok":
-                raise Cancelled(flag)
-
-        try:
-            result, artifacts = run_job(kind, inputs, progress)
-        except Cancelled as exc:
-            if exc.args and exc.args[0] == "cancel":
-                store.end(job_id, me, "cancelled", None)
-        except Exception as exc:
-            store.end(job_id, me, "failed", failure_reason(exc))
-        else:
-            try:
-                store.finish(job_id, me, result, artifacts)
-            except (TypeError, ValueError) as exc:
-                store.end(job_id, me, "failed", f"the result is not JSON: {exc}")
-        with lock:
-            state["job"] = None
-
-
-class Supervisor:
-    """Keeps ``n`` worker processes running against one store, and enforces time limits."""
-
-    def __init__(self, store: SqliteJobs, n: int, *, tick_s: float = 0.25,
-                 cancel_grace_s: float = 2.0, preload: bool = True) -> None:
-        self.store, self.n, self.tick_s, self.cancel_grace_s = store, n, tick_s, cancel_grace_s
-        self._ctx = multiprocessing.get_context("spawn")
-        self._procs: list[BaseProcess | None] = [None] * n
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-        self._options = {"lease_s": store.lease_s, "retention_s": store.retention_s,
-                         "preload": preload}
-        self._lock = threading.Lock()
-
-    @property
-    def pids(self) -> list[int]:
-        """The worker processes' ids."""
-        return [p.pid for p in self._procs if p is not None and p.pid is not None]
-
-    def _spawn(self, slot: int) -> None:
-        options = {**self._options, "parent": os.getpid()}
-        proc = self._ctx.Process(target=worker_main, args=(str(self.store.path), options),
-                                 name=f"mitl-job-worker-{slot}", daemon=True)
-        proc.start()
-        self._procs[slot] = proc
-
-    def _mine(self) -> dict[str, int]:
-        return {worker_id(p.pid): k for k, p in enumerate(self._procs)
-                if p is not None and p.pid is not None}
-
-    def start(self, *, thread: bool = True) -> None:
-        """Recover jobs left by a crash, start the workers and (by default) the monitor."""
-        n = self.store.recover()
-        if n:
-            log.warning("recovered %d job(s) left running", n)
-        for slot in range(self.n):
-            self._spawn(slot)
-        if thread:
-            self._thread = threading.Thread(target=self.run, daemon=True, name="job-supervisor")
-            self._thread.start()
-
-    def run(self) -> None:
-        """The monitor loop (until :meth:`stop`)."""
-        last_recover = last_purge = 0.0
-        while not self._stop.wait(self.tick_s):
-            try:
-                self.tick()
-                now = time.monotonic()
-                if now - last_recover >= min(self.store.lease_s / 2, 2.0):
-                    last_recover = now
-                    mine = self._mine()
-                    self.store.recover(skip=mine.__contains__)
-                if now - last_purge >= 60.0:
-                    last_purge = now
-                    self.store.purge()
-            except Exception:  # pragma: no cover - keep supervising whatever happens
-                log.exception("job supervisor tick failed")
-
-    def _kill(self, slot: int) -> None:
-        proc = self._procs[slot]
-        if proc is not None:
-            proc.kill()
-            proc.join(5)
-
-    def tick(self) -> None:
-        """One round: replace dead workers, kill overrunning or cancelled jobs."""
-        with self._lock:
-            if self._stop.is_set():
-                return
-            for slot, proc in enumerate(self._procs):
-                if proc is not None and not proc.is_alive():
-                    wid = worker_id(proc.pid)
-                    self.store.requeue_of(
-                        wid, f"worker process {wid} died (exit code {proc.exitcode})")
-                    self._spawn(slot)
-            mine = self._mine()
-            now = time.time()
-            for row in self.store.running_of(list(mine)):
-                slot = mine[row["worker"]]
-                if now - row["started_at"] > row["time_limit_s"]:
-                    self._kill(slot)
-                    self.store.end(row["id"], row["worker"], "failed", "timeout")
-                    log.warning("job %s killed: over its time limit of %g s", row["id"],
-                                row["time_limit_s"])
-                    self._spawn(slot)
-                elif (row["cancel_requested_at"] is not None
-                      and now - row["cancel_requested_at"] > self.cancel_grace_s):
-                    self._kill(slot)
-                    self.store.end(row["id"], row["worker"], "cancelled", None)
-                    self._spawn(slot)
-
-    def stop(self) -> None:
-        """Stop the workers; their running jobs go back to the queue (attempt refunded)."""
-        self._stop.set()
-        if self._thread is not None:
-            self._thread.join(5)
-        with self._lock:
-            for proc in self._procs:
-                if proc is not None:
-                    proc.terminate()
-            for proc in self._procs:
-                if proc is not None:
-                    proc.join(3)
-                    if proc.is_alive():
-                        proc.kill()
-                        proc.join(3)
-                    self.store.requeue_of(worker_id(proc.pid), "the worker was stopped",
-                                          refund=True)
-            self._procs = [None] * self.n

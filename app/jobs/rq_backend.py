@@ -303,6 +303,17 @@ class RqJobs(JobBackend):
             raise JobNotFound(f"job {job_id} has no artifact {name!r}")
         return bytes(data)
 
+    def check(self) -> None:
+        """Readiness: Redis answers and takes a write."""
+        import redis
+
+        errors: tuple[type[BaseException], ...] = (*_connection_errors(),
+                                                    redis.exceptions.ResponseError)
+        try:
+            self.redis.set("mitl:ready", str(time.time()), ex=60)
+        except errors as exc:
+            raise BackendUnavailable(f"Redis is unreachable or refuses writes: {exc}") from None
+
     @_guarded
     def waiting(self) -> int:
         """Jobs queued now."""

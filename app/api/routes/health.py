@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Request, Response
 from prometheus_client import CONTENT_TYPE_LATEST, generate_latest
 from pydantic import BaseModel
 
 from app import __version__
+from app.api.problems import ProblemError, problem_responses
 from app.core.metrics import REGISTRY
+from app.jobs import BackendUnavailable, JobBackend
 
 router = APIRouter(tags=["health"])
 
@@ -25,12 +27,23 @@ def healthz() -> Health:
     return Health(status="ok", version=__version__)
 
 
-@router.get("/readyz", operation_id="ready", response_model=Health)
-def readyz() -> Health:
-    """Readiness: the grammar is loaded and the service takes requests."""
+@router.get("/readyz", operation_id="ready", response_model=Health,
+            responses=problem_responses(503))
+def readyz(request: Request) -> Health:
+    """Readiness: the grammar is loaded and the job store takes a write (the SQLite file is
+    the one opened, its disk has room; or Redis answers): 503 with Retry-After otherwise."""
     from grammar import parse
 
     parse("p")
+    backend: JobBackend | None = getattr(request.app.state, "jobs", None)
+    if backend is None:
+        raise ProblemError(503, "jobs-unavailable", "the job system is not running",
+                           headers={"Retry-After": "5"})
+    try:
+        backend.check()
+    except BackendUnavailable as exc:
+        raise ProblemError(503, "jobs-unavailable", f"not ready: {exc}",
+                           headers={"Retry-After": str(exc.retry_after)}) from None
     return Health(status="ready", version=__version__)
 
 

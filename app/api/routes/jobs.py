@@ -62,7 +62,7 @@ def job_problems() -> Iterator[None]:
                            job_status=exc.job.status, job_error=exc.job.error) from None
     except BackendUnavailable as exc:
         raise ProblemError(503, "jobs-unavailable", str(exc),
-                           headers={"Retry-After": "5"}) from None
+                           headers={"Retry-After": str(exc.retry_after)}) from None
 
 
 def submit(jobs: JobBackend, response: Response, kind: str, inputs: dict[str, Any],
