@@ -61,7 +61,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object instead of text")
     p.add_argument("--max-length", type=int, default=10_000, help="length limit (characters)")
     p.add_argument("--max-depth", type=int, default=200, help="nesting depth limit")
-    s = sub.add_parser("serve", help="run the HTTP service (uvicorn app.main:app)",
+    s = sub.add_parser("serve", help="run the HTTP service (uvicorn app.main:app, with the "
+                       "limits of app.server: header and body timeouts, connection cap)",
                        epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
     s.add_argument("--host", help="interface to listen on (default: setting MITL_HOST)")
     s.add_argument("--port", type=int, help="port (default: setting MITL_PORT)")
@@ -244,11 +245,12 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.core.config import get_settings
+    from app.server import uvicorn_options
 
     settings = get_settings()
     uvicorn.run(
         "app.main:app", host=args.host or settings.host, port=args.port or settings.port,
-        log_level="info",
+        log_level="info", **uvicorn_options(),
     )
     return 0
 

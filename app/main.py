@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import time
 from collections.abc import AsyncIterator, Awaitable, Callable
 from contextlib import asynccontextmanager
@@ -36,10 +37,11 @@ Errors are RFC 9457 problem details (`application/problem+json`) with a stable `
 
 
 class BodyLimit:
-    """Answer 413 (as a problem) to a request whose body is larger than ``limit`` bytes."""
+    """Answer 413 (as a problem) to a request whose body is larger than ``limit`` bytes, and
+    408 (closing the connection) to one whose body does not arrive within ``timeout_s``."""
 
-    def __init__(self, app: ASGIApp, limit: int) -> None:
-        self.app, self.limit = app, limit
+    def __init__(self, app: ASGIApp, limit: int, timeout_s: float | None = None) -> None:
+        self.app, self.limit, self.timeout_s = app, limit, timeout_s
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http":
@@ -53,8 +55,18 @@ class BodyLimit:
         seen = 0
         chunks: list[bytes] = []
         more = True
+        deadline = None if self.timeout_s is None else time.monotonic() + self.timeout_s
         while more:
-            message = await receive()
+            try:
+                message = await asyncio.wait_for(
+                    receive(), None if deadline is None else max(0.0, deadline - time.monotonic()))
+            except TimeoutError:
+                response = problems.problem_response(
+                    None, 408, "request-timeout",
+                    f"the request body did not arrive within {self.timeout_s:g} s",
+                    headers={"Connection": "close"})
+                await response(scope, receive, send)
+                return
             if message["type"] != "http.request":
                 return  # the client went away before the body was complete: nothing to answer
             body = message.get("body", b"")
@@ -180,7 +192,8 @@ def create_app() -> FastAPI:
         REQUESTS.labels(request.method, path, str(response.status_code)).inc()
         return response
 
-    app.add_middleware(BodyLimit, limit=settings.max_body_bytes)
+    app.add_middleware(BodyLimit, limit=settings.max_body_bytes,
+                       timeout_s=settings.body_timeout_s)
     return app
 
 

@@ -9,10 +9,12 @@ named artifacts (plots) once it succeeded. Nothing here imports FastAPI.
 from __future__ import annotations
 
 import asyncio
+import builtins
+import contextlib
 import hashlib
 import json
 from abc import ABC, abstractmethod
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -101,6 +103,11 @@ def body_hash(kind: str, inputs: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def _stream_key(job: Job) -> tuple[Any, ...]:
+    """What an event stream reports of a job: a new event when it changes."""
+    return (job.status, round(job.progress, 4), job.attempts, job.cancel_requested)
+
+
 class JobBackend(ABC):
     """Submit, inspect, cancel and delete jobs; read their results and artifacts."""
 
@@ -148,18 +155,44 @@ class JobBackend(ABC):
         """The fraction of the job done, in [0, 1]."""
         return self.get(job_id).progress
 
+    def versions(self, job_ids: builtins.list[str]) -> dict[str, Any]:
+        """A cheap token per job that changes whenever what an event stream shows changes
+        (a missing job has none). This default reads each job; backends do better."""
+        out: dict[str, Any] = {}
+        for job_id in job_ids:
+            with contextlib.suppress(JobNotFound):
+                out[job_id] = _stream_key(self.get(job_id))
+        return out
+
+    def add_listener(self, listener: Callable[[str], None]) -> None:
+        """Call ``listener(job_id)`` when this process changes a job (cancel, delete)."""
+        self.__dict__.setdefault("_listeners", []).append(listener)
+
+    def changed(self, job_id: str) -> None:
+        """Tell the listeners that this process changed ``job_id``."""
+        for listener in self.__dict__.get("_listeners", ()):
+            listener(job_id)
+
     async def events(self, job_id: str, interval_s: float = 0.25) -> AsyncIterator[Job]:
-        """The job each time it changes (status or progress), ending with its final state."""
+        """The job each time it changes (status or progress), ending with its final state.
+
+        The stream sleeps on the process's :class:`~app.jobs.feed.ChangeFeed` between changes
+        and reads the job only when its version moved (or every 15 s).
+        """
+        from app.jobs.feed import feed_of
+
+        feed = feed_of(self, interval_s)
         last: tuple[Any, ...] | None = None
+        version: Any = None
         while True:
             job = await asyncio.to_thread(self.get, job_id)
-            key = (job.status, round(job.progress, 4), job.attempts, job.cancel_requested)
+            key = _stream_key(job)
             if key != last:
                 last = key
                 yield job
             if job.done:
                 return
-            await asyncio.sleep(interval_s)
+            version = await feed.wait_change(job_id, version)
 
     def check(self) -> None:
         """Readiness: prove the store takes a write now; raise :class:`BackendUnavailable`."""

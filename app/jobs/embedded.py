@@ -318,7 +318,9 @@ class SqliteJobs(JobBackend):
                                "WHERE id = ?", (now, now, job_id))
             elif job.status in ("succeeded", "failed"):
                 raise JobStateError(job, f"job {job_id} has {job.status} already")
-            return self._get(db, job_id)
+            out = self._get(db, job_id)
+        self.changed(job_id)
+        return out
 
     @guarded
     def delete(self, job_id: str) -> None:
@@ -328,6 +330,7 @@ class SqliteJobs(JobBackend):
             if job.status == "running":
                 raise JobStateError(job, f"job {job_id} is running: cancel it first")
             db.execute("DELETE FROM jobs WHERE id = ?", (job_id,))
+        self.changed(job_id)
 
     @guarded
     def result(self, job_id: str) -> Any:
@@ -347,6 +350,21 @@ class SqliteJobs(JobBackend):
         if row is None:
             raise JobNotFound(f"job {job_id} has no artifact {name!r}")
         return bytes(row["data"])
+
+    @guarded
+    def versions(self, job_ids: builtins.list[str]) -> dict[str, Any]:
+        """``(updated_at, status, progress, attempts, cancel)`` per job: one indexed query
+        per 500 ids, nothing decoded."""
+        out: dict[str, Any] = {}
+        db = self._conn()
+        for start in range(0, len(job_ids), 500):
+            chunk = job_ids[start: start + 500]
+            marks = ", ".join("?" * len(chunk))
+            for row in db.execute(
+                "SELECT id, updated_at, status, progress, attempts, cancel_requested_at "
+                f"FROM jobs WHERE id IN ({marks})", chunk).fetchall():
+                out[row[0]] = tuple(row)[1:]
+        return out
 
     @guarded
     def waiting(self) -> int:

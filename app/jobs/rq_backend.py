@@ -269,6 +269,7 @@ class RqJobs(JobBackend):
             with contextlib.suppress(InvalidJobOperation):
                 self._call(send_stop_job_command, self.redis, job_id,
                            serializer=self.queue.serializer)
+        self.changed(job_id)
         return self.get(job_id)
 
     @_guarded
@@ -283,6 +284,7 @@ class RqJobs(JobBackend):
             keys.append(_IDEM.format(job.idempotency_key))
         self._call(self.redis.delete, *keys)
         self._call(self.redis.zrem, INDEX, job_id)
+        self.changed(job_id)
 
     @_guarded
     def result(self, job_id: str) -> Any:

@@ -150,6 +150,43 @@ def _sse(event: str, data: Any) -> bytes:
     return f"event: {event}\ndata: {json.dumps(data, separators=(',', ':'))}\n\n".encode()
 
 
+class _StreamSlots:
+    """How many event streams this app has open, against the cap ``max_event_streams``."""
+
+    def __init__(self) -> None:
+        self.open = 0
+
+    def take(self, cap: int) -> None:
+        if self.open >= cap:
+            raise ProblemError(429, "too-many-streams",
+                               f"{cap} event streams are open already (the server's limit); "
+                               "retry later, or poll GET /v1/jobs/{id}",
+                               headers={"Retry-After": "5"}, limit=cap)
+        self.open += 1
+
+    def give(self) -> None:
+        self.open -= 1
+
+
+class _CountedStream(StreamingResponse):
+    """A stream that gives its slot back however it ends (done, client gone, error)."""
+
+    def __init__(self, slots: _StreamSlots, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._slots: _StreamSlots | None = slots
+
+    async def __call__(self, scope: Any, receive: Any, send: Any) -> None:
+        try:
+            await super().__call__(scope, receive, send)
+        finally:
+            self.release()
+
+    def release(self) -> None:
+        if self._slots is not None:
+            self._slots.give()
+            self._slots = None
+
+
 @router.get(
     "/jobs/{job_id}/events", operation_id="streamJobEvents",
     response_class=StreamingResponse,
@@ -157,25 +194,37 @@ def _sse(event: str, data: Any) -> bytes:
                      "or progress changes), then 'end' (its final state); the stream closes "
                      "when the job ends.",
                      "content": {"text/event-stream": {"schema": {"type": "string"}}}},
-               **problem_responses(401, 404, 422, 503)},
+               **problem_responses(401, 404, 422, 429, 503)},
 )
-async def stream_job_events(job_id: str, jobs: JobsDep) -> StreamingResponse:
-    """Follow a job's progress as server-sent events, until it ends."""
+async def stream_job_events(job_id: str, jobs: JobsDep, request: Request,
+                            settings: SettingsDep) -> StreamingResponse:
+    """Follow a job's progress as server-sent events, until it ends (429 beyond the
+    server's number of open streams)."""
     import asyncio
 
     with job_problems():
         await asyncio.to_thread(jobs.get, job_id)
+    slots: _StreamSlots | None = getattr(request.app.state, "event_streams", None)
+    if slots is None:
+        slots = request.app.state.event_streams = _StreamSlots()
+    slots.take(settings.max_event_streams)
 
     async def stream() -> AsyncIterator[bytes]:
         try:
-            async for job in jobs.events(job_id):
+            async for job in jobs.events(job_id, interval_s=settings.event_poll_s):
                 data = job_summary(job).model_dump(mode="json")
                 yield _sse("end" if job.done else "job", data)
         except JobNotFound:
             yield _sse("end", {"id": job_id, "status": "deleted"})
+        except BackendUnavailable as exc:
+            yield _sse("error", {"id": job_id, "detail": str(exc)})
 
-    return StreamingResponse(stream(), media_type="text/event-stream",
-                             headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
+    try:
+        return _CountedStream(slots, stream(), media_type="text/event-stream",
+                              headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
+    except BaseException:
+        slots.give()
+        raise
 
 
 def _plot(jobs: JobBackend, job_id: str, name: str, ext: str) -> Response:

@@ -1,0 +1,107 @@
+"""The HTTP server's own limits, below the application: header read timeout, connection cap.
+
+uvicorn (h11) waits for a request's headers forever and takes any number of connections, so
+a client that opens thousands of connections and sends a byte now and then (slowloris)
+holds them all. :class:`GuardedH11Protocol` is uvicorn's h11 protocol with two limits from
+the settings:
+
+* ``header_timeout_s``: the request line and headers must arrive within this many seconds
+  of the connection opening (or, on a kept-alive connection, of the next request's first
+  byte); else the server answers 408 and closes the connection;
+* ``max_connections``: a connection beyond this many open ones is answered 503 (with
+  ``Retry-After``) and closed at once.
+
+Idle keep-alive connections are closed after ``keep_alive_s`` (uvicorn's
+``timeout_keep_alive``); request bodies have their own deadline (``body_timeout_s``, in
+:class:`app.main.BodyLimit`). ``python -m app serve`` uses this protocol; with uvicorn's own
+command line, pass ``--http app.server:GuardedH11Protocol``.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from typing import Any
+
+import h11
+from uvicorn.protocols.http.h11_impl import H11Protocol
+
+from app.core.config import get_settings
+
+__all__ = ["GuardedH11Protocol", "uvicorn_options"]
+
+
+def _raw_problem(status: int, reason: str, kind: str, title: str, detail: str,
+                 retry_after: int | None = None) -> bytes:
+    """A complete HTTP/1.1 problem response that closes the connection."""
+    body = json.dumps({"type": f"urn:mitl-planner:problem:{kind}", "title": title,
+                       "status": status, "detail": detail}).encode()
+    head = [f"HTTP/1.1 {status} {reason}", "content-type: application/problem+json",
+            f"content-length: {len(body)}", "connection: close"]
+    if retry_after is not None:
+        head.append(f"retry-after: {retry_after}")
+    return ("\r\n".join(head) + "\r\n\r\n").encode() + body
+
+
+class GuardedH11Protocol(H11Protocol):
+    """uvicorn's h11 protocol with a header read timeout and a cap on open connections."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        settings = get_settings()
+        self.header_timeout_s = settings.header_timeout_s
+        self.max_connections = settings.max_connections
+        self._header_timer: asyncio.TimerHandle | None = None
+
+    def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
+        super().connection_made(transport)
+        if len(self.connections) > self.max_connections:
+            transport.write(_raw_problem(
+                503, "Service Unavailable", "busy", "Every worker is busy",
+                f"the server holds {self.max_connections} connections already (its limit)",
+                retry_after=1))
+            transport.close()
+            return
+        self._arm()
+
+    def _arm(self) -> None:
+        if self._header_timer is None:
+            self._header_timer = self.loop.call_later(self.header_timeout_s, self._too_slow)
+
+    def _disarm(self) -> None:
+        if self._header_timer is not None:
+            self._header_timer.cancel()
+            self._header_timer = None
+
+    def data_received(self, data: bytes) -> None:
+        if self.conn.their_state is h11.IDLE:
+            self._arm()  # a request begins (the first, or the next on a kept-alive connection)
+        super().data_received(data)
+        if self.conn.their_state is not h11.IDLE:
+            self._disarm()  # its headers are complete
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        self._disarm()
+        super().connection_lost(exc)
+
+    def _too_slow(self) -> None:
+        self._header_timer = None
+        if self.transport.is_closing() or self.conn.their_state is not h11.IDLE:
+            return
+        if self.cycle is not None and not self.cycle.response_complete:
+            return  # a response is still being sent (pipelining): not idle
+        self.transport.write(_raw_problem(
+            408, "Request Timeout", "request-timeout", "The request was too slow",
+            f"the request headers did not arrive within {self.header_timeout_s:g} s"))
+        self.transport.close()
+
+
+def uvicorn_options() -> dict[str, Any]:
+    """The uvicorn settings of ``python -m app serve`` (besides host and port)."""
+    settings = get_settings()
+    return {
+        "http": GuardedH11Protocol,
+        "timeout_keep_alive": settings.keep_alive_s,
+        "limit_concurrency": settings.max_connections + 10,
+        "h11_max_incomplete_event_size": 16 * 1024,  # request line + headers (h11 default)
+    }
