@@ -14,6 +14,12 @@ COPY app ./app
 RUN /opt/venv/bin/pip install ".[distributed]"
 
 # ---- runtime: slim, non-root
+# The server listens on ALL interfaces of the container (MITL_HOST=0.0.0.0), and with no
+# key: anyone who reaches the published port can use every /v1 route. Set one with
+#   docker run -e MITL_API_KEY="$(openssl rand -hex 32)" -p 127.0.0.1:8000:8000 ...
+# (clients send "Authorization: Bearer <key>" or "X-API-Key: <key>"; /healthz, /readyz and
+# /metrics stay open), or publish the port on a trusted interface only. Limits (header and
+# body timeouts, connection and event-stream caps) are MITL_* settings: docs/operations.md.
 FROM python:3.11-slim AS runtime
 ENV PATH=/opt/venv/bin:$PATH \
     PYTHONDONTWRITEBYTECODE=1 \
@@ -32,4 +38,4 @@ EXPOSE 8000
 VOLUME ["/data"]
 HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
     CMD ["python", "-c", "import urllib.request,sys; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4).status != 200)"]
-CMD ["uvicorn", "app.main:app", "--host", "0.0.0.0", "--port", "8000"]
+CMD ["uvicorn", "app.main:app", "--host", "0.0.0.0", "--port", "8000", "--http", "app.server:GuardedH11Protocol", "--timeout-keep-alive", "5"]

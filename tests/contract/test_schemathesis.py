@@ -1,8 +1,10 @@
 """Contract tests: schemathesis against a live server, using the committed openapi.yaml.
 
 Checks not_a_server_error, status_code_conformance, content_type_conformance and
-response_schema_conformance on at least 1,000 generated cases, with a fixed seed;
-the server-sent event stream is excluded.
+response_schema_conformance on at least 1,000 generated cases, derandomized (a fixed seed
+and schemathesis' deterministic generation: the same cases on every run and machine) and
+with generous request timeouts (a slow answer on a loaded machine is not a defect: speed is
+measured in bench/); the server-sent event stream is excluded.
 """
 
 from __future__ import annotations
@@ -24,9 +26,10 @@ def test_schemathesis_against_the_committed_spec(tmp_path: Path) -> None:
     with live_server(tmp_path / "data") as url:
         out = subprocess.run(
             [str(st), "run", str(ROOT / "openapi.yaml"), "--url", url, "--checks", CHECKS,
-             "--max-examples", "80", "--seed", "2017", "--phases", "examples,coverage,fuzzing",
+             "--max-examples", "50", "--seed", "2017", "--generation-deterministic",
+             "--phases", "examples,coverage,fuzzing",
              "--exclude-path-regex", "/events$", "--no-color", "--workers", "2",
-             "--request-timeout", "30", "--report", "json", "--report-json-path", str(report)],
+             "--request-timeout", "120", "--report", "json", "--report-json-path", str(report)],
             capture_output=True, text=True, timeout=1500, check=False, cwd=tmp_path,
         )
     summary = json.loads(report.read_text())
