@@ -8,7 +8,6 @@ named artifacts (plots) once it succeeded. Nothing here imports FastAPI.
 
 from __future__ import annotations
 
-import asyncio
 import builtins
 import contextlib
 import hashlib
@@ -177,7 +176,8 @@ class JobBackend(ABC):
         """The job each time it changes (status or progress), ending with its final state.
 
         The stream sleeps on the process's :class:`~app.jobs.feed.ChangeFeed` between changes
-        and reads the job only when its version moved (or every 15 s).
+        and reads the job only when its version moved (or every 15 s), one read shared by
+        every stream of the job.
         """
         from app.jobs.feed import feed_of
 
@@ -185,7 +185,7 @@ class JobBackend(ABC):
         last: tuple[Any, ...] | None = None
         version: Any = None
         while True:
-            job = await asyncio.to_thread(self.get, job_id)
+            job = await feed.read(job_id)
             key = _stream_key(job)
             if key != last:
                 last = key

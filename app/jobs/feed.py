@@ -5,6 +5,7 @@ streams made the server do nothing else. Now each process has one :class:`Change
 backend: the streams wait on it, and a single task asks the backend for a cheap *version*
 of every watched job (:meth:`~app.jobs.base.JobBackend.versions`: one indexed query on the
 embedded store) every ``interval_s`` seconds, and wakes only the streams whose job changed.
+A changed job is read once for all its streams (:meth:`ChangeFeed.read`).
 Changes made by this process (a cancel, a delete) wake the feed at once
 (:meth:`~app.jobs.base.JobBackend.changed`); changes by worker processes or other servers
 are seen at the next poll.
@@ -31,6 +32,8 @@ class ChangeFeed:
         self._loop = asyncio.get_running_loop()
         self._versions: dict[str, Any] = {}
         self._waiters: dict[str, set[asyncio.Event]] = {}
+        self._jobs: dict[str, tuple[Any, Any]] = {}  # job id -> (version, Job) last read
+        self._reading: dict[str, asyncio.Future[Any]] = {}
         self._poke = asyncio.Event()
         self._task: asyncio.Task[None] | None = None
         backend.add_listener(self.poke)
@@ -39,6 +42,26 @@ class ChangeFeed:
         """Poll now (thread-safe): a job changed in this process."""
         with contextlib.suppress(RuntimeError):  # the loop is closed: nobody waits
             self._loop.call_soon_threadsafe(self._poke.set)
+
+    async def read(self, job_id: str) -> Any:
+        """The job, read once per version for all the streams that follow it (concurrent
+        reads of one job share one query)."""
+        version = self._versions.get(job_id)
+        cached = self._jobs.get(job_id)
+        if version is not None and cached is not None and cached[0] == version:
+            return cached[1]
+        pending = self._reading.get(job_id)
+        if pending is None:
+            pending = asyncio.ensure_future(asyncio.to_thread(self.backend.get, job_id))
+            self._reading[job_id] = pending
+
+            def done(future: asyncio.Future[Any], version: Any = version) -> None:
+                self._reading.pop(job_id, None)
+                if not future.cancelled() and future.exception() is None and version is not None:
+                    self._jobs[job_id] = (version, future.result())
+
+            pending.add_done_callback(done)
+        return await asyncio.shield(pending)
 
     async def wait_change(self, job_id: str, seen: Any, timeout_s: float = 15.0) -> Any:
         """The job's version once it differs from ``seen`` (or after ``timeout_s``)."""
@@ -74,6 +97,7 @@ class ChangeFeed:
                         event.set()
             if len(self._versions) > 2 * len(ids) + 64:  # forget jobs nobody follows now
                 self._versions = {k: v for k, v in self._versions.items() if k in self._waiters}
+                self._jobs = {k: v for k, v in self._jobs.items() if k in self._waiters}
             self._poke.clear()
             with contextlib.suppress(TimeoutError):
                 await asyncio.wait_for(self._poke.wait(), self.interval_s)

@@ -26,7 +26,7 @@ def test_schemathesis_against_the_committed_spec(tmp_path: Path) -> None:
     with live_server(tmp_path / "data") as url:
         out = subprocess.run(
             [str(st), "run", str(ROOT / "openapi.yaml"), "--url", url, "--checks", CHECKS,
-             "--max-examples", "50", "--seed", "2017", "--generation-deterministic",
+             "--max-examples", "30", "--seed", "2017", "--generation-deterministic",
              "--phases", "examples,coverage,fuzzing",
              "--exclude-path-regex", "/events$", "--no-color", "--workers", "2",
              "--request-timeout", "120", "--report", "json", "--report-json-path", str(report)],

@@ -192,7 +192,7 @@ class _CountedStream(StreamingResponse):
     response_class=StreamingResponse,
     responses={200: {"description": "Server-sent events: 'job' (the job, each time its status "
                      "or progress changes), then 'end' (its final state); the stream closes "
-                     "when the job ends.",
+                     "when the job ends ('error' first if the job store fails).",
                      "content": {"text/event-stream": {"schema": {"type": "string"}}}},
                **problem_responses(401, 404, 422, 429, 503)},
 )
