@@ -30,7 +30,10 @@ paths:
       tags:
       - health
       summary: Readyz
-      description: 'Readiness: the grammar is loaded and the service takes requests.'
+      description: 'Readiness: the grammar is loaded and the job store takes a write (the SQLite file
+        is
+
+        the one opened, its disk has room; or Redis answers): 503 with Retry-After otherwise.'
       operationId: ready
       responses:
         '200':
@@ -39,6 +42,15 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Health'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /metrics:
     get:
       tags:
@@ -719,7 +731,9 @@ paths:
       tags:
       - jobs
       summary: Stream Job Events
-      description: Follow a job's progress as server-sent events, until it ends.
+      description: 'Follow a job''s progress as server-sent events, until it ends (429 beyond the
+
+        server''s number of open streams).'
       operationId: streamJobEvents
       parameters:
       - name: job_id
@@ -731,7 +745,8 @@ paths:
       responses:
         '200':
           description: 'Server-sent events: ''job'' (the job, each time its status or progress changes),
-            then ''end'' (its final state); the stream closes when the job ends.'
+            then ''end'' (its final state); the stream closes when the job ends (''error'' first if the
+            job store fails).'
           content:
             text/event-stream:
               schema:
@@ -759,6 +774,15 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '429':
+          description: Too many jobs waiting
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: Every worker is busy; retry after the given delay
           content:
