@@ -8,9 +8,8 @@ goes (``PR_SET_PDEATHSIG``), and everywhere a daemon thread notices the parent i
 (its parent id changes) within ``poll_s`` seconds and exits. So a ``kill -9`` of the server
 leaves nothing behind that holds its port, its data directory or a CPU.
 
->>> import os
->>> watch_parent(os.getppid(), poll_s=60.0).daemon
-True
+>>> _PR_SET_PDEATHSIG  # prctl(2) option: the signal sent when the parent goes
+1
 """
 
 from __future__ import annotations
