@@ -12,11 +12,17 @@ others: its process is killed (and a new one started for the next call) when
   the caller gets ``budget-exceeded``;
 * the client goes away (``gone`` says so; it is polled a few times a second): the caller
   gets :class:`ClientGone`, and nothing keeps computing for nobody.
+
+The workers are started with the ``spawn`` context (:func:`new_executor`): they inherit
+neither the listening socket nor uvicorn's signal handlers, answer SIGTERM, and die with
+the server (:func:`app.core.children.die_with_parent`), even after a ``kill -9``.
 """
 
 from __future__ import annotations
 
 import asyncio
+import multiprocessing
+import os
 import threading
 import time
 from collections.abc import Awaitable, Callable
@@ -24,6 +30,7 @@ from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from app.core.children import die_with_parent
 from planner.errors import BudgetExceededError
 
 __all__ = ["ClientGone", "PlanningPool", "PoolBusy", "new_executor"]
@@ -45,8 +52,9 @@ class ClientGone(Exception):
 
 
 def new_executor(workers: int) -> ProcessPoolExecutor:
-    """The process pool of one slot."""
-    return ProcessPoolExecutor(max_workers=workers)
+    """A process pool whose workers are spawned (not forked) and die with this process."""
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=die_with_parent, initargs=(os.getpid(),))
 
 
 class PlanningPool:
