@@ -90,7 +90,7 @@ class Continuation:
 
     def _tick(self) -> None:
         self.expanded += 1
-        if self.expanded % 512 == 0:
+        if self.expanded % 64 == 0:
             self.check_time()
 
     def best(self, s: int, prune: bool = True) -> Found | None:

@@ -218,7 +218,7 @@ class CompletionSearch:
                 if w not in known and w not in path:
                     enter(w)
                     steps += 1
-                    if steps % 512 == 0:
+                    if steps % 64 == 0:
                         self._check_time()
                 continue
             work.pop()
@@ -289,7 +289,7 @@ class CompletionSearch:
                 continue
             expanded_at[v] = d
             self.expanded += 1
-            if self.expanded % 512 == 0:
+            if self.expanded % 64 == 0:
                 self._check_time()
             if self.complete(q):
                 found = self._continuation(self.key[v])

@@ -163,8 +163,8 @@ def plan_to_dict(result: PlanResult, formula: Formula, initial: int) -> dict[str
     if result.run is not None and result.objective is not None:
         o = result.objective
         description = (
-            "completion time (s): the earliest time after which only the invariants remain, "
-            "then the shortest cycle"
+            "completion time (s): the earliest time at which the run's prefix satisfies the "
+            "task (all but the invariants) whatever follows, then the shortest cycle"
             if o.kind == "completion"
             else f"prefix cost + {format_number(o.alpha or Fraction(0))} x cycle cost (s)"
         )

@@ -5,7 +5,8 @@
   decimals, bounded tasks with invariants that are literals or timed recurrences,
   infeasible ones too) the goal-directed search and the exhaustive search of the
   whole product agree on feasibility and on the completion time, and every run is
-  certified. The periods agree too.
+  certified. The periods agree too, and the goal search's link (time from
+  completion to the cycle) is never longer.
 * Guards against slow-downs that do not depend on the machine: the number of
   product states the search stores on fixed instances stays within committed
   bounds (``bench/plan.py`` measures the seconds).
@@ -125,6 +126,8 @@ def test_goal_search_equals_the_exhaustive_reference(seed: int) -> None:
         assert goal.objective is not None and ref.objective is not None
         assert goal.objective.value == ref.objective.value, (seed, k, text)
         assert goal.objective.cycle_cost == ref.objective.cycle_cost, (seed, k, text)
+        # the link: the goal search also closes cycles by repeating them once (docs/search.md)
+        assert goal.objective.prefix_cost <= ref.objective.prefix_cost, (seed, k, text)
         counts["feasible"] += 1
     print(f"goal vs exhaustive, seed {seed}: {counts}")
     assert counts["feasible"] >= 20 and counts["infeasible"] >= 5
