@@ -13,12 +13,14 @@ from app import __version__
 from app.api import problems
 from app.api.routes import (
     automata,
+    docs,
     examples,
     formulas,
     health,
     jobs,
     plans,
     simulations,
+    ui,
     verify,
     workspaces,
 )
@@ -143,6 +145,8 @@ def create_app() -> FastAPI:
         title="mitl-planner",
         version=__version__,
         description=DESCRIPTION,
+        docs_url=None,  # served offline by app.api.routes.docs
+        redoc_url=None,
         openapi_tags=[
             {"name": "formulas", "description": "Parse MITL formulas."},
             {"name": "workspaces", "description": "Preview partitioned workspaces."},
@@ -165,6 +169,8 @@ def create_app() -> FastAPI:
     app.include_router(examples.router)
     app.include_router(simulations.router)
     app.include_router(jobs.router)
+    ui.install(app)
+    docs.install(app)
     _summaries_from_docstrings(app)
     _problems_in_openapi(app)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from datetime import UTC, datetime
+from enum import StrEnum
 from typing import Any, Literal
 
 from pydantic import ConfigDict, Field
@@ -11,6 +12,15 @@ from app.jobs.base import Job
 from app.models.base import Out, Strict
 
 JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
+
+
+class PlotName(StrEnum):
+    """The plots of a simulation job (each as ``.png`` and ``.svg``)."""
+
+    workspace = "workspace"
+    tracking = "tracking"
+    inputs = "inputs"
+    funnels = "funnels"
 
 
 class JobLinks(Out):

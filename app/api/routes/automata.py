@@ -25,6 +25,7 @@ MEDIA = {
 @router.post(
     "/automata",
     operation_id="exportAutomaton",
+    summary="Export a formula's timed Büchi automaton",
     response_model=AutomatonResponse,
     responses=problem_responses(401, 413, 422),
 )

@@ -38,6 +38,7 @@ class PaperExample(Out):
 
 
 @router.get("/paper", operation_id="paperExample", response_model=PaperExample,
+            summary="Get the paper's example",
             responses=problem_responses(401))
 def paper_example() -> PaperExample:
     """The paper's example (Verginis and Dimarogonas, ACC 2017) as ready request bodies."""

@@ -35,6 +35,7 @@ def _spellings(f: Formula) -> Spellings:
 @router.post(
     "/parse",
     operation_id="parseFormula",
+    summary="Parse a formula",
     response_model=ParseResponse,
     responses=problem_responses(401, 413, 422),
 )

@@ -19,13 +19,13 @@ class Health(BaseModel):
     version: str
 
 
-@router.get("/healthz", operation_id="health", response_model=Health)
+@router.get("/healthz", operation_id="health", summary="Check liveness", response_model=Health)
 def healthz() -> Health:
     """Liveness: the process answers."""
     return Health(status="ok", version=__version__)
 
 
-@router.get("/readyz", operation_id="ready", response_model=Health)
+@router.get("/readyz", operation_id="ready", summary="Check readiness", response_model=Health)
 def readyz() -> Health:
     """Readiness: the grammar is loaded and the service takes requests."""
     from grammar import parse
@@ -37,6 +37,7 @@ def readyz() -> Health:
 @router.get(
     "/metrics",
     operation_id="metrics",
+    summary="Read the metrics",
     response_class=Response,
     responses={200: {"content": {"text/plain": {"schema": {"type": "string"}}},
                      "description": "Prometheus metrics in the text exposition format."}},

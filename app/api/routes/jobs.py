@@ -7,7 +7,7 @@ from collections.abc import AsyncIterator, Iterator
 from contextlib import contextmanager
 from typing import Annotated, Any, Literal
 
-from fastapi import APIRouter, Depends, Header, Query, Request, Response
+from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
 from app.api.deps import ApiKeyDep, SettingsDep
@@ -21,7 +21,8 @@ from app.jobs import (
     QueueFull,
 )
 from app.jobs.base import MEDIA_TYPES
-from app.models.jobs import JobList, JobOut, TestJobRequest, job_out, job_summary
+from app.models.jobs import JobList, JobOut, PlotName, TestJobRequest, job_out, job_summary
+from app.models.results import SimulationResult
 
 router = APIRouter(prefix="/v1", tags=["jobs"], dependencies=[ApiKeyDep])
 
@@ -36,6 +37,8 @@ def jobs_backend(request: Request) -> JobBackend:
 
 
 JobsDep = Annotated[JobBackend, Depends(jobs_backend)]
+PlotNameParam = Annotated[
+    str, Path(description="The plot.", json_schema_extra={"enum": [p.value for p in PlotName]})]
 IdempotencyKey = Annotated[
     str | None,
     Header(alias="Idempotency-Key", min_length=1, max_length=255,
@@ -83,7 +86,7 @@ def submit(jobs: JobBackend, response: Response, kind: str, inputs: dict[str, An
     return job_out(job)
 
 
-@router.get("/jobs", operation_id="listJobs", response_model=JobList,
+@router.get("/jobs", operation_id="listJobs", summary="List jobs", response_model=JobList,
             responses=problem_responses(401, 422, 503))
 def list_jobs(
     jobs: JobsDep,
@@ -100,7 +103,7 @@ def list_jobs(
                    offset=offset, next_offset=offset + len(items) if more else None)
 
 
-@router.get("/jobs/{job_id}", operation_id="getJob", response_model=JobOut,
+@router.get("/jobs/{job_id}", operation_id="getJob", summary="Get a job", response_model=JobOut,
             responses=problem_responses(401, 404, 422, 503))
 def get_job(job_id: str, jobs: JobsDep) -> JobOut:
     """A job: its status, progress, attempts, failure reason and inputs."""
@@ -109,8 +112,8 @@ def get_job(job_id: str, jobs: JobsDep) -> JobOut:
 
 
 @router.get(
-    "/jobs/{job_id}/result", operation_id="getJobResult",
-    response_model=dict[str, Any],
+    "/jobs/{job_id}/result", operation_id="getJobResult", summary="Get a job's result",
+    response_model=SimulationResult,
     responses={200: {"description": "The result of the job (a simulation: the plan, when one "
                      "was made, and the execution: verdicts, failure, traces, settings)."},
                **problem_responses(401, 404, 409, 422, 503)},
@@ -125,6 +128,7 @@ def get_job_result(job_id: str, jobs: JobsDep) -> Any:
 
 @router.post(
     "/jobs/{job_id}/cancel", operation_id="cancelJob", response_model=JobOut,
+    summary="Cancel a job",
     responses={202: {"model": JobOut, "description": "Cancellation requested: the job is "
                      "running and stops shortly."}, **problem_responses(401, 404, 409, 422, 503)},
 )
@@ -137,7 +141,7 @@ def cancel_job(job_id: str, jobs: JobsDep, response: Response) -> JobOut:
     return job_out(job)
 
 
-@router.delete("/jobs/{job_id}", operation_id="deleteJob", status_code=204,
+@router.delete("/jobs/{job_id}", operation_id="deleteJob", summary="Delete a job", status_code=204,
                response_class=Response, responses=problem_responses(401, 404, 409, 422, 503))
 def delete_job(job_id: str, jobs: JobsDep) -> Response:
     """Delete a job, its inputs, result and plots (409 while it runs: cancel it first)."""
@@ -152,6 +156,7 @@ def _sse(event: str, data: Any) -> bytes:
 
 @router.get(
     "/jobs/{job_id}/events", operation_id="streamJobEvents",
+    summary="Follow a job's progress (server-sent events)",
     response_class=StreamingResponse,
     responses={200: {"description": "Server-sent events: 'job' (the job, each time its status "
                      "or progress changes), then 'end' (its final state); the stream closes "
@@ -186,28 +191,31 @@ def _plot(jobs: JobBackend, job_id: str, name: str, ext: str) -> Response:
 
 @router.get(
     "/jobs/{job_id}/plots/{name}.png", operation_id="getJobPlotPng", response_class=Response,
+    summary="Get a plot as PNG",
     responses={200: {"description": "The plot as PNG.",
                      "content": {"image/png": {"schema": {"type": "string",
                                                           "format": "binary"}}}},
                **problem_responses(401, 404, 422, 503)},
 )
-def get_job_plot_png(job_id: str, name: str, jobs: JobsDep) -> Response:
+def get_job_plot_png(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Response:
     """A plot of a finished job, as PNG."""
     return _plot(jobs, job_id, name, "png")
 
 
 @router.get(
     "/jobs/{job_id}/plots/{name}.svg", operation_id="getJobPlotSvg", response_class=Response,
+    summary="Get a plot as SVG",
     responses={200: {"description": "The plot as SVG.",
                      "content": {"image/svg+xml": {"schema": {"type": "string"}}}},
                **problem_responses(401, 404, 422, 503)},
 )
-def get_job_plot_svg(job_id: str, name: str, jobs: JobsDep) -> Response:
+def get_job_plot_svg(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Response:
     """A plot of a finished job, as SVG."""
     return _plot(jobs, job_id, name, "svg")
 
 
 @router.post("/test-jobs", operation_id="createTestJob", status_code=202,
+             summary="Submit a test job",
              response_model=JobOut, include_in_schema=False)
 def create_test_job(body: TestJobRequest, jobs: JobsDep, settings: SettingsDep,
                     response: Response, idempotency_key: IdempotencyKey = None) -> JobOut:

@@ -29,6 +29,7 @@ def limits_of(settings: SettingsDep) -> dict[str, Any]:
 @router.post(
     "/plans",
     operation_id="createPlan",
+    summary="Plan a task",
     response_model=PlanResponse,
     responses=problem_responses(401, 413, 422, 503),
 )

@@ -46,6 +46,7 @@ def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> Non
 @router.post(
     "/simulations",
     operation_id="createSimulation",
+    summary="Simulate a task or a run",
     status_code=202,
     response_model=JobOut,
     responses={202: {"description": "Accepted: the job is stored; follow it at Location.",

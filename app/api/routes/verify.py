@@ -18,6 +18,7 @@ router = APIRouter(prefix="/v1", tags=["verify"], dependencies=[ApiKeyDep])
 @router.post(
     "/verify",
     operation_id="verifyWord",
+    summary="Check a timed word against a formula",
     response_model=VerifyResponse,
     responses=problem_responses(401, 413, 422),
 )

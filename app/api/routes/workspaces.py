@@ -17,6 +17,7 @@ router = APIRouter(prefix="/v1/workspaces", tags=["workspaces"], dependencies=[A
 @router.post(
     "/preview",
     operation_id="previewWorkspace",
+    summary="Preview a workspace",
     response_model=PreviewResponse,
     responses=problem_responses(401, 413, 422),
 )
