@@ -12,7 +12,7 @@ from pathlib import Path
 
 from fastapi import FastAPI, Request
 from fastapi.openapi.docs import get_redoc_html, get_swagger_ui_html
-from fastapi.responses import HTMLResponse
+from fastapi.responses import FileResponse, HTMLResponse
 from fastapi.staticfiles import StaticFiles
 
 FAVICON = "/ui/static/favicon.svg"
@@ -52,3 +52,8 @@ def install(app: FastAPI) -> None:
             redoc_favicon_url=root + FAVICON,
             with_google_fonts=False,
         )
+
+    @app.get("/redoc/logo-mini.svg", include_in_schema=False)
+    def redoc_logo() -> FileResponse:
+        # ReDoc asks for its logo beside the page, not beside its script
+        return FileResponse(static / "redoc" / "logo-mini.svg", media_type="image/svg+xml")

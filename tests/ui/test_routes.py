@@ -1,0 +1,76 @@
+"""The page's and the docs' routes, without a browser: what is served, and that nothing
+points to another host."""
+
+from __future__ import annotations
+
+import re
+
+import pytest
+from fastapi.testclient import TestClient
+
+from app.main import create_app
+
+
+def _client() -> TestClient:
+    return TestClient(create_app())
+
+
+def test_the_page_is_served_at_the_root_and_at_ui() -> None:
+    c = _client()
+    for path in ("/", "/ui"):
+        r = c.get(path)
+        assert r.status_code == 200 and r.headers["content-type"].startswith("text/html")
+        assert '<script type="module" src="/ui/static/app.js">' in r.text
+    for name, media in (("app.js", "javascript"), ("api.js", "javascript"),
+                        ("grid.js", "javascript"), ("style.css", "text/css"),
+                        ("favicon.svg", "image/svg+xml")):
+        r = c.get(f"/ui/static/{name}")
+        assert r.status_code == 200 and media in r.headers["content-type"], name
+    assert c.get("/ui/static/nope.js").status_code == 404
+
+
+def test_the_page_loads_nothing_from_another_host() -> None:
+    c = _client()
+    texts = [c.get(p).text for p in ("/", "/ui/static/app.js", "/ui/static/api.js",
+                                     "/ui/static/grid.js", "/ui/static/style.css")]
+    for text in texts:
+        urls = re.findall(r"""(?:src|href)=["'](https?:)?//""", text)
+        assert urls == [], urls
+        assert "@import" not in text and "cdn" not in text.lower()
+
+
+def test_the_page_is_open_when_a_key_is_set(monkeypatch: pytest.MonkeyPatch) -> None:
+    from app.core.config import get_settings
+
+    monkeypatch.setenv("MITL_API_KEY", "k")
+    get_settings.cache_clear()
+    try:
+        c = _client()
+        assert c.get("/").status_code == 200
+        assert c.get("/ui/static/app.js").status_code == 200
+        assert c.get("/docs").status_code == 200
+        assert c.get("/v1/examples/paper").status_code == 401
+    finally:
+        get_settings.cache_clear()
+
+
+def test_the_grasp_points_are_the_paper_rods() -> None:
+    model = _client().get("/ui/model.json").json()
+    assert model["grasps"] == [[-0.2, 0.0, 0.0], [0.2, 0.0, 0.0], [0.0, 0.0, 0.0]]
+    assert len(model["agents"]) == 3
+
+
+def test_docs_and_redoc_use_the_packaged_assets() -> None:
+    c = _client()
+    docs = c.get("/docs").text
+    assert "/docs/assets/swagger-ui-bundle.js" in docs and "/docs/assets/swagger-ui.css" in docs
+    redoc = c.get("/redoc").text
+    assert "/redoc/assets/redoc.standalone.js" in redoc
+    for html in (docs, redoc):
+        assert re.findall(r"""(?:src|href)=["']https?://""", html) == []
+    for path in ("/docs/assets/swagger-ui-bundle.js", "/docs/assets/swagger-ui.css",
+                 "/redoc/assets/redoc.standalone.js", "/redoc/logo-mini.svg",
+                 "/docs/assets/LICENSE", "/redoc/assets/redoc.standalone.js.LICENSE.txt"):
+        r = c.get(path)
+        assert r.status_code == 200 and r.content, path
+    assert c.get("/openapi.json").json()["paths"]["/v1/plans"]["post"]["summary"] == "Plan a task"
