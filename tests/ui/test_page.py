@@ -58,6 +58,8 @@ def test_the_paper_example_planned_and_simulated(server: str, open_page: Any) ->
     assert "feasible" in page.inner_text("#plan-summary")
     p.shot("03-planned")
 
+    # the paper's simulation as the example gives it, plots included
+    assert page.is_checked("#sim-plots") and page.input_value("#sim-rate") == "20"
     page.click("#simulate-btn")
     page.wait_for_selector("#progress-box:not([hidden])")
     p.shot("04-simulating")
@@ -69,7 +71,7 @@ def test_the_paper_example_planned_and_simulated(server: str, open_page: Any) ->
     assert page.inner_text("#mitl-verdict") == "satisfied"
     assert page.get_attribute("#sim-status", "data-status") == "succeeded"
     assert page.query_selector("#grid polyline.exec-path") is not None
-    # the plots arrive (fetched with the key, shown from blobs)
+    # the plots arrive (fetched with the page's headers, shown from blobs)
     page.wait_for_function(
         "() => { const imgs = [...document.querySelectorAll('#plots img')];"
         " return imgs.length === 4 && imgs.every(i => i.complete && i.naturalWidth > 0); }")

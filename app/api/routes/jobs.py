@@ -93,7 +93,7 @@ def list_jobs(
     status: Annotated[Literal["queued", "running", "succeeded", "failed", "cancelled"] | None,
                       Query(description="Only jobs with this status.")] = None,
     limit: Annotated[int, Query(ge=1, le=500, description="Page size.")] = 50,
-    offset: Annotated[int, Query(ge=0, description="Jobs to skip.")] = 0,
+    offset: Annotated[int, Query(ge=0, le=2**53, description="Jobs to skip.")] = 0,
 ) -> JobList:
     """List jobs, newest first, a page at a time."""
     with job_problems():

@@ -81,7 +81,7 @@ function onBodyInput() {
     }
     if (data.plan && typeof data.plan === "object") {
       // a POST /v1/simulations body: keep its settings, edit its plan
-      state.simSettings = { cycles: data.cycles, settings: data.settings, max_duration_s: data.max_duration_s };
+      state.simSettings = { cycles: data.cycles, settings: data.settings, max_duration_s: data.max_duration_s, pasted: true };
       applySimSettings();
       data = data.plan;
       $("body").value = JSON.stringify(data, null, 2);
@@ -89,6 +89,10 @@ function onBodyInput() {
     state.body = data;
     if (document.activeElement !== $("formula")) $("formula").value = data.formula || "";
     bodyChanged();
+    if (state.simSettings && state.simSettings.pasted) {
+      bodyStatus("A simulation body: its plan is above, its settings go with Simulate.", true);
+      state.simSettings.pasted = false;
+    }
   }, 350);
 }
 
@@ -114,16 +118,34 @@ function bodyChanged() {
 let formulaTimer = null;
 function onFormulaInput() {
   clearTimeout(formulaTimer);
-  formulaTimer = setTimeout(() => {
-    const formula = $("formula").value;
-    if (state.body) {
-      state.body.formula = formula;
-      $("body").value = JSON.stringify(state.body, null, 2);
-    } else {
-      state.body = { formula };
+  formulaTimer = setTimeout(() => { formulaTimer = null; applyFormula(); }, 300);
+}
+
+function applyFormula() {
+  const formula = $("formula").value;
+  let body = null;
+  try {
+    body = readBody();
+  } catch (err) {
+    if (err.message !== "empty") {
+      // never overwrite a body being edited: say why the formula was not copied into it
+      bodyStatus("Not valid JSON, so the formula above is not copied into it: " + err.message, false);
+      checkFormula();
+      return;
     }
-    checkFormula();
-  }, 300);
+  }
+  state.body = { ...(body || {}), formula };
+  $("body").value = JSON.stringify(state.body, null, 2);
+  checkFormula();
+}
+
+/** A formula typed less than the debounce ago goes into the body before it is sent. */
+function flushFormula() {
+  if (formulaTimer !== null) {
+    clearTimeout(formulaTimer);
+    formulaTimer = null;
+    applyFormula();
+  }
 }
 
 let parseSeq = 0;
@@ -209,6 +231,7 @@ function currentPlanBody() {
 }
 
 async function plan() {
+  flushFormula();
   let body;
   try {
     body = currentPlanBody();
@@ -285,6 +308,7 @@ function simulationBody() {
 }
 
 async function simulate() {
+  flushFormula();
   let body;
   try {
     body = simulationBody();
@@ -488,6 +512,7 @@ function togglePlay() {
 // ---- copy as curl ----------------------------------------------------------------------
 
 async function copyCurl(which) {
+  flushFormula();
   let command;
   try {
     command = which === "plan" ? curl("POST", "/v1/plans", currentPlanBody()) : curl("POST", "/v1/simulations", simulationBody());

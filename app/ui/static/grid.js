@@ -75,8 +75,10 @@ export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion
       fill, "fill-opacity": obstacle ? 1 : 0.45, "data-region": r.id,
     }, cells);
     const tx = view.px(r.lower[0], layer) + 5, ty = view.py(r.upper[1]) + 14;
+    const cellPx = (r.upper[0] - r.lower[0]) * k;
+    if (cellPx < 18) continue; // too small to write in: the colours still tell
     el("text", { class: obstacle ? "rid dark" : "rid", x: tx, y: ty, "data-region": r.id }, cells, String(r.id));
-    if (r.labels.length) {
+    if (r.labels.length && cellPx >= 40) {
       el("text", { class: obstacle ? "rlabel dark" : "rlabel", x: view.px(r.upper[0], layer) - 5, y: ty, "text-anchor": "end" }, cells, r.labels.join(", "));
     }
     if (r.id === initialRegion) {
