@@ -15,7 +15,7 @@ paths:
     get:
       tags:
       - health
-      summary: Healthz
+      summary: Check liveness
       description: 'Liveness: the process answers.'
       operationId: health
       responses:
@@ -29,7 +29,7 @@ paths:
     get:
       tags:
       - health
-      summary: Readyz
+      summary: Check readiness
       description: 'Readiness: the grammar is loaded and the service takes requests.'
       operationId: ready
       responses:
@@ -43,7 +43,7 @@ paths:
     get:
       tags:
       - health
-      summary: Metrics
+      summary: Read the metrics
       description: 'Prometheus metrics: requests by route and status, and their latency.'
       operationId: metrics
       responses:
@@ -57,7 +57,7 @@ paths:
     post:
       tags:
       - formulas
-      summary: Parse Route
+      summary: Parse a formula
       description: 'Parse an MITL formula: its syntax tree, spellings, negation normal form and facts.'
       operationId: parseFormula
       requestBody:
@@ -101,7 +101,7 @@ paths:
     post:
       tags:
       - automata
-      summary: Export Automaton
+      summary: Export a formula's timed Büchi automaton
       description: Translate a formula to its timed Büchi automaton and export it.
       operationId: exportAutomaton
       requestBody:
@@ -144,7 +144,7 @@ paths:
     post:
       tags:
       - workspaces
-      summary: Preview
+      summary: Preview a workspace
       description: Region ids, centres, labels and adjacency of a workspace, with a picture of it.
       operationId: previewWorkspace
       requestBody:
@@ -187,7 +187,7 @@ paths:
     post:
       tags:
       - plans
-      summary: Create Plan
+      summary: Plan a task
       description: Plan a timed run that satisfies the MITL task, or explain why none exists.
       operationId: createPlan
       requestBody:
@@ -239,7 +239,7 @@ paths:
     post:
       tags:
       - verify
-      summary: Verify
+      summary: Check a timed word against a formula
       description: Decide whether a timed word (lasso or finite) satisfies a formula.
       operationId: verifyWord
       requestBody:
@@ -282,7 +282,7 @@ paths:
     get:
       tags:
       - examples
-      summary: Paper Example
+      summary: Get the paper's example
       description: The paper's example (Verginis and Dimarogonas, ACC 2017) as ready request bodies.
       operationId: paperExample
       responses:
@@ -310,7 +310,7 @@ paths:
     post:
       tags:
       - simulations
-      summary: Create Simulation
+      summary: Simulate a task or a run
       description: 'Submit a simulation: plan the task (or take the given run), then execute it as a job.'
       operationId: createSimulation
       parameters:
@@ -400,7 +400,7 @@ paths:
     get:
       tags:
       - jobs
-      summary: List Jobs
+      summary: List jobs
       description: List jobs, newest first, a page at a time.
       operationId: listJobs
       parameters:
@@ -436,6 +436,7 @@ paths:
         required: false
         schema:
           type: integer
+          maximum: 9007199254740992
           minimum: 0
           description: Jobs to skip.
           default: 0
@@ -475,7 +476,7 @@ paths:
     get:
       tags:
       - jobs
-      summary: Get Job
+      summary: Get a job
       description: 'A job: its status, progress, attempts, failure reason and inputs.'
       operationId: getJob
       parameters:
@@ -527,7 +528,7 @@ paths:
     delete:
       tags:
       - jobs
-      summary: Delete Job
+      summary: Delete a job
       description: 'Delete a job, its inputs, result and plots (409 while it runs: cancel it first).'
       operationId: deleteJob
       parameters:
@@ -585,7 +586,7 @@ paths:
     get:
       tags:
       - jobs
-      summary: Get Job Result
+      summary: Get a job's result
       description: The result of a job that succeeded (409 while it runs, or when it failed).
       operationId: getJobResult
       parameters:
@@ -602,9 +603,7 @@ paths:
           content:
             application/json:
               schema:
-                type: object
-                additionalProperties: true
-                title: Response Getjobresult
+                $ref: '#/components/schemas/SimulationResult'
         '401':
           description: Missing or wrong API key
           content:
@@ -650,7 +649,7 @@ paths:
     post:
       tags:
       - jobs
-      summary: Cancel Job
+      summary: Cancel a job
       description: 'Cancel a job: at once when queued, shortly when running (then 202).'
       operationId: cancelJob
       parameters:
@@ -718,7 +717,7 @@ paths:
     get:
       tags:
       - jobs
-      summary: Stream Job Events
+      summary: Follow a job's progress (server-sent events)
       description: Follow a job's progress as server-sent events, until it ends.
       operationId: streamJobEvents
       parameters:
@@ -772,7 +771,7 @@ paths:
     get:
       tags:
       - jobs
-      summary: Get Job Plot Png
+      summary: Get a plot as PNG
       description: A plot of a finished job, as PNG.
       operationId: getJobPlotPng
       parameters:
@@ -787,7 +786,14 @@ paths:
         required: true
         schema:
           type: string
+          description: The plot.
+          enum:
+          - workspace
+          - tracking
+          - inputs
+          - funnels
           title: Name
+        description: The plot.
       responses:
         '200':
           description: The plot as PNG.
@@ -832,7 +838,7 @@ paths:
     get:
       tags:
       - jobs
-      summary: Get Job Plot Svg
+      summary: Get a plot as SVG
       description: A plot of a finished job, as SVG.
       operationId: getJobPlotSvg
       parameters:
@@ -847,7 +853,14 @@ paths:
         required: true
         schema:
           type: string
+          description: The plot.
+          enum:
+          - workspace
+          - tracking
+          - inputs
+          - funnels
           title: Name
+        description: The plot.
       responses:
         '200':
           description: The plot as SVG.
@@ -1095,6 +1108,148 @@ components:
       - duration
       title: EdgeDuration
       description: The duration of one transition (and of its reverse, unless that is given too).
+    ExecutionOut:
+      properties:
+        ok:
+          type: boolean
+          title: Ok
+        summary:
+          $ref: '#/components/schemas/SummaryOut'
+        transitions:
+          items:
+            $ref: '#/components/schemas/TransitionOut'
+          type: array
+          title: Transitions
+        failure:
+          anyOf:
+          - $ref: '#/components/schemas/FailureOut'
+          - type: 'null'
+        settings:
+          additionalProperties: true
+          type: object
+          title: Settings
+          description: 'What the execution used: gains, options, solver, workspace, system, plan, ...'
+        samples:
+          anyOf:
+          - $ref: '#/components/schemas/SamplesOut'
+          - type: 'null'
+          description: Null when include_samples was off.
+      additionalProperties: false
+      type: object
+      required:
+      - ok
+      - summary
+      - transitions
+      - failure
+      - settings
+      - samples
+      title: ExecutionOut
+      description: 'The execution: verdicts, per-transition records, failure, settings, traces.'
+    FailureOut:
+      properties:
+        transition:
+          type: integer
+          title: Transition
+        time:
+          type: number
+          title: Time
+          description: When (s).
+        cause:
+          type: string
+          enum:
+          - infeasible start
+          - genuine
+          - numerical
+          title: Cause
+        dof:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Dof
+          description: The worst normalised error's DOF.
+        xi:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Xi
+          description: Normalised errors [s; v] (12).
+        e:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: E
+          description: Errors [s; v] (12).
+        rho:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Rho
+          description: Funnel radii [s; v] (12).
+        message:
+          type: string
+          title: Message
+        solver:
+          additionalProperties: true
+          type: object
+          title: Solver
+          description: Solver settings and work.
+      additionalProperties: false
+      type: object
+      required:
+      - transition
+      - time
+      - cause
+      - dof
+      - xi
+      - e
+      - rho
+      - message
+      - solver
+      title: FailureOut
+      description: Why the execution stopped early.
+    ForceRatioOut:
+      properties:
+        agent:
+          type: integer
+          title: Agent
+        expected:
+          type: number
+          title: Expected
+        min:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Min
+        max:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Max
+        max_deviation:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Max Deviation
+        samples:
+          type: integer
+          title: Samples
+      additionalProperties: false
+      type: object
+      required:
+      - agent
+      - expected
+      - min
+      - max
+      - max_deviation
+      - samples
+      title: ForceRatioOut
+      description: How one agent's share of the load compares with its prescribed share.
     FormulaFactsOut:
       properties:
         propositions:
@@ -1591,6 +1746,72 @@ components:
       - point
       title: LabelPoint
       description: Label the region whose cell contains this point (m).
+    MitlOut:
+      properties:
+        verdict:
+          type: string
+          enum:
+          - satisfied
+          - violated
+          - undetermined
+          - not checked
+          title: Verdict
+        formula:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Formula
+          description: 'The formula, in ASCII (null: no formula).'
+        reason:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Reason
+          description: Why the verdict is undetermined.
+        reached:
+          anyOf:
+          - items:
+              anyOf:
+              - type: integer
+              - type: 'null'
+            type: array
+          - type: 'null'
+          title: Reached
+          description: Per visit, the region reached (Definition 1), null when missed.
+        word:
+          anyOf:
+          - items:
+              prefixItems:
+              - items:
+                  type: string
+                type: array
+              - type: string
+              type: array
+              maxItems: 2
+              minItems: 2
+            type: array
+          - type: 'null'
+          title: Word
+          description: 'The timed word judged: [labels, exact time] per position.'
+        loop_start:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Loop Start
+          description: Index in 'word' where the loop starts.
+        period:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Period
+          description: The loop's period (s), exact.
+      additionalProperties: false
+      type: object
+      required:
+      - verdict
+      - formula
+      title: MitlOut
+      description: The MITL verdict on the lasso word of the execution.
     ObjectIn:
       properties:
         mass:
@@ -1730,6 +1951,46 @@ components:
       - facts
       title: ParseResponse
       description: 'The parsed formula: its syntax tree, spellings, negation normal form and facts.'
+    PeakInputOut:
+      properties:
+        agent:
+          type: integer
+          title: Agent
+        name:
+          type: string
+          title: Name
+        abs:
+          items:
+            type: number
+          type: array
+          title: Abs
+          description: max |u_i| per DOF (N, N m).
+        force_norm:
+          type: number
+          title: Force Norm
+        force_at:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Force At
+        moment_norm:
+          type: number
+          title: Moment Norm
+        torque_norm:
+          type: number
+          title: Torque Norm
+      additionalProperties: false
+      type: object
+      required:
+      - agent
+      - name
+      - abs
+      - force_norm
+      - force_at
+      - moment_norm
+      - torque_norm
+      title: PeakInputOut
+      description: The largest input of one agent over the run.
     PlanOptionsIn:
       properties:
         objective:
@@ -2133,6 +2394,151 @@ components:
       - period_exact
       title: RunOut
       description: 'A timed run: the prefix, then the cycle repeated every period.'
+    SamplesOut:
+      properties:
+        t:
+          items:
+            type: number
+          type: array
+          title: T
+          description: Times (s).
+        p_O:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: P O
+          description: Object position x, y, z (m).
+        eta_O:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: Eta O
+          description: Object roll, pitch, yaw (rad, ZYX).
+        p_d:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: P D
+          description: Desired position (m).
+        eta_d:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: Eta D
+          description: Desired orientation (rad).
+        e_s:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: E S
+        rho_s:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: Rho S
+        xi_s:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: Xi S
+        e_v:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: E V
+        rho_v:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: Rho V
+        xi_v:
+          items:
+            items:
+              anyOf:
+              - type: number
+              - type: 'null'
+            type: array
+          type: array
+          title: Xi V
+        u:
+          items:
+            items:
+              items:
+                anyOf:
+                - type: number
+                - type: 'null'
+              type: array
+            type: array
+          type: array
+          title: U
+          description: Per agent, the inputs u_i (6) per row.
+        region:
+          items:
+            type: integer
+          type: array
+          title: Region
+          description: 'Region holding p_O (0: outside the grid).'
+        transition:
+          items:
+            type: integer
+          type: array
+          title: Transition
+          description: Index of the transition of each row.
+      additionalProperties: false
+      type: object
+      required:
+      - t
+      - p_O
+      - eta_O
+      - p_d
+      - eta_d
+      - e_s
+      - rho_s
+      - xi_s
+      - e_v
+      - rho_v
+      - xi_v
+      - u
+      - region
+      - transition
+      title: SamplesOut
+      description: 'The traces at the sample rate: one row per time of ``t``.'
     SimulationRequest:
       properties:
         plan:
@@ -2214,6 +2620,27 @@ components:
         settings:
           sample_rate: 20
           seed: 0
+    SimulationResult:
+      properties:
+        plan:
+          anyOf:
+          - $ref: '#/components/schemas/PlanResponse'
+          - type: 'null'
+          description: The plan made first (null when a run was given).
+        simulated_time:
+          type: number
+          title: Simulated Time
+          description: Seconds of simulated time requested.
+        execution:
+          $ref: '#/components/schemas/ExecutionOut'
+      additionalProperties: false
+      type: object
+      required:
+      - plan
+      - simulated_time
+      - execution
+      title: SimulationResult
+      description: The result of a simulation job.
     SimulationSettingsIn:
       properties:
         sample_rate:
@@ -2280,6 +2707,33 @@ components:
       type: object
       title: SimulationSettingsIn
       description: 'How to simulate: samples, timing law, gains, options, the disturbance seed, the plant.'
+    SolverTotalsOut:
+      properties:
+        steps:
+          type: integer
+          title: Steps
+        nfev:
+          type: integer
+          title: Nfev
+        njev:
+          type: integer
+          title: Njev
+        nlu:
+          type: integer
+          title: Nlu
+        outside_evaluations:
+          type: integer
+          title: Outside Evaluations
+      additionalProperties: false
+      type: object
+      required:
+      - steps
+      - nfev
+      - njev
+      - nlu
+      - outside_evaluations
+      title: SolverTotalsOut
+      description: Solver work over the whole run.
     Spellings:
       properties:
         ascii:
@@ -2299,6 +2753,76 @@ components:
       - latex
       title: Spellings
       description: A formula printed in each style.
+    SummaryOut:
+      properties:
+        ok:
+          type: boolean
+          title: Ok
+          description: Every verdict holds and MITL is not violated.
+        verdicts:
+          items:
+            $ref: '#/components/schemas/VerdictOut'
+          type: array
+          title: Verdicts
+        mitl:
+          $ref: '#/components/schemas/MitlOut'
+        peak_inputs:
+          items:
+            $ref: '#/components/schemas/PeakInputOut'
+          type: array
+          title: Peak Inputs
+        force_ratios:
+          items:
+            $ref: '#/components/schemas/ForceRatioOut'
+          type: array
+          title: Force Ratios
+        net_wrench_residual:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Net Wrench Residual
+        max_abs_ez:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Max Abs Ez
+          description: max |e_z| (m).
+        solver:
+          $ref: '#/components/schemas/SolverTotalsOut'
+        simulated_time:
+          type: number
+          title: Simulated Time
+          description: Seconds simulated.
+        wall_time:
+          type: number
+          title: Wall Time
+          description: Seconds it took.
+        real_time_factor:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Real Time Factor
+        failure:
+          anyOf:
+          - $ref: '#/components/schemas/FailureOut'
+          - type: 'null'
+      additionalProperties: false
+      type: object
+      required:
+      - ok
+      - verdicts
+      - mitl
+      - peak_inputs
+      - force_ratios
+      - net_wrench_residual
+      - max_abs_ez
+      - solver
+      - simulated_time
+      - wall_time
+      - real_time_factor
+      - failure
+      title: SummaryOut
+      description: The run's verdicts and figures.
     TimedLetter:
       properties:
         labels:
@@ -2322,6 +2846,93 @@ components:
       - time
       title: TimedLetter
       description: One position of a timed word.
+    TransitionOut:
+      properties:
+        index:
+          type: integer
+          title: Index
+        from:
+          type: integer
+          title: From
+          description: Region id.
+        to:
+          type: integer
+          title: To
+          description: Region id.
+        t0:
+          type: number
+          title: T0
+        t1:
+          type: number
+          title: T1
+        completed:
+          type: boolean
+          title: Completed
+        rho_s0:
+          items:
+            type: number
+          type: array
+          title: Rho S0
+          description: Pose funnel's start (6).
+        rho_v0:
+          items:
+            type: number
+          type: array
+          title: Rho V0
+          description: Velocity funnel's start (6).
+        solver:
+          $ref: '#/components/schemas/TransitionSolverOut'
+        verdicts:
+          items:
+            $ref: '#/components/schemas/VerdictOut'
+          type: array
+          title: Verdicts
+      additionalProperties: false
+      type: object
+      required:
+      - index
+      - from
+      - to
+      - t0
+      - t1
+      - completed
+      - rho_s0
+      - rho_v0
+      - solver
+      - verdicts
+      title: TransitionOut
+      description: One executed transition, ``from`` -> ``to`` over [t0, t1] (s).
+    TransitionSolverOut:
+      properties:
+        steps:
+          type: integer
+          title: Steps
+        nfev:
+          type: integer
+          title: Nfev
+        njev:
+          type: integer
+          title: Njev
+        nlu:
+          type: integer
+          title: Nlu
+        outside_evaluations:
+          type: integer
+          title: Outside Evaluations
+        wall_time:
+          type: number
+          title: Wall Time
+      additionalProperties: false
+      type: object
+      required:
+      - steps
+      - nfev
+      - njev
+      - nlu
+      - outside_evaluations
+      - wall_time
+      title: TransitionSolverOut
+      description: Solver work on one transition.
     TransitionsIn:
       properties:
         duration:
@@ -2355,6 +2966,47 @@ components:
       type: object
       title: TransitionsIn
       description: Durations δt of the transitions between adjacent regions (s).
+    VerdictOut:
+      properties:
+        name:
+          type: string
+          title: Name
+          description: '''initial'', ''funnel_s'', ''funnel_v'', ''tube'', ''containment'', ''arrival'',
+            ''obstacles'', ''completed'', ...'
+        holds:
+          type: boolean
+          title: Holds
+        margin:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Margin
+          description: How far from failing, in 'unit'; null when it does not apply.
+        unit:
+          type: string
+          title: Unit
+          description: '''m'', ''1'' (normalised errors), or '''' (none).'
+        at:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: At
+          description: The worst instant (s).
+        detail:
+          type: string
+          title: Detail
+          description: Where or what (the worst DOF, the regions, ...).
+      additionalProperties: false
+      type: object
+      required:
+      - name
+      - holds
+      - margin
+      - unit
+      - at
+      - detail
+      title: VerdictOut
+      description: One checked property, with its margin (positive when it holds).
     VerifyRequest:
       properties:
         formula:

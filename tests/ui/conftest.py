@@ -25,6 +25,7 @@ CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networki
                  "--disable-component-update", "--disable-sync", "--no-first-run",
                  "--disable-quic"]
 API_KEY = "ui-test-key"
+LOOPBACK = ("127.0.0.1", "localhost", "[::1]", "::1")
 
 
 def _why_not() -> str | None:
@@ -77,19 +78,21 @@ class Page:
     base: str
     errors: list[str] = field(default_factory=list)
     hosts: set[str] = field(default_factory=set)
+    requests: list[str] = field(default_factory=list)
 
     def shot(self, name: str) -> Path:
-        """A full-page screenshot in the artefact folder."""
+        """A full-page screenshot in the artefact folder, and the requests so far beside it."""
         path = ARTIFACTS / f"{name}.png"
         self.page.screenshot(path=str(path), full_page=True)
+        path.with_suffix(".requests.txt").write_text("\n".join(self.requests) + "\n")
         return path
 
 
 @pytest.fixture
 def open_page(browser: Any) -> Iterator[Any]:
     """``open_page(base_url, path="/")``: a fresh context and page (its own session storage),
-    its console errors and page errors recorded, and any request that leaves 127.0.0.1
-    refused and recorded."""
+    its console errors and page errors recorded, and the host of any request that leaves
+    the loopback address recorded."""
     from urllib.parse import urlsplit
 
     contexts = []
@@ -101,15 +104,18 @@ def open_page(browser: Any) -> Iterator[Any]:
         page.set_default_timeout(60_000)
         out = Page(page, base)
 
-        def route(r: Any) -> None:
-            host = urlsplit(r.request.url).hostname or ""
-            if host in ("127.0.0.1", "localhost") or r.request.url.startswith(("data:", "blob:")):
-                r.continue_()
-            else:
+        def request(r: Any) -> None:
+            out.requests.append(f"-> {r.method} {r.url}")
+            host = urlsplit(r.url).hostname or ""
+            if r.url.startswith(("http:", "https:", "ws:", "wss:")) and host not in LOOPBACK:
                 out.hosts.add(host)
-                r.abort()
 
-        page.route("**/*", route)
+        # Requests are watched, not intercepted: an intercepted request waits for this
+        # process to let it go, and there is no network here anyway.
+        page.on("request", request)
+        page.on("requestfinished", lambda r: out.requests.append(f"<- {r.method} {r.url}"))
+        page.on("requestfailed", lambda r: out.requests.append(
+            f"!! {r.method} {r.url} {r.failure}"))
         page.on("console", lambda m: out.errors.append(m.text) if m.type == "error" else None)
         page.on("pageerror", lambda e: out.errors.append(f"page error: {e}"))
         page.goto(base + path)

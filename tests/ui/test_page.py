@@ -5,8 +5,10 @@ the 401 message, copy as curl, an infeasible task, and the offline API docs."""
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import subprocess
+import urllib.request
 from typing import Any
 
 import pytest
@@ -14,7 +16,9 @@ import pytest
 from tests.ui.conftest import API_KEY
 
 PAPER_RUN = [1, 8, 9, 16, 15, 14, 11, 12, 5]
-SIMULATION_WAIT_MS = 600_000  # generous: the machine may be loaded; the test never times it
+ENDED = ("succeeded", "failed", "cancelled")
+# generous: the machine may be loaded; the test never times the simulation
+SIMULATION_WAIT_MS = int(os.environ.get("MITL_TEST_SIM_WAIT_MS", "600000"))
 
 
 def _visits(page: Any, part: str) -> list[int]:
@@ -63,7 +67,17 @@ def test_the_paper_example_planned_and_simulated(server: str, open_page: Any) ->
     page.click("#simulate-btn")
     page.wait_for_selector("#progress-box:not([hidden])")
     p.shot("04-simulating")
-    page.wait_for_selector("#verdicts", timeout=SIMULATION_WAIT_MS)
+    try:
+        page.wait_for_selector(", ".join(f"#sim-status[data-status={s}]" for s in ENDED),
+                               timeout=SIMULATION_WAIT_MS)
+    except Exception as exc:
+        p.shot("04b-simulation-did-not-end")
+        jobs = urllib.request.urlopen(server + "/v1/jobs", timeout=30).read().decode()
+        raise AssertionError(f"no end in sight: {p.requests[-5:]}; the server's jobs: {jobs}") \
+            from exc
+    assert page.get_attribute("#sim-status", "data-status") == "succeeded", (
+        page.inner_text("#sim-status"), page.inner_text("#message"), p.requests[-5:])
+    page.wait_for_selector("#verdicts")
     rows = page.query_selector_all("#verdicts tbody tr")
     names = [r.query_selector("td").inner_text() for r in rows]
     assert {"funnel_s", "funnel_v", "tube", "containment", "arrival", "obstacles"} <= set(names)
