@@ -833,6 +833,7 @@ paths:
           enum:
           - workspace
           - tracking
+          - tube
           - inputs
           - funnels
           title: Name
@@ -900,6 +901,7 @@ paths:
           enum:
           - workspace
           - tracking
+          - tube
           - inputs
           - funnels
           title: Name

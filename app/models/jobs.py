@@ -15,10 +15,12 @@ JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 
 class PlotName(StrEnum):
-    """The plots of a simulation job (each as ``.png`` and ``.svg``)."""
+    """The plots of a simulation job (``.png``; ``.svg`` too when the simulation asked for it
+    in ``settings.plot_formats``), as :data:`sim.plots.FIGURES` draws them."""
 
     workspace = "workspace"
     tracking = "tracking"
+    tube = "tube"
     inputs = "inputs"
     funnels = "funnels"
 

@@ -66,3 +66,10 @@ def test_the_result_route_and_the_plot_names_are_documented() -> None:
         params = doc["paths"][f"/v1/jobs/{{job_id}}/plots/{{name}}.{ext}"]["get"]["parameters"]
         name = next(p for p in params if p["name"] == "name")
         assert name["schema"]["enum"] == ["workspace", "tracking", "inputs", "funnels"]
+
+
+def test_the_plot_name_enum_is_the_list_of_figures_the_simulation_draws() -> None:
+    from app.models.jobs import PlotName
+    from sim.plots import FIGURES
+
+    assert sorted(p.value for p in PlotName) == sorted(FIGURES)

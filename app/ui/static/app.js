@@ -425,7 +425,8 @@ function renderSimulation(result, job) {
 async function loadPlots(job) {
   const box = $("plots");
   box.replaceChildren();
-  const pngs = (job.links.plots || []).filter((p) => p.endsWith(".png"));
+  const all = job.links.plots || [];
+  const pngs = all.filter((p) => p.endsWith(".png"));
   for (const path of pngs) {
     const name = path.split("/").pop().replace(/\.png$/, "");
     const fig = document.createElement("figure");
@@ -434,7 +435,9 @@ async function loadPlots(job) {
     img.dataset.plot = name;
     const cap = document.createElement("figcaption");
     const svg = path.replace(/\.png$/, ".svg");
-    cap.innerHTML = `${escapeHtml(name)} · <a href="#" data-svg="${escapeHtml(svg)}">SVG</a>`;
+    // an SVG exists only when the simulation asked for it (settings.plot_formats)
+    cap.innerHTML = all.includes(svg)
+      ? `${escapeHtml(name)} · <a href="#" data-svg="${escapeHtml(svg)}">SVG</a>` : escapeHtml(name);
     fig.append(img, cap);
     box.appendChild(fig);
     try {
