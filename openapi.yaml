@@ -3091,12 +3091,22 @@ components:
           description: Seconds of simulated time requested.
         execution:
           $ref: '#/components/schemas/ExecutionOut'
+        outcome:
+          $ref: '#/components/schemas/JobOutcome'
+          description: What the execution found (also on the job).
+        warnings:
+          items:
+            type: string
+          type: array
+          title: Warnings
+          description: The execution's warnings (as in its summary).
       additionalProperties: false
       type: object
       required:
       - plan
       - simulated_time
       - execution
+      - outcome
       title: SimulationResult
       description: The result of a simulation job.
     SimulationSettingsIn:
@@ -3304,6 +3314,13 @@ components:
           anyOf:
           - $ref: '#/components/schemas/FailureOut'
           - type: 'null'
+        warnings:
+          items:
+            type: string
+          type: array
+          title: Warnings
+          description: Near misses worth a look (a funnel margin below 1e-3, a peak force over settings.max_input_force),
+            each naming a fix.
       additionalProperties: false
       type: object
       required:
@@ -3496,6 +3513,12 @@ components:
           type: string
           title: Detail
           description: Where or what (the worst DOF, the regions, ...).
+        first_failure:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: First Failure
+          description: When it first failed (s); null while it holds.
       additionalProperties: false
       type: object
       required:

@@ -12,6 +12,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from app.models.base import Out
+from app.models.jobs import JobOutcome
 from app.models.plans import PlanResponse
 
 Num = float | None
@@ -29,6 +30,8 @@ class VerdictOut(Out):
     unit: str = Field(..., description="'m', '1' (normalised errors), or '' (none).")
     at: float | None = Field(..., description="The worst instant (s).")
     detail: str = Field(..., description="Where or what (the worst DOF, the regions, ...).")
+    first_failure: float | None = Field(
+        None, description="When it first failed (s); null while it holds.")
 
 
 class MitlOut(Out):
@@ -113,6 +116,9 @@ class SummaryOut(Out):
     wall_time: float = Field(..., description="Seconds it took.")
     real_time_factor: float | None
     failure: FailureOut | None
+    warnings: list[str] = Field(
+        default_factory=list, description="Near misses worth a look (a funnel margin below "
+        "1e-3, a peak force over settings.max_input_force), each naming a fix.")
 
 
 class TransitionOut(Out):
@@ -168,3 +174,6 @@ class SimulationResult(Out):
                                       "was given).")
     simulated_time: float = Field(..., description="Seconds of simulated time requested.")
     execution: ExecutionOut
+    outcome: JobOutcome = Field(..., description="What the execution found (also on the job).")
+    warnings: list[str] = Field(default_factory=list,
+                                description="The execution's warnings (as in its summary).")

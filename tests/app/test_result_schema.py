@@ -26,7 +26,8 @@ def _run(request: dict[str, Any]) -> dict[str, Any]:
 def test_a_completed_run_with_its_plan_fits_the_schema() -> None:
     out = _run({"plan": {"workspace": WORKSPACE, "transitions": {"duration": "3"},
                          "formula": "F[0,5] p", "initial": {"region": 1}},
-                "cycles": 1, "settings": {"sample_rate": 5, "plots": False}})
+                "cycles": 1,
+                "settings": {"sample_rate": 5, "plots": False, "include_samples": True}})
     result = SimulationResult.model_validate(out)
     assert result.plan is not None and result.plan.status == "feasible"
     assert result.execution.ok and result.execution.failure is None
@@ -65,7 +66,7 @@ def test_the_result_route_and_the_plot_names_are_documented() -> None:
     for ext in ("png", "svg"):
         params = doc["paths"][f"/v1/jobs/{{job_id}}/plots/{{name}}.{ext}"]["get"]["parameters"]
         name = next(p for p in params if p["name"] == "name")
-        assert name["schema"]["enum"] == ["workspace", "tracking", "inputs", "funnels"]
+        assert name["schema"]["enum"] == ["workspace", "tracking", "tube", "inputs", "funnels"]
 
 
 def test_the_plot_name_enum_is_the_list_of_figures_the_simulation_draws() -> None:

@@ -88,9 +88,9 @@ def test_the_paper_example_planned_and_simulated(server: str, open_page: Any) ->
     # the plots arrive (fetched with the page's headers, shown from blobs)
     page.wait_for_function(
         "() => { const imgs = [...document.querySelectorAll('#plots img')];"
-        " return imgs.length === 4 && imgs.every(i => i.complete && i.naturalWidth > 0); }")
+        " return imgs.length === 5 && imgs.every(i => i.complete && i.naturalWidth > 0); }")
     assert sorted(i.get_attribute("data-plot") for i in page.query_selector_all("#plots img")) \
-        == ["funnels", "inputs", "tracking", "workspace"]
+        == ["funnels", "inputs", "tracking", "tube", "workspace"]
     # the time slider moves the object and its three grasp points
     assert page.is_visible("#closeup")
     start = page.get_attribute("#grid circle.object", "cx")

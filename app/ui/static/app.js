@@ -301,7 +301,9 @@ function renderPlan(p) {
 function simulationBody() {
   const planBody = currentPlanBody();
   const base = (state.simSettings && state.simSettings.settings) || { seed: 0 };
-  const settings = { ...base, sample_rate: Number($("sim-rate").value) || 20, plots: $("sim-plots").checked };
+  // the page draws the executed path and animates it: it needs the sampled traces
+  const settings = { ...base, sample_rate: Number($("sim-rate").value) || 20, plots: $("sim-plots").checked,
+                     include_samples: true };
   const body = { plan: planBody, cycles: Number($("sim-cycles").value) || 1, settings };
   if (state.simSettings && state.simSettings.max_duration_s) body.max_duration_s = state.simSettings.max_duration_s;
   return body;
