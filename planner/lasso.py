@@ -151,16 +151,18 @@ def _dijkstra(
     back_node = start
     heap: list[tuple[int, int]] = [(0, start)]
     settled: set[int] = set()
+    bound = math.inf if limit is None else limit  # exact: int/float comparisons are exact
+    succ = g.succ
     while heap:
         d, v = heapq.heappop(heap)
         if v in settled:
             continue
-        if (back is not None and d > back) or (limit is not None and d > limit):
+        if (back is not None and d > back) or d > bound:
             break
         settled.add(v)
-        for w, c, _ in g.succ[v]:
+        for w, c, _ in succ[v]:
             nd = d + c
-            if limit is not None and nd > limit:
+            if nd > bound:
                 continue
             if w == target or (cover is not None and target is not None and cover(w, target)):
                 if back is None or nd < back:

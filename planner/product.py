@@ -129,6 +129,14 @@ class ProductGraph:
 _UNREACHED = -1  # dist of a node not reached yet (times are exact Python ints: no overflow)
 
 
+def _number(q: NetState, number: dict[int, int], keep: list[NetState]) -> int:
+    n = number.get(id(q))
+    if n is None:
+        n = number[id(q)] = len(keep)
+        keep.append(q)
+    return n
+
+
 def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> ProductGraph:
     """Explore the whole reachable product of ``wts`` and ``network`` with Dijkstra.
 
@@ -155,8 +163,18 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
                 heapq.heappush(heap, (0, v))
     settled: set[int] = set()
     pops = 0
-    step, index, dist = network.step, g.index, g.dist
+    dist = g.dist
     levels: dict[tuple[int, frozenset[int]], tuple[int, bool]] = {}
+    # Network states are compared by value in the network's memos and in g.index; here they
+    # are numbered once (by identity: the network's memo keeps each one alive), so the hot
+    # loop hashes small int tuples: the successors of (state, move) are computed once for
+    # all levels, and a node is looked up by (region, state number, level).
+    number: dict[int, int] = {}
+    keep: list[NetState] = []
+    succ_of: dict[tuple[int, int, int], tuple[tuple[int, NetState, frozenset[int]], ...]] = {}
+    nodes: dict[tuple[int, int, int], int] = {}
+    for v, (r, q, lv) in enumerate(g.key):
+        nodes[(r, _number(q, number, keep), lv)] = v
     while heap:
         d, v = heapq.heappop(heap)
         if v in settled or d > g.dist[v]:
@@ -170,17 +188,23 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
                 budget="max_seconds", limit=budget.max_seconds,
             )
         region, q, level = g.key[v]
+        qn = number[id(q)]
         out = g.succ[v]
-        for target, duration, ticks, letter in moves[region]:
+        for i, (target, duration, ticks, letter) in enumerate(moves[region]):
             nd = d + ticks
-            for q2, sets in step(q, letter, duration):
+            found = succ_of.get((qn, region, i))
+            if found is None:
+                found = succ_of[(qn, region, i)] = tuple(
+                    (_number(q2, number, keep), q2, sets)
+                    for q2, sets in network.step(q, letter, duration))
+            for q2n, q2, sets in found:
                 after = levels.get((level, sets))
                 if after is None:
                     after = levels[(level, sets)] = g.level_after(level, sets)
-                k = (target, q2, after[0])
-                w = index.get(k)
+                k = (target, q2n, after[0])
+                w = nodes.get(k)
                 if w is None:
-                    w = g._node(k, budget)
+                    w = nodes[k] = g._node((target, q2, after[0]), budget)
                 out.append((w, ticks, after[1]))
                 old = dist[w]
                 if old == _UNREACHED or nd < old:
