@@ -55,12 +55,12 @@ from grammar.ast import (
     Iff,
     Implies,
     Not,
-    Or,
     Prop,
     children,
     format_number,
 )
 from grammar.printers import to_ascii
+from planner.objectives import holds_on, is_propositional
 from planner.plan import PlanOptions, PlanResult
 from planner.relax import (
     Deadline,
@@ -207,32 +207,6 @@ def _conj(parts: Iterable[Formula]) -> Formula:
     return out
 
 
-def _propositional(f: Formula) -> bool:
-    if isinstance(f, (BoolConst, Prop)):
-        return True
-    if isinstance(f, (Not, And, Or, Implies, Iff)):
-        return all(_propositional(c) for c in children(f))
-    return False
-
-
-def _eval(f: Formula, letter: frozenset[str]) -> bool:
-    if isinstance(f, BoolConst):
-        return f.value
-    if isinstance(f, Prop):
-        return f.name in letter
-    if isinstance(f, Not):
-        return not _eval(f.arg, letter)
-    assert isinstance(f, (And, Or, Implies, Iff))
-    a, b = _eval(f.left, letter), _eval(f.right, letter)
-    if isinstance(f, And):
-        return a and b
-    if isinstance(f, Or):
-        return a or b
-    if isinstance(f, Implies):
-        return (not a) or b
-    return a == b
-
-
 def _positive_props(f: Formula, polarity: int, out: dict[str, None]) -> None:
     if isinstance(f, Prop):
         if polarity >= 0:
@@ -283,9 +257,9 @@ def reach_times(wts: WTS, f: Formula) -> tuple[ReachTime, ...]:
     """
     parts = _conjuncts(f)
     bodies = [c.arg for c in parts if isinstance(c, Always) and _is_invariant(c)
-              and _propositional(c.arg)]
+              and is_propositional(c.arg)]
     regions = list(wts.graph.nodes)
-    keep = {r for r in regions if all(_eval(b, wts.labels(r)) for b in bodies)}
+    keep = {r for r in regions if all(holds_on(b, wts.labels(r)) for b in bodies)}
     goals: dict[str, None] = {}
     for c in parts:
         if not _is_invariant(c):

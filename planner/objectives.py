@@ -50,6 +50,8 @@ from grammar.ast import (
     BoolConst,
     Eventually,
     Formula,
+    Iff,
+    Implies,
     Next,
     Not,
     Or,
@@ -67,8 +69,8 @@ from planner.translate import NetState, Network
 from planner.wts import WTS
 
 __all__ = [
-    "Completion", "deadline_shape", "invariants", "keeping_regions", "lattice_warnings",
-    "recurrent_regions",
+    "Completion", "deadline_shape", "holds_on", "invariants", "is_propositional",
+    "keeping_regions", "lattice_warnings", "recurrent_regions",
 ]
 
 
@@ -106,25 +108,37 @@ def invariants(f: Formula) -> list[Formula]:
     return [c.arg for c in _conjuncts(nnf(f)) if isinstance(c, Always) and c.interval.is_full]
 
 
-def _propositional(f: Formula) -> bool:
+def is_propositional(f: Formula) -> bool:
+    """Whether ``f`` has no temporal operator (constants, propositions, Boolean connectives).
+
+    >>> from grammar import parse
+    >>> is_propositional(parse("a -> !b")), is_propositional(parse("F a"))
+    (True, False)
+    """
     if isinstance(f, (BoolConst, Prop)):
         return True
-    if isinstance(f, (Not, And, Or)):
-        return all(_propositional(c) for c in children(f))
+    if isinstance(f, (Not, And, Or, Implies, Iff)):
+        return all(is_propositional(c) for c in children(f))
     return False
 
 
-def _eval(f: Formula, letter: frozenset[str]) -> bool:
+def holds_on(f: Formula, letter: frozenset[str]) -> bool:
+    """The truth of a propositional ``f`` on one letter (the propositions true there)."""
     if isinstance(f, BoolConst):
         return f.value
     if isinstance(f, Prop):
         return f.name in letter
     if isinstance(f, Not):
-        return not _eval(f.arg, letter)
+        return not holds_on(f.arg, letter)
+    assert isinstance(f, (And, Or, Implies, Iff))
+    a, b = holds_on(f.left, letter), holds_on(f.right, letter)
     if isinstance(f, And):
-        return _eval(f.left, letter) and _eval(f.right, letter)
-    assert isinstance(f, Or)
-    return _eval(f.left, letter) or _eval(f.right, letter)
+        return a and b
+    if isinstance(f, Or):
+        return a or b
+    if isinstance(f, Implies):
+        return (not a) or b
+    return a == b
 
 
 def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
@@ -138,8 +152,8 @@ def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
     >>> sorted(keeping_regions(parse("G !o & F[0,5] p"), wts))
     [1, 3]
     """
-    bodies = [b for b in invariants(f) if _propositional(b)]
-    return frozenset(r for r in wts.graph.nodes if all(_eval(b, wts.labels(r)) for b in bodies))
+    bodies = [b for b in invariants(f) if is_propositional(b)]
+    return frozenset(r for r in wts.graph.nodes if all(holds_on(b, wts.labels(r)) for b in bodies))
 
 
 def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
@@ -157,9 +171,9 @@ def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
     out: list[frozenset[int]] = []
     for body in invariants(f):
         for c in _conjuncts(body):
-            if isinstance(c, (Eventually, Until)) and _propositional(
+            if isinstance(c, (Eventually, Until)) and is_propositional(
                     psi := c.arg if isinstance(c, Eventually) else c.right):
-                out.append(frozenset(r for r in wts.graph.nodes if _eval(psi, wts.labels(r))))
+                out.append(frozenset(r for r in wts.graph.nodes if holds_on(psi, wts.labels(r))))
     return out
 
 
