@@ -12,7 +12,6 @@ import signal
 import threading
 import time
 from pathlib import Path
-from typing import Any
 
 from tests.adversarial._ops_support import (
     alive,
@@ -28,25 +27,7 @@ from tests.adversarial._ops_support import (
     wait_done,
     wait_for,
 )
-
-
-def slow_plan(n: int = 70) -> dict[str, Any]:
-    """W1 of bench/plan.py on an n x n grid: a plan that takes seconds."""
-
-    def rid(x: int, y: int) -> int:
-        return 1 + x + n * y
-
-    labels: dict[str, list[str]] = {str(rid(n - 1, 0)): ["a"], str(rid(n - 1, n - 1)): ["b"],
-                                    str(rid(0, n - 1)): ["c"]}
-    for y in range(1, n - 1):
-        labels[str(rid(n // 2, y))] = ["o"]
-    return {
-        "workspace": {"cells": [n, n], "l_hat": "0", "l0": "0.5", "numbering": "row-major",
-                      "labels": labels},
-        "transitions": {"duration": "1"},
-        "formula": "G F a & G F b & G F c & G !o",
-        "options": {"objective": "weighted", "alpha": "10"},
-    }
+from tests.contract.live import slow_plan
 
 
 def test_kill_9_with_a_plan_in_flight_leaves_no_process_and_the_port_binds_at_once(

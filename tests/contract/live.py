@@ -11,6 +11,7 @@ import urllib.request
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -60,3 +61,21 @@ def live_server(data_dir: Path, **env: str) -> Iterator[str]:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+
+def slow_plan(n: int = 70) -> dict[str, Any]:
+    """W1 of bench/plan.py on an n x n grid: a plan that takes seconds at n = 70."""
+
+    def rid(x: int, y: int) -> int:
+        return 1 + x + n * y
+
+    labels: dict[str, list[str]] = {str(rid(n - 1, 0)): ["a"], str(rid(n - 1, n - 1)): ["b"],
+                                    str(rid(0, n - 1)): ["c"]}
+    for y in range(1, n - 1):
+        labels[str(rid(n // 2, y))] = ["o"]
+    return {
+        "workspace": {"cells": [n, n], "l_hat": "0", "l0": "0.5", "numbering": "row-major",
+                      "labels": labels},
+        "transitions": {"duration": "1"},
+        "formula": "G F a & G F b & G F c & G !o",
+        "options": {"objective": "weighted", "alpha": "10"},
+    }

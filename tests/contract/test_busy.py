@@ -10,7 +10,7 @@ import urllib.request
 from pathlib import Path
 from typing import Any
 
-from tests.contract.live import live_server
+from tests.contract.live import live_server, slow_plan
 
 
 def _post(url: str, body: dict[str, Any]) -> tuple[int, dict[str, str], bytes]:
@@ -23,22 +23,6 @@ def _post(url: str, body: dict[str, Any]) -> tuple[int, dict[str, str], bytes]:
         return e.code, {k.lower(): v for k, v in e.headers.items()}, e.read()
 
 
-def _slow_plan(n: int) -> dict[str, Any]:
-    """W1 of bench/plan.py on an n x n grid: a plan that takes a while."""
-    def rid(x: int, y: int) -> int:
-        return 1 + x + n * y
-
-    labels: dict[str, list[str]] = {str(rid(n - 1, 0)): ["a"], str(rid(n - 1, n - 1)): ["b"],
-                                    str(rid(0, n - 1)): ["c"]}
-    for y in range(1, n - 1):
-        labels[str(rid(n // 2, y))] = ["o"]
-    return {
-        "workspace": {"cells": [n, n], "l_hat": "0", "l0": "0.5", "numbering": "row-major",
-                      "labels": labels},
-        "transitions": {"duration": "1"},
-        "formula": "G F a & G F b & G F c & G !o",
-        "options": {"objective": "weighted", "alpha": "10"},
-    }
 
 
 def test_busy_planner_answers_503_and_health_stays_up(tmp_path: Path) -> None:
@@ -47,14 +31,14 @@ def test_busy_planner_answers_503_and_health_stays_up(tmp_path: Path) -> None:
     with live_server(tmp_path / "data", **env) as url:
         slow: list[int] = []
         worker = threading.Thread(
-            target=lambda: slow.append(_post(url + "/v1/plans", _slow_plan(70))[0])
+            target=lambda: slow.append(_post(url + "/v1/plans", slow_plan(70))[0])
         )
         worker.start()
         time.sleep(0.5)  # let the slow plan take the only slot first
         seen_busy = False
         deadline = time.monotonic() + 60
         while worker.is_alive() and time.monotonic() < deadline and not seen_busy:
-            status, headers, body = _post(url + "/v1/plans", _slow_plan(4))
+            status, headers, body = _post(url + "/v1/plans", slow_plan(4))
             if status == 503:
                 seen_busy = True
                 problem = json.loads(body)
