@@ -11,6 +11,7 @@ a timeout and every loop a bound.
 from __future__ import annotations
 
 import json
+import select
 import socket
 import time
 from collections.abc import Iterator
@@ -165,9 +166,16 @@ def test_a_preview_runs_in_the_planning_pool_and_stops_when_the_client_leaves(ur
     big = {"workspace": {"cells": [316, 316], "l_hat": "1", "l0": "1"}, "picture": "none"}
     client = _raw_post(url, "/v1/workspaces/preview", big)
     try:
-        deadline = time.monotonic() + 10
+        deadline = time.monotonic() + 30
         busy = None
         while time.monotonic() < deadline:  # the preview holds the one planning slot
+            if select.select([client], [], [], 0)[0]:
+                # the preview was answered already (a probe held the slot when it came, so it
+                # was refused): send it again; the two requests race, the test must not
+                client.close()
+                client = _raw_post(url, "/v1/workspaces/preview", big)
+                time.sleep(0.2)
+                continue
             busy = replay(url, "POST", "/v1/plans", PAPER_PLAN, timeout=20)
             if busy.status == 503:
                 break
