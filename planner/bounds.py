@@ -36,6 +36,7 @@ that uses it stays exact. :meth:`Bounds.dead` also says when a pending deadline
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from collections.abc import Callable, Iterable
 from fractions import Fraction
@@ -52,7 +53,7 @@ from planner.components_groups import FGroups, FLattice, GWindows
 from planner.translate import NetState, Network
 from planner.wts import WTS
 
-__all__ = ["Bounds"]
+__all__ = ["Bounds", "recurrent_tour"]
 
 _INF = math.inf
 """Unreachable. Every finite value here is an exact Python ``int`` (ticks); ``inf`` is
@@ -279,3 +280,59 @@ class Bounds:
             if v > worst:
                 worst = v
         return int(worst)
+
+
+def recurrent_tour(wts: WTS, recurrent: list[frozenset[int]], keep: frozenset[int]) -> int:
+    """A lower bound (ticks) on every cycle of an accepting run: a closed walk through the
+    regions of ``keep`` meeting each set of ``recurrent`` (:func:`planner.objectives.
+    recurrent_regions`). The shortest such tour when there are at most four sets and few
+    choices of members, else the longest over pairs of sets; sets of more than 64 regions
+    are left out (their distances would cost a Dijkstra each). 0 when nothing constrains.
+
+    >>> from planner.workspace import Workspace
+    >>> from planner.wts import build_wts
+    >>> wts = build_wts(Workspace(cells=(4, 1), l_hat=1, l0=1), 1)
+    >>> recurrent_tour(wts, [frozenset({1}), frozenset({4})], frozenset(wts.graph.nodes))
+    6
+    >>> recurrent_tour(wts, [frozenset({1}), frozenset({4})], frozenset({1, 2, 4}))
+    0
+    """
+    sets = [sorted(s & keep) for s in recurrent if len(s & keep) <= 64]
+    if len(sets) < 2:
+        return 0
+    if any(not s for s in sets):
+        return 0  # no accepting cycle at all: the search finds none, cheaply
+    fwd: dict[int, list[tuple[int, int]]] = {}
+    for r, moves in wts.tick_moves.items():
+        if r in keep:
+            fwd[r] = [(t, ticks) for t, _d, ticks in moves if t in keep]
+    dist: dict[int, dict[int, int]] = {}
+    for r in {r for s in sets for r in s}:
+        out: dict[int, int] = {}
+        heap = [(0, r)]
+        while heap:
+            d, x = heapq.heappop(heap)
+            if x in out:
+                continue
+            out[x] = d
+            for t, c in fwd.get(x, ()):
+                if t not in out:
+                    heapq.heappush(heap, (d + c, t))
+        dist[r] = out
+
+    def far(a: int, b: int) -> float:
+        return dist[a].get(b, _INF)
+
+    def tour(picks: Iterable[int]) -> float:
+        seq = list(picks)
+        return sum(far(a, b) for a, b in zip(seq, seq[1:] + seq[:1], strict=True))
+
+    best: float = 0
+    for i, a in enumerate(sets):
+        for b in sets[i + 1:]:
+            best = max(best, min(far(x, y) + far(y, x) for x in a for y in b))
+    if len(sets) <= 4 and math.prod(len(s) for s in sets) <= 4096:
+        first, rest = sets[0], sets[1:]
+        best = max(best, min(tour((x, *ys)) for order in itertools.permutations(rest)
+                             for x in first for ys in itertools.product(*order)))
+    return 0 if best == _INF else int(best)

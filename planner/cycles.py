@@ -11,8 +11,10 @@ same notion.
 
 Both searches here prune by dominance (a node reached strictly earlier, in the
 same region, whose state covers the other's) and the cycle search is an A*
-towards the head's region. Without it, non-round durations make every age a new
-state and the number of states explodes (design note in ``docs/search.md``).
+back to the head's region through the recurrent sets it has not met yet, over
+(node, sets met): a node prunes another only when both have met the same sets.
+Without pruning, non-round durations make every age a new state and the number
+of states explodes (design note in ``docs/search.md``).
 """
 
 from __future__ import annotations
@@ -52,6 +54,8 @@ class Continuation:
         self.check_time = check_time
         self.from_region, self.recurrent = from_region, recurrent
         self._lb: dict[int, float] = {}
+        self._h: dict[tuple[int, int, int], int | None] = {}
+        self._region_bits: dict[int, int] = {}
         self.expanded = 0
 
     def period_bound(self, home: int) -> float:
@@ -162,42 +166,82 @@ class Continuation:
                 return False
         return any(x == q or self.network._covers(x.parts, q.parts) for x in states)
 
+    def _bits(self, region: int) -> int:
+        """The recurrent sets ``region`` meets, as a bit mask."""
+        out = self._region_bits.get(region)
+        if out is None:
+            out = sum(1 << i for i, s in enumerate(self.recurrent) if region in s)
+            self._region_bits[region] = out
+        return out
+
+    def _to_home(self, region: int, mask: int, home: int) -> int | None:
+        """A lower bound on the time from ``region`` back to ``home`` through every recurrent
+        set not in ``mask`` (the least detour through the nearest member of each, taken
+        one at a time); ``None`` if some set cannot be met on the way."""
+        key = (region, mask, home)
+        if key in self._h:
+            return self._h[key]
+        to_home = self.to_region(home)
+        out = to_home.get(region)
+        for i, regions in enumerate(self.recurrent):
+            if out is None or mask >> i & 1 or len(regions) > 64:
+                continue
+            ways = [self.to_region(r).get(region) for r in regions if r in to_home]
+            via = [w + to_home[r] for w, r in zip(ways, (r for r in regions if r in to_home),
+                                                   strict=True) if w is not None]
+            out = max(out, min(via)) if via else None
+        self._h[key] = out
+        return out
+
     def cycle(self, a: int, limit: int | None) -> tuple[int, list[int]] | None:
         """The cheapest cycle from ``a`` found within ``limit``: a path back to ``a``'s
         region ending in a node ``w`` that covers ``a``, or from which the same region
         cycle, read once more, ends covering ``w`` (then the run repeats it forever from
-        ``w``). An A* with the WTS distance to ``a``'s region as its bound, pruning nodes
-        that a node reached earlier covers; closing candidates are checked cheapest first."""
+        ``w``). Only paths that meet every recurrent set close (a cycle repeated forever
+        must). An A* over (node, recurrent sets met since ``a``), bounded by the least
+        time back home through the sets still unmet; a path is pruned when one reached
+        earlier with the same sets met covers it. Keeping the sets met apart is what
+        lets the "read once more" closing survive the pruning: a node reached early,
+        before the cycle has met anything, no longer hides the same region on the way
+        back. Closing candidates are checked cheapest first."""
         post = self.post
         home = post.region(a)
-        h = self.to_region(home)
-        g: dict[int, int] = {a: 0}
-        parent: dict[int, int] = {}
-        # (f, cost, region, node, closing predecessor or -1)
-        heap: list[tuple[int, int, int, int, int]] = [(h.get(home, 0), 0, home, a, -1)]
-        kept: dict[tuple[object, ...], list[int]] = {}
-        closed: set[int] = set()
+        full = (1 << len(self.recurrent)) - 1
+        m0 = self._bits(home)
+        h0 = self._to_home(home, m0, home)
+        if h0 is None:
+            return None
+        start = (a, m0)
+        g: dict[tuple[int, int], int] = {start: 0}
+        parent: dict[tuple[int, int], tuple[int, int]] = {}
+        # (f, cost, region, node, mask, closing predecessor's node or -1, its mask)
+        heap: list[tuple[int, int, int, int, int, int, int]] = [(h0, 0, home, a, m0, -1, 0)]
+        kept: dict[tuple[object, ...], list[tuple[int, int]]] = {}
+        closed: set[tuple[int, int]] = set()
         while heap:
-            f, d, _r, v, via = heapq.heappop(heap)
+            f, d, _r, v, m, via, via_m = heapq.heappop(heap)
             if limit is not None and f > limit:
                 break
             if via >= 0:  # a closing candidate: v reached from via, back home
                 path = [v, via]
-                while path[-1] != a:
-                    path.append(parent[path[-1]])
+                at = (via, via_m)
+                while at != start:
+                    at = parent[at]
+                    path.append(at[0])
                 path.reverse()
                 qa, qv = post.key[a][1], post.key[v][1]
                 if (qv == qa or self.network._covers(qv.parts, qa.parts)
                         or self._repeats([post.region(x) for x in path], qv)):
                     return d, path
                 continue
-            if v in closed or d > g[v]:
+            node = (v, m)
+            if node in closed or d > g[node]:
                 continue
-            members = kept.setdefault(self.group(v), [])
-            if v != a and any(g[u] < d and self._covers(u, v) for u in members):
+            members = kept.setdefault((*self.group(v), m), [])
+            if node != start and any(g[u] < d and self._covers(u[0], v) for u in members):
                 continue
-            members.append(v)
-            closed.add(v)
+            members.append(node)
+            closed.add(node)
             self._tick()
             self.expand(v)
             for w, c, _ in post.succ[v]:
@@ -205,15 +249,17 @@ class Continuation:
                 if limit is not None and nd > limit:
                     continue
                 rw = post.region(w)
-                if rw == home:
-                    heapq.heappush(heap, (nd, nd, rw, w, v))
+                m2 = m | self._bits(rw)
+                if rw == home and m2 == full:
+                    heapq.heappush(heap, (nd, nd, rw, w, m2, v, m))
                     if w == a:
                         continue
-                hw = h.get(rw)
+                hw = self._to_home(rw, m2, home)
                 if hw is None:
                     continue
-                old = g.get(w)
+                nxt = (w, m2)
+                old = g.get(nxt)
                 if old is None or nd < old:
-                    g[w], parent[w] = nd, v
-                    heapq.heappush(heap, (nd + hw, nd, rw, w, -1))
+                    g[nxt], parent[nxt] = nd, node
+                    heapq.heappush(heap, (nd + hw, nd, rw, w, m2, -1, 0))
         return None

@@ -285,12 +285,18 @@ def _seq(g: ProductGraph, nodes: Iterable[int]) -> tuple[int, ...]:
     return tuple(g.region(v) for v in nodes)
 
 
-def best_alpha_lasso(g: ProductGraph, alpha: Fraction) -> Lasso | None:
-    """The lasso minimising ``prefix + α · cycle`` (``None`` when there is none)."""
+def best_alpha_lasso(g: ProductGraph, alpha: Fraction, cycle_floor: int = 0) -> Lasso | None:
+    """The lasso minimising ``prefix + α · cycle`` (``None`` when there is none).
+
+    ``cycle_floor`` is a lower bound (ticks) on every accepting cycle's cost, e.g.
+    :func:`planner.bounds.recurrent_tour`: heads too far from the start to beat the best
+    lasso found even with such a cycle are not searched (the answer is the same)."""
     heads, comp, _ = _cycle_nodes(g)
     if not heads:
         return None
-    gmin = min(c for out in g.succ for _, c, _ in out)
+    # A cycle costs at least its cheapest move (of the WTS: no pass over the product's edges).
+    gmin = max(min((c for out in g.wts.tick_moves.values() for _, _, c in out), default=0),
+               cycle_floor)
     pred_all = g.predecessors()
     best: tuple[Fraction, int, tuple[int, ...]] | None = None
     best_lasso: Lasso | None = None

@@ -36,6 +36,7 @@ from fractions import Fraction
 from typing import Literal
 
 from grammar.ast import Formula
+from planner.bounds import recurrent_tour
 from planner.errors import BudgetExceededError, PlannerError
 from planner.lasso import Lasso, best_alpha_lasso, best_completion_lasso
 from planner.objectives import (
@@ -228,7 +229,9 @@ def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> Plan
                                     "obligation open forever); the plan minimises prefix + "
                                     "alpha x cycle instead")
         else:
-            lasso = best_alpha_lasso(g, Fraction(options.alpha))
+            floor = recurrent_tour(wts, recurrent_regions(formula, wts),
+                                   keeping_regions(formula, wts))
+            lasso = best_alpha_lasso(g, Fraction(options.alpha), floor)
         if lasso is not None:
             pre, cyc = _from_graph(g, lasso)
             found = _Found(pre, cyc, lasso.prefix_cost, lasso.cycle_cost, lasso.completion)

@@ -161,7 +161,8 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
                 g.dist[v] = 0
                 g.sources.append(v)
                 heapq.heappush(heap, (0, v))
-    settled: set[int] = set()
+    # A node is pushed only when its distance strictly drops (the sources once, at 0), so
+    # the entry popped at a node's final distance is its only one: no settled set needed.
     pops = 0
     dist = g.dist
     levels: dict[tuple[int, frozenset[int]], tuple[int, bool]] = {}
@@ -177,9 +178,8 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
         nodes[(r, _number(q, number, keep), lv)] = v
     while heap:
         d, v = heapq.heappop(heap)
-        if v in settled or d > g.dist[v]:
+        if d > dist[v]:
             continue
-        settled.add(v)
         pops += 1
         if pops % 512 == 0 and time.monotonic() - started > budget.max_seconds:
             raise BudgetExceededError(

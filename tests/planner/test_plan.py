@@ -169,3 +169,38 @@ def test_huge_durations_stay_exact() -> None:
 def test_negative_alpha_is_refused() -> None:
     with pytest.raises(PlannerError, match="alpha must be >= 0"):
         PlanOptions(alpha=Fraction(-1))
+
+
+def test_the_tour_bound_never_changes_the_weighted_answer() -> None:
+    """``best_alpha_lasso`` skips heads that cannot win even with a cycle as short as the
+    recurrent sets' tour (:func:`planner.bounds.recurrent_tour`): on random recurrence
+    tasks the lasso is the one found without the bound, and the bound is never above
+    its cycle."""
+    import random
+
+    from planner.bounds import recurrent_tour
+    from planner.lasso import best_alpha_lasso
+    from planner.objectives import keeping_regions, recurrent_regions
+    from planner.product import explore
+    from planner.translate import translate
+
+    rng = random.Random(4242)
+    bounded = 0
+    for _ in range(120):
+        nx_, ny = rng.choice([(2, 2), (3, 2), (3, 3), (4, 3)])
+        labels = {r: {p for p in "abco" if rng.random() < (0.1 if p == "o" else 0.3)}
+                  for r in range(2, nx_ * ny + 1)}
+        ws = Workspace(cells=(nx_, ny), l_hat=1, l0=1, labels={k: v for k, v in labels.items() if v})
+        wts = build_wts(ws, rng.choice(["1", "1.5", "2.25"]))
+        props = rng.sample("abc", rng.choice([2, 3]))
+        text = " & ".join([*(f"G F {p}" for p in props), *(["G !o"] if rng.random() < 0.6 else [])])
+        f = parse(text)
+        alpha = Fraction(rng.choice([0, 1, 3, 10]))
+        g = explore(wts, translate(f, time_denominator=wts.tick_scale))
+        floor = recurrent_tour(wts, recurrent_regions(f, wts), keeping_regions(f, wts))
+        plain, pruned = best_alpha_lasso(g, alpha), best_alpha_lasso(g, alpha, floor)
+        assert plain == pruned, (text, ws.labels)
+        if plain is not None:
+            assert floor <= plain.cycle_cost * wts.tick_scale, (text, floor, plain)
+            bounded += floor > 0
+    assert bounded >= 40
