@@ -134,12 +134,13 @@ Cover = Callable[[int, int], bool] | None
 def _dijkstra(
     g: ProductGraph,
     start: int,
-    allowed: Callable[[int], bool],
+    comp: list[int] | None,
     limit: int | None,
     target: int | None,
     cover: Cover = None,
 ) -> tuple[dict[int, int], dict[int, list[int]], int | None, list[int], int]:
-    """Distances from ``start`` (tight predecessors kept); with ``target``, also the
+    """Distances from ``start`` (tight predecessors kept), through the nodes of
+    ``start``'s component only when ``comp`` (SCC ids) is given; with ``target``, also the
     cheapest return to it (``target == start``: the shortest cycle) and the
     nodes whose edge into it achieves that cost. With ``cover``, a node ``w`` with
     ``cover(w, target)`` counts as a return too (the first cheapest such node is
@@ -153,6 +154,10 @@ def _dijkstra(
     settled: set[int] = set()
     bound = math.inf if limit is None else limit  # exact: int/float comparisons are exact
     succ = g.succ
+    ids = comp if comp is not None else []
+    home = ids[start] if ids else -1
+    covering = cover if target is not None else None
+    tgt = -1 if target is None else target
     while heap:
         d, v = heapq.heappop(heap)
         if v in settled:
@@ -164,14 +169,14 @@ def _dijkstra(
             nd = d + c
             if nd > bound:
                 continue
-            if w == target or (cover is not None and target is not None and cover(w, target)):
+            if w == tgt or (covering is not None and covering(w, tgt)):
                 if back is None or nd < back:
                     back, back_pred, back_node = nd, [v], w
                 elif nd == back and w == back_node:
                     back_pred.append(v)
                 if w == start:
                     continue
-            if not allowed(w):
+            if home >= 0 and ids[w] != home:
                 continue
             old = dist.get(w)
             if old is None or nd < old:
@@ -262,8 +267,7 @@ def _shortest_cycle(
     With ``cover``, the cheapest path back to a node covering ``a`` (its last node is
     that one)."""
     if cover is not None:
-        dist, pred, back, back_pred, end = _dijkstra(
-            g, a, lambda w: True, limit, a, cover)
+        dist, pred, back, back_pred, end = _dijkstra(g, a, None, limit, a, cover)
         if back is None:
             return None
         if end == a:
@@ -271,11 +275,7 @@ def _shortest_cycle(
         dist[end] = back
         pred[end] = back_pred
         return back, _lex_path(g, dist.get, pred, [a], back_pred, end, back)
-    if comp is None:
-        dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: True, limit, a)
-    else:
-        c = comp[a]
-        dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: comp[w] == c, limit, a)
+    dist, pred, back, back_pred, _ = _dijkstra(g, a, comp, limit, a)
     if back is None:
         return None
     return back, _lex_path(g, dist.get, pred, [a], back_pred, a, back)
