@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -47,9 +47,11 @@ def scc_ids(g: ProductGraph) -> tuple[list[int], list[bool]]:
     """Tarjan's strongly connected components, iteratively.
 
     Returns the component id of each node and, per component, whether it holds
-    a cycle (more than one node, or a self-loop).
+    a cycle (more than one node, or a self-loop). Each frame of the explicit stack
+    holds an iterator over its node's edges, so an edge is looked at once.
     """
     n = g.num_nodes
+    succ = g.succ
     index = [-1] * n
     low = [0] * n
     on_stack = [False] * n
@@ -60,42 +62,40 @@ def scc_ids(g: ProductGraph) -> tuple[list[int], list[bool]]:
     for root in range(n):
         if index[root] != -1:
             continue
-        work: list[tuple[int, int]] = [(root, 0)]
         index[root] = low[root] = counter
         counter += 1
         stack.append(root)
         on_stack[root] = True
+        work: list[tuple[int, Iterator[tuple[int, int, bool]]]] = [(root, iter(succ[root]))]
         while work:
-            v, i = work[-1]
-            out = g.succ[v]
-            if i < len(out):
-                work[-1] = (v, i + 1)
-                w = out[i][0]
-                if index[w] == -1:
+            v, edges = work[-1]
+            for w, _, _ in edges:
+                if index[w] == -1:  # descend; this frame resumes after w
                     index[w] = low[w] = counter
                     counter += 1
                     stack.append(w)
                     on_stack[w] = True
-                    work.append((w, 0))
-                elif on_stack[w]:
-                    low[v] = min(low[v], index[w])
-                continue
-            work.pop()
-            if work:
-                u = work[-1][0]
-                low[u] = min(low[u], low[v])
-            if low[v] == index[v]:
-                c = len(cyclic)
-                members = []
-                while True:
-                    w = stack.pop()
-                    on_stack[w] = False
-                    comp[w] = c
-                    members.append(w)
-                    if w == v:
-                        break
-                self_loop = any(w == v for w, _, _ in g.succ[v])
-                cyclic.append(len(members) > 1 or self_loop)
+                    work.append((w, iter(succ[w])))
+                    break
+                if on_stack[w] and index[w] < low[v]:
+                    low[v] = index[w]
+            else:  # every edge of v seen
+                work.pop()
+                if work:
+                    u = work[-1][0]
+                    if low[v] < low[u]:
+                        low[u] = low[v]
+                if low[v] == index[v]:
+                    c = len(cyclic)
+                    size = 0
+                    while True:
+                        w = stack.pop()
+                        on_stack[w] = False
+                        comp[w] = c
+                        size += 1
+                        if w == v:
+                            break
+                    cyclic.append(size > 1 or any(w == v for w, _, _ in succ[v]))
     return comp, cyclic
 
 

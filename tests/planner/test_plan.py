@@ -204,3 +204,36 @@ def test_the_tour_bound_never_changes_the_weighted_answer() -> None:
             assert floor <= plain.cycle_cost * wts.tick_scale, (text, floor, plain)
             bounded += floor > 0
     assert bounded >= 40
+
+
+def test_the_components_are_those_of_networkx() -> None:
+    """``lasso.scc_ids`` against networkx on random graphs: the same partition into
+    strongly connected components, and "holds a cycle" exactly when the component has
+    two nodes or more or a self-loop."""
+    import random
+
+    import networkx as nx
+
+    from planner.lasso import scc_ids
+    from planner.product import ProductGraph
+
+    rng = random.Random(77)
+    wts = paper_wts()
+    for _ in range(200):
+        n = rng.randint(1, 40)
+        g = ProductGraph(wts, None, 1, 1)  # type: ignore[arg-type]
+        g.key = [(1, None, 0)] * n  # type: ignore[list-item]
+        g.succ = [[(rng.randrange(n), 1, False) for _ in range(rng.choice([0, 1, 2, 3]))]
+                  for _ in range(n)]
+        comp, cyclic = scc_ids(g)
+        ref = nx.DiGraph()
+        ref.add_nodes_from(range(n))
+        ref.add_edges_from((v, w) for v, out in enumerate(g.succ) for w, _, _ in out)
+        want = {frozenset(c) for c in nx.strongly_connected_components(ref)}
+        got: dict[int, set[int]] = {}
+        for v, c in enumerate(comp):
+            got.setdefault(c, set()).add(v)
+        assert {frozenset(c) for c in got.values()} == want
+        for c, members in got.items():
+            loop = any(ref.has_edge(v, v) for v in members)
+            assert cyclic[c] == (len(members) > 1 or loop)
