@@ -48,9 +48,13 @@ class Continuation:
         check_time: Callable[[], None],
         from_region: Callable[[int], dict[int, int]],
         recurrent: list[frozenset[int]],
+        floor: int = 0,
     ) -> None:
         self.post, self.expand, self.network = post, expand, network
         self.group, self.to_region, self.cycle_lb = group, to_region, cycle_lb
+        self.floor = max(cycle_lb, floor)
+        """A lower bound on every period, wherever the cycle is (e.g. the recurrent sets'
+        tour, :func:`planner.bounds.recurrent_tour`)."""
         self.check_time = check_time
         self.from_region, self.recurrent = from_region, recurrent
         self._lb: dict[int, float] = {}
@@ -100,6 +104,13 @@ class Continuation:
     def best(self, s: int, prune: bool = True) -> Found | None:
         """From ``s``: the least period, then the least link (see the module doc).
 
+        Heads are taken by increasing link. While no cycle is known and the task has
+        recurrent sets, only heads whose period bound is at most :attr:`floor` are
+        searched, and only for a cycle of period :attr:`floor`: the first such cycle has
+        the least period there is, and the least link among those. The other heads wait;
+        if no head reaches the floor, they are searched in their order once the link
+        search is over (the same heads, bounds and limits as searching them at once).
+
         ``prune=False`` keeps every node of the link search (no dominance there)."""
         post = self.post
         dist: dict[int, int] = {s: 0}
@@ -109,11 +120,13 @@ class Continuation:
         kept: dict[tuple[object, ...], list[int]] = {}
         best: tuple[int, int] | None = None
         out: Found | None = None
+        optimistic = bool(self.recurrent)
+        waiting: list[tuple[int, int]] = []
         while heap:
             d, _r, a = heapq.heappop(heap)
             if a in settled or d > dist[a]:
                 continue
-            if best is not None and best[0] <= self.cycle_lb and d >= best[1]:
+            if best is not None and best[0] <= self.floor and d >= best[1]:
                 break
             members = kept.setdefault(self.group(a), [])
             if prune and any(dist[u] < d and self._covers(u, a) for u in members):
@@ -135,7 +148,12 @@ class Continuation:
                 continue  # no cycle from here is shorter (and the link is no shorter)
             if bound == float("inf"):
                 continue
-            found = self.cycle(a, None if best is None else best[0])
+            if optimistic and best is None:
+                if bound > self.floor or (found := self.cycle(a, self.floor)) is None:
+                    waiting.append((d, a))
+                    continue
+            else:
+                found = self.cycle(a, None if best is None else best[0])
             if found is None:
                 continue
             cost, cycle = found
@@ -144,6 +162,16 @@ class Continuation:
             link = [s] if a == s else _lex_path(post, dist.get, pred, [s], pred[a], a, d)
             best = (cost, d)
             out = (cost, d, link, cycle)
+        if best is None:
+            for d, a in waiting:
+                if best is not None and self.period_bound(post.region(a)) >= best[0]:
+                    continue
+                found = self.cycle(a, None if best is None else best[0])
+                if found is None or (best is not None and (found[0], d) >= best):
+                    continue
+                link = [s] if a == s else _lex_path(post, dist.get, pred, [s], pred[a], a, d)
+                best = (found[0], d)
+                out = (found[0], d, link, found[1])
         return out
 
     def _maximal(self, states: list[NetState]) -> list[NetState]:

@@ -36,7 +36,7 @@ import heapq
 import time
 from dataclasses import dataclass, field
 
-from planner.bounds import Bounds
+from planner.bounds import Bounds, recurrent_tour
 from planner.components_groups import FLattice
 from planner.cycles import Continuation, Found
 from planner.errors import BudgetExceededError
@@ -328,7 +328,8 @@ class CompletionSearch:
             self._cont = Continuation(
                 post, self._post_expand, self.network,
                 lambda w: self._group(post.key[w][:2]), self._to_region, lb,
-                self._check_time, self._from_region, self.recurrent)
+                self._check_time, self._from_region, self.recurrent,
+                recurrent_tour(self.wts, self.recurrent, self.keep))
         s = self._post_node(k)
         found = self._cont.best(s)
         if found is None and self.is_live(k):

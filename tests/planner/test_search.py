@@ -134,8 +134,8 @@ def test_goal_search_equals_the_exhaustive_reference(seed: int) -> None:
 
 
 # States the search stores on fixed instances (deterministic: no clock involved).
-# Measured when committed: W2 N=10 63, W3 N=6 (two decimals) 214, the paper 19.
-NODE_BOUNDS = {"W2 N=10": 80, "W3 N=6 2 decimals": 270, "paper": 25}
+# Measured when committed: W2 N=10 63, W3 N=6 (two decimals) 136, the paper 19.
+NODE_BOUNDS = {"W2 N=10": 80, "W3 N=6 2 decimals": 170, "paper": 25}
 
 
 def test_the_search_stays_within_its_committed_node_counts() -> None:
