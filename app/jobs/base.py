@@ -105,6 +105,15 @@ def body_hash(kind: str, inputs: Any) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+def no_result(job: Job) -> str:
+    """Why ``job`` has no result to read (it failed, was cancelled, or is not done)."""
+    if job.status == "failed":
+        return f"job {job.id} failed: {job.error}"
+    if job.status == "cancelled":
+        return f"job {job.id} was cancelled"
+    return f"job {job.id} is {job.status}; its result is not there yet"
+
+
 def _stream_key(job: Job) -> tuple[Any, ...]:
     """What an event stream reports of a job: a new event when it changes."""
     return (job.status, round(job.progress, 4), job.attempts, job.cancel_requested)

@@ -39,6 +39,7 @@ from app.jobs.base import (
     QueueFull,
     Status,
     body_hash,
+    no_result,
 )
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -294,9 +295,7 @@ class RqJobs(JobBackend):
         rq = self._fetch(job_id)
         job = self._job(rq)
         if job.status != "succeeded":
-            from app.jobs.embedded import _no_result
-
-            raise JobStateError(job, _no_result(job))
+            raise JobStateError(job, no_result(job))
         value = rq.return_value()
         return value["result"] if isinstance(value, dict) else value
 

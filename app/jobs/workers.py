@@ -28,7 +28,7 @@ from multiprocessing.process import BaseProcess
 from typing import Any, TypeVar
 
 from app.core.children import die_with_parent
-from app.jobs.embedded import SqliteJobs, worker_id
+from app.jobs.sqlite_leases import LeasedStore, worker_id
 from app.jobs.store_health import Backoff, is_store_error
 
 log = logging.getLogger("app.jobs")
@@ -42,7 +42,7 @@ class _Patient:
     """Run store operations again, after a backoff, while the store fails."""
 
     def __init__(self, who: str, alive: Callable[[], bool],
-                 store: SqliteJobs | None = None) -> None:
+                 store: LeasedStore | None = None) -> None:
         self.who, self.alive, self.store = who, alive, store
         self.backoff = Backoff(first_s=0.1, cap_s=5.0)
 
@@ -85,8 +85,8 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
         preload()
     me = worker_id()
     patient = _Patient(f"worker {me}", lambda: os.getppid() == parent)
-    store = patient.call(lambda: SqliteJobs(path, lease_s=options["lease_s"],
-                                            retention_s=options["retention_s"]))
+    store = patient.call(lambda: LeasedStore(path, lease_s=options["lease_s"],
+                                             retention_s=options["retention_s"]))
     patient.store = store
     state: dict[str, Any] = {"job": None, "flag": "ok"}
     lock = threading.Lock()
@@ -176,7 +176,7 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
 class Supervisor:
     """Keeps ``n`` worker processes running against one store, and enforces time limits."""
 
-    def __init__(self, store: SqliteJobs, n: int, *, tick_s: float = 0.25,
+    def __init__(self, store: LeasedStore, n: int, *, tick_s: float = 0.25,
                  cancel_grace_s: float = 2.0, preload: bool = True) -> None:
         self.store, self.n, self.tick_s, self.cancel_grace_s = store, n, tick_s, cancel_grace_s
         self._ctx = multiprocessing.get_context("spawn")

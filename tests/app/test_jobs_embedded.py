@@ -12,7 +12,8 @@ from typing import Any
 import pytest
 
 from app.jobs import IdempotencyConflict, JobNotFound, JobStateError, QueueFull
-from app.jobs.embedded import HOST, SqliteJobs
+from app.jobs.embedded import SqliteJobs
+from app.jobs.sqlite_leases import HOST
 from tests.app.conftest import job_app, wait_job
 
 WS = {"cells": [4, 4], "l_hat": "1.5", "l0": "0.5",
