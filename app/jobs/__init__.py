@@ -3,7 +3,7 @@
 * ``embedded`` (default): :mod:`app.jobs.embedded`, a SQLite job table in ``data_dir`` and
   worker processes started by the server (``job_workers``) and by ``python -m app worker``.
 * ``rq``: :mod:`app.jobs.rq_backend`, RQ on Redis; workers are ``python -m app worker`` on
-  any machine that reaches ``redis_url``.
+  any machine that reaches ``redis_url`` (:mod:`app.jobs.rq_workers`).
 
 Runners (what a job of each ``kind`` does) are in :mod:`app.jobs.runners`.
 """
@@ -78,7 +78,7 @@ def run_workers(settings: Any, n: int) -> None:
     Ctrl-C."""
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(name)s %(message)s")
     if settings.queue_backend == "rq":
-        from app.jobs.rq_backend import run_workers as rq_workers
+        from app.jobs.rq_workers import run_workers as rq_workers
 
         rq_workers(settings.redis_url, settings.rq_queue, n, preload=settings.job_preload)
         return
