@@ -181,7 +181,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     from app.api.routes.plans import limits_of
     from app.core.config import get_settings
-    from app.jobs.runners import JobFailed
+    from app.jobs.runner_types import JobFailed
     from app.jobs.simulation import simulate
     from app.models.simulations import PAPER_SIMULATION_REQUEST, SimulationRequest
     from planner.errors import PlannerError

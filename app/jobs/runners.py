@@ -24,17 +24,11 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from app.jobs.runner_types import Artifacts, JobFailed, Progress, Runner
+
 __all__ = ["RUNNERS", "Artifacts", "JobFailed", "Progress", "Runner", "preload", "run_job"]
 
-Progress = Callable[[float], None]
-Artifacts = dict[str, bytes]
-Runner = Callable[[dict[str, Any], Progress], tuple[Any, Artifacts]]
-
 RUNNERS: dict[str, Runner] = {}
-
-
-class JobFailed(Exception):
-    """A runner's failure whose message is the reason shown to the client."""
 
 
 class Cancelled(BaseException):

@@ -16,7 +16,7 @@ from dataclasses import replace
 from fractions import Fraction
 from typing import Any
 
-from app.jobs.runners import Artifacts, JobFailed, Progress
+from app.jobs.runner_types import Artifacts, JobFailed, Progress
 
 
 def _exact(visit: dict[str, Any]) -> object:
