@@ -15,19 +15,31 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
-from typing import Any
+from collections.abc import Callable
+from typing import Any, Protocol
 
-from app.jobs.base import JobBackend
-
-__all__ = ["ChangeFeed", "feed_of"]
+__all__ = ["ChangeFeed", "Watched", "feed_of"]
 
 GONE = ("gone",)
+
+
+class Watched(Protocol):
+    """What a feed needs of a backend (every :class:`~app.jobs.base.JobBackend` has it)."""
+
+    def get(self, job_id: str) -> Any:
+        """The job; raises when there is none."""
+
+    def versions(self, job_ids: list[str]) -> dict[str, Any]:
+        """A token per job that changes when the job does."""
+
+    def add_listener(self, listener: Callable[[str], None]) -> None:
+        """Call ``listener(job_id)`` when this process changes a job."""
 
 
 class ChangeFeed:
     """Wait for a job's version to change; one poller task for every waiting stream."""
 
-    def __init__(self, backend: JobBackend, interval_s: float = 0.25) -> None:
+    def __init__(self, backend: Watched, interval_s: float = 0.25) -> None:
         self.backend, self.interval_s = backend, interval_s
         self._loop = asyncio.get_running_loop()
         self._versions: dict[str, Any] = {}
@@ -106,7 +118,7 @@ class ChangeFeed:
 _FEEDS: dict[tuple[int, int], ChangeFeed] = {}
 
 
-def feed_of(backend: JobBackend, interval_s: float = 0.25) -> ChangeFeed:
+def feed_of(backend: Watched, interval_s: float = 0.25) -> ChangeFeed:
     """The feed of ``backend`` in the running event loop (made on first use)."""
     key = (id(backend), id(asyncio.get_running_loop()))
     feed = _FEEDS.get(key)
