@@ -1,7 +1,8 @@
 """Wire data to domain objects and back: the only place the two meet.
 
 Functions here take and return plain data (dicts from the wire models), so
-they can run in a worker process.
+they can run in a worker process. A plan's result goes back to wire data in
+:mod:`app.services.plan_response` (shared with :mod:`app.services.diagnosis`).
 """
 
 from __future__ import annotations
@@ -11,14 +12,14 @@ import time
 from fractions import Fraction
 from typing import Any
 
+from app.services.plan_response import plan_to_dict
 from grammar import Formula, parse
 from grammar.ast import format_number
 from grammar.facts import facts
 from grammar.printers import to_ascii
 from planner.errors import BudgetExceededError, WorkspaceError
 from planner.exact import exact
-from planner.plan import PlanOptions, PlanResult, plan
-from planner.run import TimedRun, Visit
+from planner.plan import PlanOptions, plan
 from planner.workspace import Box, Workspace
 from planner.wts import WTS, build_wts
 
@@ -125,62 +126,6 @@ def wts_from(ws: Workspace, transitions: dict[str, Any] | None, initial: int) ->
         stay=None if t.get("stay") is None else number(t["stay"], "transitions.stay"),
         initial=[initial],
     )
-
-
-def _visit(v: Visit) -> dict[str, Any]:
-    return {
-        "region": v.region, "time": float(v.time), "time_exact": format_number(v.time),
-        "labels": sorted(v.labels), "center": [float(c) for c in v.center],
-    }
-
-
-def run_to_dict(run: TimedRun) -> dict[str, Any]:
-    """A timed run as wire data."""
-    return {
-        "prefix": [_visit(v) for v in run.prefix],
-        "cycle": [_visit(v) for v in run.cycle],
-        "period": float(run.period),
-        "period_exact": format_number(run.period),
-    }
-
-
-def plan_to_dict(result: PlanResult, formula: Formula, initial: int) -> dict[str, Any]:
-    """A :class:`PlanResult` as a ``PlanResponse`` body."""
-    s = result.statistics
-    out: dict[str, Any] = {
-        "status": result.status,
-        "formula": to_ascii(formula),
-        "initial_region": initial,
-        "shape": result.shape,
-        "statistics": {
-            "components": s.components, "clocks": s.clocks, "acceptance_sets": s.acceptance_sets,
-            "network_states": s.network_states, "product_states": s.product_states,
-            "product_edges": s.product_edges, "seconds": s.seconds,
-        },
-        "warnings": list(result.warnings),
-        "explanation": result.explanation,
-    }
-    if result.run is not None and result.objective is not None:
-        o = result.objective
-        description = (
-            "completion time (s): the earliest time at which the run's prefix satisfies the "
-            "task (all but the invariants) whatever follows, then the shortest cycle"
-            if o.kind == "completion"
-            else f"prefix cost + {format_number(o.alpha or Fraction(0))} x cycle cost (s)"
-        )
-        out["run"] = run_to_dict(result.run)
-        out["objective"] = {
-            "kind": o.kind, "value": float(o.value), "value_exact": format_number(o.value),
-            "description": description,
-            "prefix_cost": float(o.prefix_cost), "cycle_cost": float(o.cycle_cost),
-            "alpha": None if o.alpha is None else float(o.alpha),
-            "completion_time": None if o.completion_time is None else float(o.completion_time),
-        }
-        out["certificate"] = {
-            "verdict": "satisfied",
-            "checked_by": "the exact pointwise evaluator on the run's lasso word",
-        }
-    return out
 
 
 def check_lattice(formula: Formula, transitions: dict[str, Any] | None, max_ticks: int) -> None:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from app.services.plan_response import plan_to_dict
 from grammar import Formula
 from grammar.ast import format_number
 from grammar.printers import to_ascii
@@ -22,8 +23,6 @@ MAX_CALLS = 40
 
 
 def _planned(result: PlanResult, formula: Formula, initial: int) -> dict[str, Any]:
-    from app.services.convert import plan_to_dict
-
     body = plan_to_dict(result, formula, initial)
     return {"run": body["run"], "objective": body["objective"]}
 
