@@ -24,9 +24,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from sim.controller import ControllerOptions
-from sim.execute import SolverSettings, execute
+from sim.execute import execute
+from sim.options import ControllerOptions
 from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.solver import SolverSettings
 
 CASES = {"paper gains": ControllerOptions(), "feedforward": ControllerOptions(feedforward=True)}
 TARGETS = {"paper gains": 10.0, "feedforward": 50.0}

@@ -15,8 +15,8 @@ import sys
 from pathlib import Path
 
 from sim import plots
-from sim.controller import ControllerOptions
 from sim.execute import execute
+from sim.options import ControllerOptions
 from sim.outcome import outcome, warnings
 from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 from sim.results import plain

@@ -18,8 +18,9 @@ from collections.abc import Callable
 import numpy as np
 from scipy.linalg import lapack
 
-from sim.controller import Funnel, PPCController
+from sim.controller import PPCController
 from sim.errors import KinematicSingularityError
+from sim.funnel import Funnel
 from sim.kinematics import FloatArray, grasp_state, rotation
 from sim.plant import CoupledPlant
 

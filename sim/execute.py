@@ -12,9 +12,9 @@ position error rides within ~1e-8 m of ``rho_s`` at the fastest part of a segmen
 default is Radau (rtol 1e-6, atol 1e-9) on ``(x_O, x_O_dot)`` with the analytic closed-loop
 Jacobian (see :class:`~sim.closed_loop.ClosedLoop`), integrated by the in-project Radau IIA
 of :mod:`sim.radau` (SciPy's method and step control without its per-step overhead;
-``SolverSettings(method="scipy-Radau")`` runs SciPy's own). Outside the funnel the law is
-undefined: the right-hand side returns ``nan`` there and the solver retries with a smaller
-step.
+``SolverSettings(method="scipy-Radau")``, :mod:`sim.solver`, runs SciPy's own). Outside the
+funnel the law is undefined: the right-hand side returns ``nan`` there and the solver retries
+with a smaller step.
 ``1 - max |xi|`` is watched at every accepted step (a terminal event, located by bisection
 on the step's interpolant). Causes of a failure:
 
@@ -41,148 +41,36 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from scipy.integrate import BDF, LSODA, Radau
-from scipy.linalg import lapack
 
 from grammar import parse
 from grammar.ast import Formula
 from planner.run import TimedRun, Visit
 from planner.workspace import Workspace
 from sim.closed_loop import ClosedLoop, FastDynamics
-from sim.controller import ControllerOptions, Funnel, FunnelStartError, Gains, PPCController
+from sim.controller import PPCController
 from sim.errors import ParameterError, SimulationError
+from sim.funnel import Funnel, FunnelStartError, Gains
 from sim.kinematics import FloatArray
+from sim.options import ControllerOptions
 from sim.params import CoupledSystem, paper_rod_system
 from sim.plant import CoupledPlant
-from sim.radau import RadauIIA
-from sim.results import DOF_NAMES, Cause, Failure
+from sim.results import DOF_NAMES, Cause, Failure, TransitionRecord
+from sim.solver import SolverSettings
 from sim.trajectory import PROFILES, Profile, Segment
 from sim.verify import ExecutionResult, build_result
 
 __all__ = [
     "ExecutionResult",
     "Progress",
-    "SolverSettings",
-    "TransitionRecord",
     "execute",
     "transitions_of",
 ]
 
 Progress = Callable[[float], None]
 """Called with the fraction (0..1) of the simulated time done."""
-
-
-class LapackRadau(Radau):
-    """:class:`scipy.integrate.Radau` with its dense LU calls made straight to LAPACK.
-
-    Same method and results; only the factorization and solve wrappers differ: SciPy's
-    ``lu_factor``/``lu_solve`` check and convert their arguments on every call, which costs
-    more than the 12x12 solves themselves (about a quarter of the run time here).
-    """
-
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-
-        def lu(a: FloatArray) -> tuple[Any, Any]:
-            self.nlu += 1
-            getrf = lapack.zgetrf if np.iscomplexobj(a) else lapack.dgetrf
-            factors, piv, info = getrf(a, overwrite_a=True)
-            if info < 0:  # pragma: no cover - argument errors only
-                raise SimulationError(f"LAPACK getrf failed with info = {info}")
-            return factors, piv
-
-        def solve_lu(factors: tuple[Any, Any], b: FloatArray) -> FloatArray:
-            lu_, piv = factors
-            getrs = lapack.zgetrs if np.iscomplexobj(lu_) else lapack.dgetrs
-            x, _info = getrs(lu_, piv, b)
-            return np.asarray(x)
-
-        if not isinstance(getattr(self, "J", None), np.ndarray):  # pragma: no cover - sparse
-            return
-        self.lu = lu
-        self.solve_lu = solve_lu
-
-
-_SOLVERS: dict[str, Any] = {"Radau": RadauIIA, "scipy-Radau": LapackRadau, "BDF": BDF,
-                            "LSODA": LSODA}
-"""``Radau`` is the in-project Radau IIA (:mod:`sim.radau`, same method and step control as
-SciPy's, less overhead); ``scipy-Radau`` is :class:`scipy.integrate.Radau` itself. The
-in-project one needs an analytic Jacobian: with ``jacobian="finite-difference"``, ``Radau``
-runs SciPy's (and its difference quotients)."""
-
-
-@dataclass(frozen=True)
-class SolverSettings:
-    """Integrator settings: ``method`` (``Radau``, ``scipy-Radau``, ``BDF`` or ``LSODA``;
-    see :data:`_SOLVERS`), tolerances,
-    ``max_step`` (s), ``first_step`` (s) after each switch, ``jacobian`` (``"fused"``,
-    ``"plant"`` or ``"finite-difference"``, see :class:`~sim.closed_loop.ClosedLoop`),
-    ``boundary_tolerance`` (a stall or crossing with ``1 - max |xi|`` below it counts as a
-    genuine exit), ``boundary_band`` (so does a stall within it), ``min_step`` (s) and
-    ``max_steps`` (per transition): a solver below the one or past the other has stalled."""
-
-    method: str = "Radau"
-    rtol: float = 1e-6
-    atol: float = 1e-9
-    max_step: float = math.inf
-    first_step: float | None = 1e-5
-    jacobian: str = "fused"
-    boundary_tolerance: float = 1e-12
-    boundary_band: float = 1e-6
-    min_step: float = 1e-10
-    max_steps: int = 200_000
-
-    def __post_init__(self) -> None:
-        if self.method not in _SOLVERS:
-            raise ParameterError("solver.method", f"must be one of {sorted(_SOLVERS)}")
-        for name in ("rtol", "atol", "max_step", "boundary_tolerance", "boundary_band",
-                     "min_step"):
-            v = float(getattr(self, name))
-            if not v > 0.0:
-                raise ParameterError(f"solver.{name}", f"must be > 0, got {v}")
-        if self.jacobian not in ("fused", "plant", "finite-difference"):
-            raise ParameterError("solver.jacobian", "must be fused, plant or finite-difference")
-        if self.first_step is not None and not self.first_step > 0.0:
-            raise ParameterError("solver.first_step", "must be > 0 or None")
-
-    def as_dict(self) -> dict[str, object]:
-        """Plain-JSON view (an infinite ``max_step`` as ``None``)."""
-        return {"method": self.method, "rtol": self.rtol, "atol": self.atol,
-                "max_step": self.max_step if math.isfinite(self.max_step) else None,
-                "first_step": self.first_step, "jacobian": self.jacobian,
-                "min_step": self.min_step, "max_steps": self.max_steps,
-                "boundary_tolerance": self.boundary_tolerance,
-                "boundary_band": self.boundary_band}
-
-
-@dataclass
-class TransitionRecord:
-    """One executed transition ``source -> target`` over ``[t0, t1]`` (s)."""
-
-    index: int
-    source: int
-    target: int
-    t0: float
-    t1: float
-    funnel: Funnel
-    t_end: float = math.nan
-    x_end: FloatArray = field(default_factory=lambda: np.full(12, np.nan))
-    steps: int = 0
-    nfev: int = 0
-    njev: int = 0
-    nlu: int = 0
-    nan_evaluations: int = 0
-    wall_time: float = 0.0
-    completed: bool = False
-
-    def stats(self) -> dict[str, object]:
-        """Solver statistics as plain data."""
-        return {"steps": self.steps, "nfev": self.nfev, "njev": self.njev, "nlu": self.nlu,
-                "outside_evaluations": self.nan_evaluations, "wall_time": self.wall_time}
 
 
 def transitions_of(run: TimedRun, cycles: int) -> list[Visit]:
@@ -246,9 +134,7 @@ def _integrate(
     on_step: Callable[[float], None],
 ) -> tuple[list[float], list[FloatArray], list[Any], Failure | None]:
     """Step the solver from ``rec.t0`` to ``rec.t1``; steps, interpolants and any failure."""
-    cls = _SOLVERS[solver.method]
-    if cls is RadauIIA and solver.jacobian == "finite-difference":
-        cls = LapackRadau
+    cls = solver.integrator()
     kwargs: dict[str, Any] = {"rtol": solver.rtol, "atol": solver.atol,
                               "max_step": solver.max_step}
     if solver.first_step is not None:
@@ -358,7 +244,7 @@ def execute(
     touch. Samples are taken at ``sample_rate`` (Hz). ``progress`` receives the fraction of
     simulated time done.
 
-    Raises :class:`~sim.controller.FunnelStartError` when the initial pose is outside the
+    Raises :class:`~sim.funnel.FunnelStartError` when the initial pose is outside the
     first funnels (e.g. the paper's ``p_O(0) = (1.6, 2, 0.44)`` against a 3-D centre at
     ``z = 2``); a failure later in the run is reported in the result instead.
     """

@@ -1,9 +1,22 @@
-"""Parameters of the prescribed-performance law: gains, options, funnels, start errors.
+"""The first level of the paper's PPC: the position and velocity funnels of one transition.
+
+Per transition ``pi_j -> pi_j'`` starting at ``t0`` (all vectors per DOF ``k = 1..6``, with
+positions in m, angles in rad, times in s):
+
+* ``rho_s(t) = (rho_s0 - rho_s_inf) exp(-l_s (t - t0)) + rho_s_inf`` with ``rho_s0 = l0`` on
+  positions (Step I-a) and a given value above ``|e_s(t0)|`` on orientations;
+* ``e_s = x_O - x_d``, ``xi_s = e_s / rho_s``, ``eps_s = ln((1 + xi_s) / (1 - xi_s))``;
+* ``x*_d_dot = -g_s eps_s`` (reference velocity);
+* ``e_v = x_O_dot - x*_d_dot``, ``rho_v`` like ``rho_s`` with ``rho_v0 = 2 |e_v(t0)| + 0.1``
+  (the paper's simulation choice), ``xi_v = e_v / rho_v``, ``eps_v`` as ``eps_s``,
+  ``R_v = diag(2 / (1 - xi_v^2))``, and ``a = P_v^{-1} R_v eps_v`` (``P_v = diag(rho_v)``),
+  which the input law (:mod:`sim.input_law`) turns into the agents' inputs.
 
 :class:`Gains` holds the paper's PPC constants (defaults = the paper's simulation),
-:class:`ControllerOptions` the options that are not in the paper, :class:`Funnel` the
-performance functions ``rho_s(t)``, ``rho_v(t)`` of one transition (m, rad, m/s, rad/s over
-s), fixed at its start. See :mod:`sim.controller` for the law itself.
+:class:`Funnel` the performance functions ``rho_s(t)``, ``rho_v(t)`` of one transition (m, rad,
+m/s, rad/s over s), fixed at its start by :meth:`FunnelLaw.start`, and :class:`FunnelLaw` the
+errors above. The ``eps`` are computed as ``log1p(xi) - log1p(-xi)``; outside the funnel
+(``|xi| >= 1``) they are undefined and :meth:`FunnelLaw.errors` returns ``None``.
 
 >>> Gains().g_v, Gains().vector("g_s").tolist()
 (2.5, [0.1, 0.1, 0.1, 0.1, 0.1, 0.1])
@@ -15,6 +28,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -23,11 +37,11 @@ from sim.kinematics import FloatArray
 from sim.trajectory import Segment
 
 __all__ = [
-    "ControllerOptions",
     "Funnel",
+    "FunnelErrors",
+    "FunnelLaw",
     "FunnelStartError",
     "Gains",
-    "WrenchLimit",
     "transformed_error",
 ]
 
@@ -105,52 +119,6 @@ class Gains:
         for key in ("rho_s_inf", "l_s", "g_s", "rho_v_inf", "l_v"):
             out[key] = list(getattr(self, key))
         return out
-
-
-@dataclass(frozen=True)
-class WrenchLimit:
-    """Per-agent bounds: ``||force|| <= force`` (N) and ``||tau|| <= torque`` (N m)."""
-
-    force: float = math.inf
-    torque: float = math.inf
-
-    def __post_init__(self) -> None:
-        for name in ("force", "torque"):
-            v = float(getattr(self, name))
-            if not v > 0.0:
-                raise ParameterError(f"wrench_limits.{name}", f"must be > 0, got {v}")
-            object.__setattr__(self, name, v)
-
-
-@dataclass(frozen=True)
-class ControllerOptions:
-    """Options **not in the paper**, all off by default (see the module docstring)."""
-
-    feedforward: bool = False
-    internal_force: tuple[float, ...] | None = None
-    euclidean_funnel: bool = False
-    wrench_limits: tuple[WrenchLimit, ...] | None = None
-
-    def as_dict(self) -> dict[str, object]:
-        """Plain-JSON view (infinite limits as ``None``)."""
-        limits = None
-        if self.wrench_limits is not None:
-            limits = [
-                {"force": _finite_or_none(w.force), "torque": _finite_or_none(w.torque)}
-                for w in self.wrench_limits
-            ]
-        return {
-            "feedforward": self.feedforward,
-            "internal_force": None if self.internal_force is None else list(self.internal_force),
-            "euclidean_funnel": self.euclidean_funnel,
-            "wrench_limits": limits,
-            "not_in_paper": ["feedforward", "internal_force", "euclidean_funnel",
-                             "wrench_limits"],
-        }
-
-
-def _finite_or_none(v: float) -> float | None:
-    return v if math.isfinite(v) else None
 
 
 class FunnelStartError(SimulationError, ValueError):
@@ -239,3 +207,95 @@ class Funnel:
         """``rho_v`` at each time of ``t``, shape ``(n, 6)``."""
         d = (np.asarray(t)[:, None] - self.t0)
         return np.asarray((self.rho_v0 - self.rho_v_inf) * np.exp(-self.l_v * d) + self.rho_v_inf)
+
+
+class FunnelErrors(NamedTuple):
+    """The signals of the funnels at one instant (6-vectors, or ``(n, 6)`` at many)."""
+
+    x_d: FloatArray
+    xd_dot: FloatArray
+    e_s: FloatArray
+    rho_s: FloatArray
+    xi_s: FloatArray
+    xd_star: FloatArray
+    e_v: FloatArray
+    rho_v: FloatArray
+    xi_v: FloatArray
+    a: FloatArray
+    """``P_v^{-1} R_v eps_v``."""
+
+
+class FunnelLaw:
+    """The funnels with the gains ``gains``, ``rho_s0`` (6) at each start, and the factor
+    ``ff`` of ``x_d_dot`` in ``x*_d_dot`` (0 in the paper, see :mod:`sim.options`)."""
+
+    def __init__(self, gains: Gains, rho_s0: FloatArray, ff: float) -> None:
+        self.gains = gains
+        self.rho_s0 = rho_s0
+        if np.any(self.rho_s0 <= gains.vector("rho_s_inf")):
+            raise ParameterError("rho_s_inf", "must be below rho_s0 on every DOF")
+        self.g_s = gains.vector("g_s")
+        self.g_s_list = self.g_s.tolist()
+        self.ff = ff
+
+    def start(self, t0: float, x: FloatArray, segment: Segment) -> Funnel:
+        """The funnels of the transition starting at ``t0`` from the state ``x`` (12).
+
+        ``rho_s`` restarts at ``rho_s0``; then ``rho_v0 = 2 |e_v(t0)| + 0.1`` uses the
+        ``x*_d_dot`` of the restarted ``rho_s``. Raises :class:`FunnelStartError` when
+        ``|xi_s(t0)| >= 1`` on some DOF.
+        """
+        g = self.gains
+        x_d, xd_dot, _ = segment(t0)
+        e_s = x[:6] - x_d
+        xi_s = e_s / self.rho_s0
+        if np.any(np.abs(xi_s) >= 1.0):
+            raise FunnelStartError(t0, xi_s, e_s, self.rho_s0)
+        xd_star = self.ff * xd_dot - self.g_s * transformed_error(xi_s)
+        e_v = x[6:] - xd_star
+        rho_v0 = g.rho_v0_factor * np.abs(e_v) + g.rho_v0_offset
+        return Funnel(
+            t0=t0, segment=segment, rho_s0=self.rho_s0.copy(), rho_s_inf=g.vector("rho_s_inf"),
+            l_s=g.vector("l_s"), rho_v0=rho_v0, rho_v_inf=g.vector("rho_v_inf"),
+            l_v=g.vector("l_v"), xi_s0=xi_s, e_v0=e_v,
+        )
+
+    def errors(self, t: float, x: FloatArray, funnel: Funnel) -> FunnelErrors | None:
+        """The signals at time ``t`` (s) and object state ``x`` (12); ``None`` outside."""
+        x_d, xd_dot, _ = funnel.segment(t)
+        rho_s = funnel.rho_s(t)
+        e_s = x[:6] - x_d
+        xi_s = e_s / rho_s
+        if not np.abs(xi_s).max() < 1.0:
+            return None
+        xd_star = self.ff * xd_dot - self.g_s * (np.log1p(xi_s) - np.log1p(-xi_s))
+        rho_v = funnel.rho_v(t)
+        e_v = x[6:] - xd_star
+        xi_v = e_v / rho_v
+        if not np.abs(xi_v).max() < 1.0:
+            return None
+        a = 2.0 * (np.log1p(xi_v) - np.log1p(-xi_v)) / ((1.0 - xi_v * xi_v) * rho_v)
+        return FunnelErrors(x_d, xd_dot, e_s, rho_s, xi_s, xd_star, e_v, rho_v, xi_v, a)
+
+    def errors_many(self, t: FloatArray, x: FloatArray, funnel: Funnel) -> FunnelErrors:
+        """:meth:`errors` at many instants, vectorised: ``t`` (n), ``x`` (n, 12); entries
+        outside the funnel are ``nan`` or infinite instead of ``None``."""
+        x_d, xd_dot, _ = funnel.segment.sample(t)
+        rho_s, rho_v = funnel.rho_s_many(t), funnel.rho_v_many(t)
+        e_s = x[:, :6] - x_d
+        xi_s = e_s / rho_s
+        with np.errstate(invalid="ignore", divide="ignore"):
+            xd_star = self.ff * xd_dot - self.g_s * transformed_error(xi_s)
+            e_v = x[:, 6:] - xd_star
+            xi_v = e_v / rho_v
+            a = 2.0 * transformed_error(xi_v) / ((1.0 - xi_v * xi_v) * rho_v)
+        return FunnelErrors(x_d, xd_dot, e_s, rho_s, xi_s, xd_star, e_v, rho_v, xi_v, a)
+
+    def xi(self, t: float, x: FloatArray, funnel: Funnel) -> FloatArray:
+        """``[xi_s; xi_v]`` (12); entries of ``xi_v`` are ``nan`` when ``|xi_s| >= 1``."""
+        x_d, xd_dot, _ = funnel.segment(t)
+        xi_s = (x[:6] - x_d) / funnel.rho_s(t)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            xd_star = self.ff * xd_dot - self.g_s * transformed_error(xi_s)
+        xi_v = (x[6:] - xd_star) / funnel.rho_v(t)
+        return np.concatenate([xi_s, xi_v])

@@ -1,4 +1,5 @@
-"""Plain data of an execution: traces, verdicts, failures, and their JSON form.
+"""Plain data of an execution: transition records, traces, verdicts, failures, and their JSON
+form (shared by :mod:`sim.execute`, which fills them, and :mod:`sim.verify`, which judges them).
 
 Everything here converts to plain JSON through :func:`plain`: only ``str``, ``int``,
 ``float``, ``bool``, ``list``, ``dict`` and ``None``; a non-finite float (which the
@@ -18,6 +19,7 @@ from typing import Literal
 
 import numpy as np
 
+from sim.funnel import Funnel
 from sim.kinematics import FloatArray
 
 __all__ = [
@@ -25,6 +27,7 @@ __all__ = [
     "Cause",
     "Failure",
     "Trace",
+    "TransitionRecord",
     "Verdict",
     "plain",
     "project_version",
@@ -182,3 +185,29 @@ class Trace:
         })
         assert isinstance(out, dict)
         return out
+
+
+@dataclass
+class TransitionRecord:
+    """One executed transition ``source -> target`` over ``[t0, t1]`` (s)."""
+
+    index: int
+    source: int
+    target: int
+    t0: float
+    t1: float
+    funnel: Funnel
+    t_end: float = math.nan
+    x_end: FloatArray = field(default_factory=lambda: np.full(12, np.nan))
+    steps: int = 0
+    nfev: int = 0
+    njev: int = 0
+    nlu: int = 0
+    nan_evaluations: int = 0
+    wall_time: float = 0.0
+    completed: bool = False
+
+    def stats(self) -> dict[str, object]:
+        """Solver statistics as plain data."""
+        return {"steps": self.steps, "nfev": self.nfev, "njev": self.njev, "nlu": self.nlu,
+                "outside_evaluations": self.nan_evaluations, "wall_time": self.wall_time}

@@ -27,7 +27,7 @@ import math
 import time
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from scipy.integrate import OdeSolution
@@ -41,10 +41,8 @@ from planner.workspace import Workspace
 from sim.controller import PPCController
 from sim.kinematics import FloatArray, net_wrench
 from sim.params import CoupledSystem
-from sim.results import Failure, Trace, Verdict, dumps, plain, project_version
-
-if TYPE_CHECKING:
-    from sim.execute import SolverSettings, TransitionRecord
+from sim.results import Failure, Trace, TransitionRecord, Verdict, dumps, plain, project_version
+from sim.solver import SolverSettings
 
 __all__ = ["ExecutionResult", "Geometry", "build_result", "sample_times"]
 

@@ -17,20 +17,18 @@ import pytest
 import sim.closed_loop
 import sim.controller
 import sim.funnel
+import sim.input_law
+import sim.jacobians
+import sim.options
 import sim.paper
+import sim.solver
 import sim.trajectory
 from sim.closed_loop import FastDynamics
-from sim.controller import (
-    ControllerOptions,
-    Funnel,
-    FunnelStartError,
-    Gains,
-    PPCController,
-    WrenchLimit,
-    transformed_error,
-)
+from sim.controller import PPCController
 from sim.errors import ParameterError
+from sim.funnel import Funnel, FunnelStartError, Gains, transformed_error
 from sim.kinematics import FloatArray, grasp_state, net_wrench
+from sim.options import ControllerOptions, WrenchLimit
 from sim.params import paper_rod_system
 from sim.plant import CoupledPlant
 from sim.trajectory import Segment, timing_law
@@ -57,7 +55,8 @@ def inside_state(ctrl: PPCController, funnel: Funnel, t: float, seed: int) -> Fl
 
 
 def test_doctests() -> None:
-    for mod in (sim.controller, sim.funnel, sim.trajectory, sim.paper):
+    for mod in (sim.controller, sim.funnel, sim.input_law, sim.jacobians, sim.options,
+                sim.solver, sim.trajectory, sim.paper):
         assert doctest.testmod(mod).failed == 0
 
 

@@ -16,11 +16,13 @@ import pytest
 
 from planner.run import TimedRun, Visit
 from planner.workspace import Workspace
-from sim.controller import ControllerOptions, FunnelStartError, Gains, WrenchLimit
-from sim.execute import ExecutionResult, SolverSettings, execute, transitions_of
+from sim.execute import ExecutionResult, execute, transitions_of
+from sim.funnel import FunnelStartError, Gains
 from sim.kinematics import net_wrench
+from sim.options import ControllerOptions, WrenchLimit
 from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 from sim.params import paper_rod_system
+from sim.solver import SolverSettings
 
 WS = paper_workspace()
 

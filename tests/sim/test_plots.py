@@ -11,8 +11,8 @@ import pytest
 
 from planner.run import TimedRun, Visit
 from sim import plots
-from sim.controller import ControllerOptions
 from sim.execute import ExecutionResult, execute
+from sim.options import ControllerOptions
 from sim.paper import paper_initial_state, paper_workspace
 
 WS = paper_workspace()

@@ -12,11 +12,12 @@ from scipy.integrate._ivp import radau as scipy_radau
 
 from planner.run import TimedRun, Visit
 from sim import radau
-from sim.controller import ControllerOptions
-from sim.execute import SolverSettings, execute
+from sim.execute import execute
 from sim.kinematics import FloatArray
+from sim.options import ControllerOptions
 from sim.paper import paper_initial_state, paper_workspace
 from sim.radau import RadauIIA
+from sim.solver import SolverSettings
 
 WS = paper_workspace()
 

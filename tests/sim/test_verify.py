@@ -14,11 +14,12 @@ import sim.results
 import sim.verify
 from planner.run import TimedRun, Visit
 from planner.workspace import Workspace
-from sim.controller import ControllerOptions, PPCController, WrenchLimit
-from sim.execute import TransitionRecord, execute
+from sim.controller import PPCController
+from sim.execute import execute
+from sim.options import ControllerOptions, WrenchLimit
 from sim.paper import paper_initial_state, paper_workspace
 from sim.params import paper_rod_system
-from sim.results import Trace, plain
+from sim.results import Trace, TransitionRecord, plain
 from sim.trajectory import Segment
 from sim.verify import Geometry, _transition_verdicts, sample_times
 
