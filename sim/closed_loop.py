@@ -21,19 +21,10 @@ from scipy.linalg import lapack
 from sim.controller import PPCController
 from sim.errors import KinematicSingularityError
 from sim.funnel import Funnel
-from sim.kinematics import FloatArray, grasp_state, rotation
+from sim.kinematics import FloatArray, cross, grasp_state, rotation
 from sim.plant import CoupledPlant
 
 __all__ = ["ClosedLoop", "FastDynamics"]
-
-
-def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """``a x b`` along the last axis (broadcasting), without :func:`numpy.cross`'s overhead."""
-    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out
 
 
 _SKEW_INDEX = np.array([[0, 2, 1], [2, 0, 0], [1, 0, 0]])
@@ -263,7 +254,7 @@ class FastDynamics:
             gs = grasp_state(pose, np.zeros(6), g, self.limit)
             f, m = u[6 * i: 6 * i + 3], u[6 * i + 3: 6 * i + 6]
             out[:3] += f
-            out[3:] += gs.euler_jacobian_inv.T @ m + _cross(gs.lever, f)
+            out[3:] += gs.euler_jacobian_inv.T @ m + cross(gs.lever, f)
         return out
 
     def rhs(self, t: float, x: FloatArray, u: FloatArray) -> FloatArray:

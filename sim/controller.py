@@ -43,7 +43,6 @@ from sim.jacobians import a_jacobian, input_jacobian, net_wrench_jacobian
 from sim.kinematics import PITCH_LIMIT, FloatArray, Grasp
 from sim.options import (
     ControllerOptions,
-    WrenchLimit,
     add_internal_force,
     check_options,
     feedforward_factor,
@@ -52,15 +51,7 @@ from sim.options import (
 )
 from sim.trajectory import Segment
 
-__all__ = [
-    "ControlSignals",
-    "ControllerOptions",
-    "Gains",
-    "PPCController",
-    "WrenchLimit",
-]
-# ControllerOptions, Gains and WrenchLimit live in sim.options and sim.funnel; they stay
-# importable from here for app/jobs/simulation.py, which imports them from this module.
+__all__ = ["ControlSignals", "PPCController"]
 
 
 @dataclass(frozen=True)

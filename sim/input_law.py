@@ -31,12 +31,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.errors import KinematicSingularityError
-from sim.kinematics import FloatArray, Grasp, check_pitch, rotation
+from sim.kinematics import FloatArray, Grasp, check_pitch, cross, rotation
 
 __all__ = [
     "GraspGeometry",
     "InputLaw",
-    "cross",
     "euler_nearest",
     "rotations",
     "skews",
@@ -187,14 +186,6 @@ def euler_nearest(rot: FloatArray, ref: FloatArray) -> FloatArray:
     d2 = np.linalg.norm(second - ref, axis=-1)
     return np.asarray(np.where((d2 < d1)[..., None], second, first))
 
-
-def cross(a: FloatArray, b: FloatArray) -> FloatArray:
-    """``a x b`` along the last axis (broadcasting), without :func:`numpy.cross`'s overhead."""
-    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)))
-    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
-    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
-    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
-    return out
 
 
 def skews(v: FloatArray) -> FloatArray:

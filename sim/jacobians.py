@@ -26,8 +26,8 @@ import numpy as np
 
 from sim.errors import SimulationError
 from sim.funnel import Funnel, FunnelErrors, FunnelLaw, transformed_error
-from sim.input_law import GraspGeometry, InputLaw, cross, skews
-from sim.kinematics import FloatArray, rotation_partials
+from sim.input_law import GraspGeometry, InputLaw, skews
+from sim.kinematics import FloatArray, cross, rotation_partials
 from sim.options import add_internal_force, internal_force_term
 
 __all__ = [

@@ -40,6 +40,7 @@ __all__ = [
     "Grasp",
     "GraspState",
     "check_pitch",
+    "cross",
     "end_effector_frame",
     "end_effector_pose",
     "euler_from_rotation",
@@ -392,3 +393,12 @@ def net_wrench(
     """
     u = _vec(inputs, 6 * len(grasps), "stacked inputs")
     return np.asarray(grasp_matrix(pose, grasps, limit).T @ u)
+
+
+def cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a x b`` along the last axis (broadcasting), without :func:`numpy.cross`'s overhead."""
+    out = np.empty(np.broadcast_shapes(np.shape(a), np.shape(b)))
+    out[..., 0] = a[..., 1] * b[..., 2] - a[..., 2] * b[..., 1]
+    out[..., 1] = a[..., 2] * b[..., 0] - a[..., 0] * b[..., 2]
+    out[..., 2] = a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+    return out

@@ -28,8 +28,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.errors import ParameterError
-from sim.input_law import GraspGeometry, cross
-from sim.kinematics import FloatArray
+from sim.input_law import GraspGeometry
+from sim.kinematics import FloatArray, cross
 
 __all__ = [
     "ControllerOptions",

@@ -102,7 +102,8 @@ def _system(settings: dict[str, Any]) -> Any:
 def _controller(settings: dict[str, Any]) -> tuple[Any, Any]:
     import math
 
-    from sim.controller import ControllerOptions, Gains, WrenchLimit
+    from sim.funnel import Gains
+    from sim.options import ControllerOptions, WrenchLimit
 
     g = dict(settings.get("gains") or {})
     fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in g.items()}

@@ -190,7 +190,8 @@ def test_the_tour_bound_never_changes_the_weighted_answer() -> None:
         nx_, ny = rng.choice([(2, 2), (3, 2), (3, 3), (4, 3)])
         labels = {r: {p for p in "abco" if rng.random() < (0.1 if p == "o" else 0.3)}
                   for r in range(2, nx_ * ny + 1)}
-        ws = Workspace(cells=(nx_, ny), l_hat=1, l0=1, labels={k: v for k, v in labels.items() if v})
+        ws = Workspace(cells=(nx_, ny), l_hat=1, l0=1,
+                       labels={k: v for k, v in labels.items() if v})
         wts = build_wts(ws, rng.choice(["1", "1.5", "2.25"]))
         props = rng.sample("abc", rng.choice([2, 3]))
         text = " & ".join([*(f"G F {p}" for p in props), *(["G !o"] if rng.random() < 0.6 else [])])
