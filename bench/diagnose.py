@@ -1,4 +1,4 @@
-"""Diagnosis benchmark: what explaining an infeasible plan costs (planner.diagnose).
+"""Diagnosis benchmark: what explaining an infeasible plan costs (planner.search.diagnose).
 
 Cases:
 
@@ -32,10 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from grammar import parse
 from grammar.ast import format_number
 from grammar.printers import to_ascii
-from planner.diagnose import diagnose
-from planner.plan import PlanOptions, plan
-from planner.workspace import Workspace
-from planner.wts import WTS, build_wts
+from planner.search.diagnose import diagnose
+from planner.search.plan import PlanOptions, plan
+from planner.search.workspace import Workspace
+from planner.search.wts import WTS, build_wts
 
 
 def paper() -> WTS:

@@ -43,11 +43,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from grammar import parse
 from grammar.ast import format_number
+from planner.automata.translate import translate
 from planner.errors import BudgetExceededError
-from planner.plan import PlanOptions, plan
-from planner.translate import translate
-from planner.workspace import Workspace
-from planner.wts import WTS, build_wts
+from planner.search.plan import PlanOptions, plan
+from planner.search.workspace import Workspace
+from planner.search.wts import WTS, build_wts
 
 W1 = "G F a & G F b & G F c & G !o"
 

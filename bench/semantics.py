@@ -3,7 +3,7 @@
 Run: ``python bench/semantics.py`` (``--repeats N``, ``--reference-repeats N``).
 Prints a table and writes ``bench/results/semantics.json``. Each figure is the
 median wall time of ``LassoEvaluator(word).holds(formula)`` (evaluator built
-afresh, as :func:`planner.semantics.holds` does) over the repeats, for the
+afresh, as :func:`planner.logic.semantics.holds` does) over the repeats, for the
 fast path and for ``reference=True`` (the original ``O(n²)`` Fraction scan) in
 the same process; ``speedup`` is their ratio. Both must give the same truth
 vector, which is checked. Words are unit-delay lassos (40 % prefix, 60 % loop)
@@ -30,8 +30,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from grammar import parse
 from grammar.ast import Formula
-from planner.semantics import FiniteEvaluator, LassoEvaluator
-from planner.words import FiniteWord, LassoWord
+from planner.logic.semantics import FiniteEvaluator, LassoEvaluator
+from planner.logic.words import FiniteWord, LassoWord
 
 SIZES = (100, 300, 1000)
 

@@ -30,8 +30,8 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from grammar import parse
+from planner.automata.translate import Budget, to_tba, translate
 from planner.errors import BudgetExceededError
-from planner.translate import Budget, to_tba, translate
 
 
 def families() -> list[tuple[str, int, str]]:

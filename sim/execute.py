@@ -1,7 +1,7 @@
 """Execution of a timed run: one integration of the closed loop per transition.
 
-:func:`execute` takes the planner's :class:`~planner.run.TimedRun` (its prefix, then
-``cycles`` copies of its cycle), the :class:`~planner.workspace.Workspace` and the coupled
+:func:`execute` takes the planner's :class:`~planner.search.run.TimedRun` (its prefix, then
+``cycles`` copies of its cycle), the :class:`~planner.search.workspace.Workspace` and the coupled
 system, and integrates plant + :class:`~sim.controller.PPCController` transition by
 transition: at each switch ``t_j`` the desired segment and both funnels restart
 (``rho_s`` first, then ``rho_v0 = 2 |e_v(t_j)| + 0.1``), and the solver restarts from the
@@ -50,8 +50,7 @@ from scipy.linalg import lapack
 
 from grammar import parse
 from grammar.ast import Formula
-from planner.run import TimedRun, Visit
-from planner.workspace import Workspace
+from planner import TimedRun, Visit, Workspace
 from sim.closed_loop import ClosedLoop, FastDynamics
 from sim.controller import ControllerOptions, Funnel, FunnelStartError, Gains, PPCController
 from sim.errors import ParameterError, SimulationError

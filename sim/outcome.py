@@ -20,7 +20,7 @@ import math
 from typing import Any
 
 from grammar.ast import And, Formula, Not, Prop
-from planner.objectives import invariants
+from planner.search import invariants
 from sim.verify import ExecutionResult
 
 __all__ = ["DEFAULT_MAX_FORCE", "MARGIN_WARNING", "obstacles_of", "outcome", "warnings"]

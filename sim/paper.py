@@ -25,8 +25,7 @@ from typing import Literal
 
 import numpy as np
 
-from planner.run import TimedRun, Visit
-from planner.workspace import Workspace
+from planner import TimedRun, Visit, Workspace
 from sim.kinematics import FloatArray
 
 __all__ = ["PAPER_FORMULA", "PAPER_PLANS", "paper_initial_state", "paper_run", "paper_workspace"]

@@ -35,7 +35,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
-from planner.workspace import Workspace
+from planner import Workspace
 from sim.verify import ExecutionResult
 
 __all__ = [

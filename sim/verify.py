@@ -34,10 +34,7 @@ from scipy.integrate import OdeSolution
 
 from grammar.ast import Formula
 from grammar.printers import to_ascii
-from planner.run import TimedRun, Visit
-from planner.semantics import holds
-from planner.words import LassoWord
-from planner.workspace import Workspace
+from planner import LassoWord, TimedRun, Visit, Workspace, holds
 from sim.controller import PPCController
 from sim.kinematics import FloatArray, net_wrench
 from sim.params import CoupledSystem

@@ -43,7 +43,7 @@ def too_long(duration: Fraction, cycles: int, cap: float) -> str | None:
 
 def _timed_run(ws: Any, run: dict[str, Any]) -> Any:
     from app.services.convert import number
-    from planner.run import TimedRun, Visit
+    from planner import TimedRun, Visit
 
     def visit(v: dict[str, Any], where: str) -> Visit:
         region = ws.region(v["region"])

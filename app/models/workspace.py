@@ -9,7 +9,7 @@ from pydantic_core import PydanticCustomError
 
 from app.core.config import get_settings
 from app.models.base import Strict, strict_with_examples
-from planner.exact import NumberBounds, NumberBoundsError, check_number
+from planner import NumberBounds, NumberBoundsError, check_number
 
 _N = TypeVar("_N", int, float, str)
 _SETTING = {"max_digits": "max_number_digits", "max_exponent": "max_number_exponent"}

@@ -15,12 +15,19 @@ from grammar import Formula, parse
 from grammar.ast import format_number
 from grammar.facts import facts
 from grammar.printers import to_ascii
+from planner import (
+    WTS,
+    Box,
+    PlanOptions,
+    PlanResult,
+    TimedRun,
+    Visit,
+    Workspace,
+    build_wts,
+    exact,
+    plan,
+)
 from planner.errors import BudgetExceededError, WorkspaceError
-from planner.exact import exact
-from planner.plan import PlanOptions, PlanResult, plan
-from planner.run import TimedRun, Visit
-from planner.workspace import Box, Workspace
-from planner.wts import WTS, build_wts
 
 MAX_MAGNITUDE = Fraction(10**15)
 """The largest magnitude a wire number may have (m, s or a weight): far beyond any workspace,
@@ -281,9 +288,8 @@ _FINITE_EXPLANATIONS = {
 
 def verify_word(request: dict[str, Any], limits: dict[str, Any]) -> dict[str, Any]:
     """Judge a ``VerifyRequest`` body; returns a ``VerifyResponse`` body."""
+    from planner import FiniteWord, LassoWord, evaluate_finite, holds
     from planner.errors import WordError
-    from planner.semantics import evaluate_finite, holds
-    from planner.words import FiniteWord, LassoWord
 
     f = parse_task(request["formula"], limits)
     prefix = [(frozenset(x.get("labels") or ()), _time(x["time"])) for x in request["word"]]

@@ -1,4 +1,4 @@
-"""The diagnosis of an infeasible plan (:mod:`planner.diagnose`) as wire data.
+"""The diagnosis of an infeasible plan (:mod:`planner.search.diagnose`) as wire data.
 
 Runs in the planning worker, after the plan, within what is left of the same
 time budget, and with at most :data:`MAX_CALLS` more plan calls.
@@ -11,9 +11,7 @@ from typing import Any
 from grammar import Formula
 from grammar.ast import format_number
 from grammar.printers import to_ascii
-from planner.diagnose import Diagnosis, diagnose
-from planner.plan import PlanOptions, PlanResult
-from planner.wts import WTS
+from planner import WTS, Diagnosis, PlanOptions, PlanResult, diagnose
 
 __all__ = ["MAX_CALLS", "add_diagnosis", "diagnosis_to_dict"]
 
@@ -29,7 +27,7 @@ def _planned(result: PlanResult, formula: Formula, initial: int) -> dict[str, An
 
 
 def diagnosis_to_dict(d: Diagnosis, initial: int) -> dict[str, Any]:
-    """A :class:`~planner.diagnose.Diagnosis` as a ``DiagnosisOut`` body."""
+    """A :class:`~planner.search.diagnose.Diagnosis` as a ``DiagnosisOut`` body."""
     waiting = None
     if d.waiting is not None and d.stay is not None:
         waiting = {"stay": float(d.stay), "stay_exact": format_number(d.stay),

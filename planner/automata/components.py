@@ -1,6 +1,6 @@
 """The components of the MITL → TBA translation, one per temporal subformula.
 
-Every temporal subformula ``ψ`` (after the rewriting of :mod:`planner.translate`)
+Every temporal subformula ``ψ`` (after the rewriting of :mod:`planner.automata.translate`)
 gets a trigger proposition ``t_ψ`` and a component that enforces only
 "``t_ψ`` at position ``j`` ⇒ ``ψ`` holds at ``j``" (design note, section 4).
 Operands are *skeletons*: propositional formulas over the atomic propositions
@@ -23,7 +23,7 @@ lower bound ``0`` (open or closed) is never tested.
 
 :class:`FLattice` is concrete only (the deterministic ``F_⟨a,b⟩`` with waiting
 ages); its symbolic counterpart, for the explicit TBA, is :class:`FGroups`
-(both, and ``G_⟨a,b⟩``, are in :mod:`planner.components_groups`).
+(both, and ``G_⟨a,b⟩``, are in :mod:`planner.automata.components_groups`).
 
 All constants here are integers (the translation scales the formula's
 constants); ages are ``int`` or :class:`~fractions.Fraction`.

@@ -18,7 +18,7 @@ from collections.abc import Hashable
 from fractions import Fraction
 from typing import cast
 
-from planner.components import (
+from planner.automata.components import (
     Age,
     Bounds,
     Component,

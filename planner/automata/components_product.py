@@ -13,7 +13,7 @@ and dropped when unsatisfiable; clocks that no edge tests are left out (e.g.
 the spare group clocks of an ``F_⟨a,b⟩`` that fires once).
 
 >>> from grammar import parse
->>> from planner.translate import translate
+>>> from planner.automata.translate import translate
 >>> a = product_tba(translate(parse("p U[0,3] q")))
 >>> a.num_locations, a.num_clocks, sorted(str(e.guard) for e in a.out_edges(0))
 (3, 1, ['p', 'q'])
@@ -25,12 +25,12 @@ from collections.abc import Hashable
 from fractions import Fraction
 from typing import TYPE_CHECKING
 
-from planner.components import Component
+from planner.automata.components import Component
+from planner.automata.tba import TBA, ClockConstraint, Cube, Edge, LetterGuard, Location
 from planner.errors import BudgetExceededError
-from planner.tba import TBA, ClockConstraint, Cube, Edge, LetterGuard, Location
 
 if TYPE_CHECKING:  # pragma: no cover
-    from planner.translate import Budget, Network
+    from planner.automata.translate import Budget, Network
 
 __all__ = ["location_bound", "product_tba", "top_level"]
 

@@ -1,7 +1,7 @@
 """Büchi emptiness of a TBA over zones: does it accept some timed word?
 
-:func:`check` explores the zone graph of a :class:`~planner.tba.TBA` in the
-semantics of :mod:`planner.tba` (the first letter read at time 0, later delays
+:func:`check` explores the zone graph of a :class:`~planner.automata.tba.TBA` in the
+semantics of :mod:`planner.automata.tba` (the first letter read at time 0, later delays
 positive, invariants after each delay) and looks for a reachable strongly
 connected set of zone-graph nodes whose internal edges meet every acceptance set:
 an accepting cycle. Zones are difference-bound matrices over the integer
@@ -13,7 +13,7 @@ conversely: Tripakis 2009, Li 2009 for diagonal-free automata).
 
 * ``non_zeno=True`` (the default) decides whether a *timed word* is accepted: the
   run must let time diverge, which is checked on
-  :func:`~planner.formats.zeno.with_time_progress` of the TBA (one more clock and
+  :func:`~planner.automata.formats.zeno.with_time_progress` of the TBA (one more clock and
   acceptance set; a TBA that has them already is taken as it is).
 * ``non_zeno=False`` is the plain check that ``tck-liveness`` performs: an
   accepting cycle, Zeno or not. It is what the TChecker export needs to be right
@@ -24,7 +24,7 @@ but the first is a constraint on an extra clock reset on every edge. The
 exploration is bounded by ``max_nodes`` (:class:`~planner.errors.BudgetExceededError`).
 
 >>> from fractions import Fraction
->>> from planner.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
+>>> from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
 >>> t = ClockConstraint("t", "<=", Fraction(50))
 >>> zeno = TBA((Location(0, "l0"),), (0,), ("t",), ("p",),
 ...            (Edge(0, 0, LetterGuard.cube([], ["p"]), (t,), (), frozenset({0})),), 1)
@@ -36,9 +36,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from planner.automata.formats.zeno import with_time_progress
+from planner.automata.tba import TBA, ClockConstraint
 from planner.errors import BudgetExceededError
-from planner.formats.zeno import with_time_progress
-from planner.tba import TBA, ClockConstraint
 
 __all__ = ["Emptiness", "check", "is_empty"]
 

@@ -12,7 +12,7 @@ accepted iff some reachable strongly connected component has an internal edge
 in every acceptance set (for no set: any internal edge, i.e. an infinite run).
 
 >>> from grammar import parse
->>> from planner.translate import to_tba, translate
+>>> from planner.automata.translate import to_tba, translate
 >>> w = LassoWord.from_delays([({"p"}, 1)], [(set(), 1), ({"q"}, 2)])
 >>> net = translate(parse("p & G F[1,3] q"))
 >>> network_accepts(net, w), accepts(to_tba(net), w)
@@ -27,10 +27,10 @@ from collections.abc import Callable, Hashable, Iterable
 from fractions import Fraction
 from typing import NamedTuple, TypeVar, cast
 
+from planner.automata.tba import TBA, ClockConstraint, LetterGuard
+from planner.automata.translate import NetState, Network
 from planner.errors import BudgetExceededError
-from planner.tba import TBA, ClockConstraint, LetterGuard
-from planner.translate import NetState, Network
-from planner.words import LassoWord
+from planner.logic.words import LassoWord
 
 __all__ = [
     "DEFAULT_MAX_CONFIGS", "accepting_cycle_exists", "accepts", "live_clocks", "network_accepts",
@@ -103,7 +103,7 @@ class _Tables:
 
 
 def accepts(tba: TBA, word: LassoWord, *, max_configs: int = DEFAULT_MAX_CONFIGS) -> bool:
-    """Whether ``tba`` accepts the lasso word (pointwise semantics of :mod:`planner.tba`).
+    """Whether ``tba`` accepts the lasso word (pointwise semantics of :mod:`planner.automata.tba`).
 
     Clock values are capped and dead clocks (:func:`live_clocks`) set to 0.
     """

@@ -4,7 +4,7 @@
 unilateral pieces, ``φ U_⟨a,b⟩ ψ ≡ F_⟨a,b⟩ ψ ∧ φ U_⟨a,∞) ψ`` and
 ``φ R_⟨a,b⟩ ψ ≡ G_⟨a,b⟩ ψ ∨ φ R_⟨a,∞) ψ``), hash-conses the subformulas into a
 DAG, scales every constant to an integer and builds one component
-(:mod:`planner.components`) per temporal subformula. The result is a
+(:mod:`planner.automata.components`) per temporal subformula. The result is a
 :class:`Network`, searchable on the fly:
 
 * ``network.initial()`` → the initial states (one), before the first letter;
@@ -33,7 +33,7 @@ product search (network × WTS) is exact and finite (design note, section 5).
 ``translate(f, dense=True)`` uses the nondeterministic dense-time groups instead
 (fewer states when a/g is large, more when b/(b−a) is large).
 
-:func:`to_tba` builds the explicit :class:`~planner.tba.TBA`, the product of
+:func:`to_tba` builds the explicit :class:`~planner.automata.tba.TBA`, the product of
 the components as timed automata (``F_⟨a,b⟩`` in its dense-time form).
 
 >>> from grammar import parse
@@ -72,7 +72,7 @@ from grammar.ast import (
     WeakNext,
 )
 from grammar.normal_forms import nnf
-from planner.components import (
+from planner.automata.components import (
     Age,
     Bounds,
     Component,
@@ -82,10 +82,10 @@ from planner.components import (
     UntilOldest,
     UntilYoungest,
 )
-from planner.components_groups import FGroups, FLattice, GWindows
-from planner.components_skeleton import Skeletons
+from planner.automata.components_groups import FGroups, FLattice, GWindows
+from planner.automata.components_skeleton import Skeletons
+from planner.automata.tba import TBA
 from planner.errors import BudgetExceededError, WordError
-from planner.tba import TBA
 
 __all__ = ["Budget", "NetState", "Network", "Successor", "rewrite", "to_tba", "translate"]
 
@@ -537,8 +537,8 @@ def _text(f: Formula) -> str:
 def to_tba(network: Network, *, budget: Budget | None = None) -> TBA:
     """The explicit TBA of ``network``: the product of its symbolic components.
 
-    See :func:`planner.components_product.product_tba`.
+    See :func:`planner.automata.components_product.product_tba`.
     """
-    from planner.components_product import product_tba
+    from planner.automata.components_product import product_tba
 
     return product_tba(network, budget=budget)

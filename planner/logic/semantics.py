@@ -15,14 +15,14 @@ holds at position 0. At position ``i``:
 An operator written without an interval has ``[0, inf)``.
 
 :func:`holds` and :func:`truth_vector` evaluate exactly on a
-:class:`~planner.words.LassoWord` ``u·v^ω``. Future MITL is invariant under
+:class:`~planner.logic.words.LassoWord` ``u·v^ω``. Future MITL is invariant under
 shifting time, so a subformula has the same value at every copy of a loop
 position: one truth vector of length ``n = |u| + |v|`` per subformula is exact.
 Subformulas are evaluated bottom-up, equal subformulas once (the memo is keyed
 by structural equality).
 
 **How until is computed.** Times and interval bounds are first put on an exact
-integer scale (see :mod:`planner.semantics_finite`: each interval becomes a
+integer scale (see :mod:`planner.logic.semantics_finite`: each interval becomes a
 closed integer range ``[lo, hi]``). On the unrolled word (index ``k``, copy
 ``c`` of a loop position at time ``τ + c·T``) the witnesses of ``φ U_I ψ`` at
 ``i`` are the ``j`` with
@@ -47,7 +47,7 @@ constants, the period or the number of loop copies a window spans.
 >>> holds(parse("F p"), w), holds(parse("F[0,30) p"), w), truth_vector(parse("F[0,10] p"), w)
 (True, False, (False, False, True, True))
 
-:func:`evaluate_finite` judges a :class:`~planner.words.FiniteWord` by its
+:func:`evaluate_finite` judges a :class:`~planner.logic.words.FiniteWord` by its
 infinite timed extensions (any letters, any strictly increasing later times):
 see its docstring for exactly what is guaranteed.
 """
@@ -75,7 +75,7 @@ from grammar.ast import (
     Until,
     WeakNext,
 )
-from planner.semantics_finite import (
+from planner.logic.semantics_finite import (
     FiniteEvaluator,
     IntBounds,
     Kleene,
@@ -88,7 +88,7 @@ from planner.semantics_finite import (
     evaluate_finite,
     finite_truth_vector,
 )
-from planner.words import LassoWord
+from planner.logic.words import LassoWord
 
 __all__ = [
     "FiniteEvaluator",

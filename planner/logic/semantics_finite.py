@@ -1,6 +1,6 @@
-"""The finite-word verdicts, and the machinery both evaluators of :mod:`planner.semantics` share.
+"""Finite-word verdicts, and the machinery both evaluators of :mod:`planner.logic.semantics` share.
 
-Import the public names from :mod:`planner.semantics`; this module exists to
+Import the public names from :mod:`planner.logic.semantics`; this module exists to
 keep that one short. Shared here: the bottom-up walk over distinct subformulas
 (:func:`_bottom_up`) and the exact integer time scale (:func:`_scale`,
 :func:`_int_bounds`).
@@ -56,7 +56,7 @@ from grammar.ast import (
     WeakNext,
     children,
 )
-from planner.words import FiniteWord
+from planner.logic.words import FiniteWord
 
 __all__ = ["FiniteEvaluator", "Kleene", "Verdict", "evaluate_finite", "finite_truth_vector"]
 

@@ -1,7 +1,7 @@
 """Lower bounds on the time a run still needs to complete a task (the search's heuristic).
 
 For each component of the task (those outside the invariants, see
-:mod:`planner.objectives`) the bounds say how long, at least, a run must still
+:mod:`planner.search.objectives`) the bounds say how long, at least, a run must still
 go from a region before the component is discharged:
 
 * a component that needs a *witness* (``F``, ``U``, ``X``, the release of an
@@ -21,9 +21,9 @@ that uses it stays exact. :meth:`Bounds.dead` also says when a pending deadline
 (``F[0,b]``, ``U[0,b]``, ``F[a,b]``) can no longer be met, whatever the run does.
 
 >>> from grammar import parse
->>> from planner.translate import translate
->>> from planner.workspace import Workspace
->>> from planner.wts import build_wts
+>>> from planner.automata.translate import translate
+>>> from planner.search.workspace import Workspace
+>>> from planner.search.wts import build_wts
 >>> wts = build_wts(Workspace(cells=(4, 1), l_hat=1, l0=1, labels={4: {"a"}}), 2)
 >>> net = translate(parse("F[0,9] a"), separate_invariants=True)
 >>> b = Bounds(net, wts, frozenset(wts.graph.nodes), tick_scale=1)
@@ -40,7 +40,7 @@ import math
 from collections.abc import Callable, Iterable
 from fractions import Fraction
 
-from planner.components import (
+from planner.automata.components import (
     Component,
     LocalState,
     NextComp,
@@ -48,9 +48,9 @@ from planner.components import (
     UntilOldest,
     UntilYoungest,
 )
-from planner.components_groups import FGroups, FLattice, GWindows
-from planner.translate import NetState, Network
-from planner.wts import WTS
+from planner.automata.components_groups import FGroups, FLattice, GWindows
+from planner.automata.translate import NetState, Network
+from planner.search.wts import WTS
 
 __all__ = ["Bounds"]
 

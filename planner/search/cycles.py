@@ -1,12 +1,12 @@
 """The continuation after completion: the cycle of least period, then the nearest one.
 
 After the task is discharged only the invariants remain, and every step is
-accepting (:mod:`planner.search`). A *cycle* from a node ``a`` is a path back to
+accepting (:mod:`planner.search.goal`). A *cycle* from a node ``a`` is a path back to
 a node ``w`` of the same region whose network state covers ``a``'s
-(:meth:`~planner.translate.Network._covers`): repeating the region cycle from
+(:meth:`~planner.automata.translate.Network._covers`): repeating the region cycle from
 ``a`` then goes on forever (``w`` can do all that ``a`` did, and so on), so the
 run ``link · cycle^ω`` is accepted; the exact evaluator certifies it anyway. The
-exhaustive reference (:func:`planner.lasso.best_completion_lasso`) uses the
+exhaustive reference (:func:`planner.search.lasso.best_completion_lasso`) uses the
 same notion.
 
 Both searches here prune by dominance (a node reached strictly earlier, in the
@@ -22,9 +22,9 @@ import itertools
 import math
 from collections.abc import Callable
 
-from planner.lasso import _lex_path
-from planner.product import ProductGraph
-from planner.translate import NetState, Network
+from planner.automata.translate import NetState, Network
+from planner.search.lasso import _lex_path
+from planner.search.product import ProductGraph
 
 __all__ = ["Continuation"]
 
@@ -57,7 +57,7 @@ class Continuation:
     def period_bound(self, home: int) -> float:
         """A lower bound on the period of any cycle through region ``home``: at least the
         WTS's least cycle, and a closed walk through ``home`` meeting every recurrent set
-        (:func:`planner.objectives.recurrent_regions`); ``inf`` if none exists."""
+        (:func:`planner.search.objectives.recurrent_regions`); ``inf`` if none exists."""
         out = self._lb.get(home)
         if out is None:
             out = float(self.cycle_lb)

@@ -1,8 +1,8 @@
 """Why a task is infeasible, and what would make it feasible.
 
-:func:`diagnose` takes an infeasible :class:`~planner.plan.PlanResult` and
-answers, with more calls of :func:`~planner.plan.plan` (capped in number and
-seconds by a :class:`~planner.relax.SearchBudget`):
+:func:`diagnose` takes an infeasible :class:`~planner.search.plan.PlanResult` and
+answers, with more calls of :func:`~planner.search.plan.plan` (capped in number and
+seconds by a :class:`~planner.search.relax.SearchBudget`):
 
 * **waiting**: without stay loops, whether the task plans once every region may
   be kept for one time step (``transitions.stay``);
@@ -13,7 +13,7 @@ seconds by a :class:`~planner.relax.SearchBudget`):
   the propositional invariants (Dijkstra on the WTS, no plan call);
 * **relaxations**: whether the task plans with every deadline removed, and if so
   the least factor, the least common increase and, when there are several
-  deadlines, the least new bound of each deadline alone (:mod:`planner.relax`),
+  deadlines, the least new bound of each deadline alone (:mod:`planner.search.relax`),
   each with its plan.
 
 The *cause* is the first that applies of ``completion`` (a run satisfies the
@@ -24,9 +24,9 @@ the invariants even without deadlines), ``conflict`` (each conjunct plans with
 the invariants, not all together), ``unknown`` (the caps ran out first).
 
 >>> from grammar import parse
->>> from planner.plan import plan
->>> from planner.workspace import Workspace
->>> from planner.wts import build_wts
+>>> from planner.search.plan import plan
+>>> from planner.search.workspace import Workspace
+>>> from planner.search.wts import build_wts
 >>> ws = Workspace(cells=(4, 4), l_hat="1.5", l0="0.5",
 ...                labels={5: {"blue"}, 14: {"green"}, 6: {"obs"}, 10: {"obs"}})
 >>> wts, f = build_wts(ws, 5), parse("G !obs & F[0,20] green")
@@ -60,9 +60,9 @@ from grammar.ast import (
     format_number,
 )
 from grammar.printers import to_ascii
-from planner.objectives import holds_on, is_propositional
-from planner.plan import PlanOptions, PlanResult
-from planner.relax import (
+from planner.search.objectives import holds_on, is_propositional
+from planner.search.plan import PlanOptions, PlanResult
+from planner.search.relax import (
     Deadline,
     Relaxation,
     SearchBudget,
@@ -71,7 +71,7 @@ from planner.relax import (
     minimal_relaxation,
     relaxed,
 )
-from planner.wts import WTS
+from planner.search.wts import WTS
 
 __all__ = ["Cause", "ConjunctVerdict", "Diagnosis", "ReachTime", "diagnose", "reach_times"]
 
@@ -248,8 +248,8 @@ def reach_times(wts: WTS, f: Formula) -> tuple[ReachTime, ...]:
     """The earliest reach time of each goal proposition of ``f`` (see the module docstring).
 
     >>> from grammar import parse
-    >>> from planner.workspace import Workspace
-    >>> from planner.wts import build_wts
+    >>> from planner.search.workspace import Workspace
+    >>> from planner.search.wts import build_wts
     >>> ws = Workspace(cells=(3, 1), l_hat=1, l0="0.1", labels={2: {"obs"}, 3: {"goal"}})
     >>> [(r.proposition, r.time, r.time_ignoring_invariants)
     ...  for r in reach_times(build_wts(ws, 2), parse("G !obs & F goal"))]

@@ -1,11 +1,11 @@
 """The goal-directed search for the completion objective.
 
 The product of the WTS and the component network is searched best-first on
-time (A*), with the admissible bounds of :mod:`planner.bounds` as heuristic,
-and stops at the earliest *complete* node (:mod:`planner.objectives`) from
+time (A*), with the admissible bounds of :mod:`planner.search.bounds` as heuristic,
+and stops at the earliest *complete* node (:mod:`planner.search.objectives`) from
 which an accepting continuation exists; then the continuation is chosen (the
 accepting cycle of least period, then the nearest), as in the exhaustive
-search of :func:`planner.lasso.best_completion_lasso`, which is kept as the
+search of :func:`planner.search.lasso.best_completion_lasso`, which is kept as the
 reference and gives the same objective.
 
 A node is ``(region, network state)``: the level of the degeneralised
@@ -16,7 +16,7 @@ continuation does not depend on what the prefix met.
 
 **Dominance.** A node ``v`` is not expanded when a node ``u`` of the same region
 was reached strictly earlier and ``u``'s network state *covers* ``v``'s (the
-network's simulation, :meth:`~planner.translate.Network._covers`: every timed
+network's simulation, :meth:`~planner.automata.translate.Network._covers`: every timed
 continuation accepted from ``v`` is accepted from ``u``, and discharge is
 monotone in it). Following from ``u`` the region path that ``v`` would follow
 reaches, earlier by the same amount, a node at least as complete and as live, so
@@ -36,15 +36,15 @@ import heapq
 import time
 from dataclasses import dataclass, field
 
-from planner.bounds import Bounds
-from planner.components_groups import FLattice
-from planner.cycles import Continuation, Found
+from planner.automata.components_groups import FLattice
+from planner.automata.translate import NetState, Network
 from planner.errors import BudgetExceededError
-from planner.lasso import cycle_lower_bound
-from planner.objectives import Completion
-from planner.product import ProductBudget, ProductGraph
-from planner.translate import NetState, Network
-from planner.wts import WTS
+from planner.search.bounds import Bounds
+from planner.search.cycles import Continuation, Found
+from planner.search.lasso import cycle_lower_bound
+from planner.search.objectives import Completion
+from planner.search.product import ProductBudget, ProductGraph
+from planner.search.wts import WTS
 
 __all__ = ["CompletionSearch", "SearchResult", "completion_search"]
 
@@ -317,7 +317,7 @@ class CompletionSearch:
     # ------------------------------------------------------------ the answer
     def _continuation(self, k: Key) -> Found | None:
         """The best continuation from a complete node, or ``None`` when it has none (is not
-        live). The pruned search (:mod:`planner.cycles`) finds one in every case met in
+        live). The pruned search (:mod:`planner.search.cycles`) finds one in every case met in
         the tests; if it finds none, an exact depth-first search decides, and a live node
         gets the unpruned search."""
         post = self.post

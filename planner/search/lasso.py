@@ -8,7 +8,7 @@ Two objectives:
 * :func:`best_completion_lasso` minimises the *completion time*: the earliest
   time of a node whose network state is complete and from which an accepting
   cycle is reachable; then the period of the cycle; then the time from that node
-  to it. It explores everything: the reference of :mod:`planner.search`.
+  to it. It explores everything: the reference of :mod:`planner.search.goal`.
 
 Ties are broken deterministically: among equally cheap paths, the one whose
 sequence of region ids is smallest at the first difference is taken.
@@ -22,8 +22,8 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from fractions import Fraction
 
-from planner.product import ProductGraph
-from planner.translate import NetState
+from planner.automata.translate import NetState
+from planner.search.product import ProductGraph
 
 __all__ = ["Lasso", "best_alpha_lasso", "best_completion_lasso", "live_nodes", "scc_ids"]
 
@@ -380,11 +380,11 @@ def best_completion_lasso(
     """The lasso with the earliest completion time, then the shortest period, then the
     nearest cycle, by exhaustive search of the explored product ``g``.
 
-    Completion is a property of one product node (:mod:`planner.objectives`):
+    Completion is a property of one product node (:mod:`planner.search.objectives`):
     ``complete(state)`` says whether a network state has discharged the task. The
     completion time is the least distance of a complete node from which an accepting
     cycle is reachable. This is the reference the goal-directed search
-    (:mod:`planner.search`) is tested against.
+    (:mod:`planner.search.goal`) is tested against.
     """
     heads, comp, _ = _cycle_nodes(g)
     if not heads:

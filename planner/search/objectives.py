@@ -19,9 +19,9 @@ kept forever, which the plan's cycle does.
 
 On the product this is a property of one node, so no look-ahead over
 continuations is needed: with the invariants given components of their own
-(:func:`~planner.translate.translate` with ``separate_invariants=True``), a node
+(:func:`~planner.automata.translate.translate` with ``separate_invariants=True``), a node
 is complete when every component of the task is discharged in its network state
-(:meth:`~planner.components.Component.discharged`): idle, or a bounded ``G``
+(:meth:`~planner.automata.components.Component.discharged`): idle, or a bounded ``G``
 whose window has closed. :class:`Completion` checks that.
 
 Examples, with 5 s moves from region 1 to region 2 (labelled ``b`` or ``c``):
@@ -64,9 +64,9 @@ from grammar.ast import (
 from grammar.facts import propositions
 from grammar.normal_forms import nnf
 from grammar.printers import to_ascii
-from planner.components import ReleaseComp
-from planner.translate import NetState, Network
-from planner.wts import WTS
+from planner.automata.components import ReleaseComp
+from planner.automata.translate import NetState, Network
+from planner.search.wts import WTS
 
 __all__ = [
     "Completion", "deadline_shape", "holds_on", "invariants", "is_propositional",
@@ -146,8 +146,8 @@ def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
     invariant ``G χ`` of ``f`` (all regions when it has none).
 
     >>> from grammar import parse
-    >>> from planner.workspace import Workspace
-    >>> from planner.wts import build_wts
+    >>> from planner.search.workspace import Workspace
+    >>> from planner.search.wts import build_wts
     >>> wts = build_wts(Workspace(cells=(3, 1), l_hat=1, l0=1, labels={2: {"o"}}), 1)
     >>> sorted(keeping_regions(parse("G !o & F[0,5] p"), wts))
     [1, 3]
@@ -162,8 +162,8 @@ def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
     regions where ``ψ`` holds. So every cycle of a plan meets each set.
 
     >>> from grammar import parse
-    >>> from planner.workspace import Workspace
-    >>> from planner.wts import build_wts
+    >>> from planner.search.workspace import Workspace
+    >>> from planner.search.wts import build_wts
     >>> wts = build_wts(Workspace(cells=(3, 1), l_hat=1, l0=1, labels={3: {"a"}}), 1)
     >>> recurrent_regions(parse("G !o & G F[0,5] a"), wts)
     [frozenset({3})]
@@ -184,7 +184,7 @@ class Completion:
     invariants' components are not shared with the rest of the task.
 
     >>> from grammar import parse
-    >>> from planner.translate import translate
+    >>> from planner.automata.translate import translate
     >>> net = translate(parse("G !o & F[0,9] a"), separate_invariants=True)
     >>> done = Completion(net)
     >>> [s0] = net.initial()

@@ -8,17 +8,17 @@ evaluator rejects is never returned.
 Objectives:
 
 * ``"completion"`` (the default for the deadline shape, see
-  :mod:`planner.objectives`): the earliest completion time (the first time the
+  :mod:`planner.search.objectives`): the earliest completion time (the first time the
   run's prefix is informative for the task), then the shortest cycle, then the
   shortest way from completion to the cycle; found by the goal-directed search of
-  :mod:`planner.search`, or, with ``search="exhaustive"``, by exploring the whole
+  :mod:`planner.search.goal`, or, with ``search="exhaustive"``, by exploring the whole
   product first (the reference; same answer);
 * ``"weighted"`` (the default otherwise): ``prefix cost + α · cycle cost``, over the
   whole explored product.
 
 >>> from grammar import parse
->>> from planner.workspace import Workspace
->>> from planner.wts import build_wts
+>>> from planner.search.workspace import Workspace
+>>> from planner.search.wts import build_wts
 >>> ws = Workspace(cells=(4, 4), l_hat="1.5", l0="0.5",
 ...                labels={5: {"blue"}, 14: {"green"}, 6: {"obs"}, 10: {"obs"}})
 >>> result = plan(build_wts(ws, 5), parse("G !obs & F[0,50] (green & F[0,20] blue)"))
@@ -36,21 +36,21 @@ from fractions import Fraction
 from typing import Literal
 
 from grammar.ast import Formula
+from planner.automata.translate import Budget, Network, translate
 from planner.errors import BudgetExceededError, PlannerError
-from planner.lasso import Lasso, best_alpha_lasso, best_completion_lasso
-from planner.objectives import (
+from planner.logic.semantics import holds
+from planner.search.goal import SearchResult, completion_search
+from planner.search.lasso import Lasso, best_alpha_lasso, best_completion_lasso
+from planner.search.objectives import (
     Completion,
     deadline_shape,
     keeping_regions,
     lattice_warnings,
     recurrent_regions,
 )
-from planner.product import ProductBudget, ProductGraph, explore
-from planner.run import TimedRun, Visit
-from planner.search import SearchResult, completion_search
-from planner.semantics import holds
-from planner.translate import Budget, Network, translate
-from planner.wts import WTS
+from planner.search.product import ProductBudget, ProductGraph, explore
+from planner.search.run import TimedRun, Visit
+from planner.search.wts import WTS
 
 __all__ = ["Objective", "PlanOptions", "PlanResult", "PlanStatistics", "plan"]
 
@@ -62,7 +62,7 @@ class PlanOptions:
     """How to plan: the objective, its weight α, the budgets, and the search.
 
     ``search="goal"`` (default) finds the completion objective by the goal-directed
-    search of :mod:`planner.search`; ``"exhaustive"`` explores the whole product
+    search of :mod:`planner.search.goal`; ``"exhaustive"`` explores the whole product
     first (the reference it is tested against; same objective, slower). The
     weighted objective always explores the whole product.
     """

@@ -17,9 +17,9 @@ Dijkstra from the initial nodes over the whole reachable product, within a
 budget of nodes and seconds, and keeps the explicit graph for the lasso search.
 
 >>> from grammar import parse
->>> from planner.translate import translate
->>> from planner.workspace import Workspace
->>> from planner.wts import build_wts
+>>> from planner.automata.translate import translate
+>>> from planner.search.workspace import Workspace
+>>> from planner.search.wts import build_wts
 >>> ws = Workspace(cells=(3, 1), l_hat=1, l0=1, labels={3: {"goal"}})
 >>> g = explore(build_wts(ws, 2), translate(parse("F goal")))
 >>> g.num_nodes > 0, g.seconds_of(min(g.dist[v] for v in g.nodes_at_region(3)))
@@ -34,9 +34,9 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from fractions import Fraction
 
+from planner.automata.translate import NetState, Network
 from planner.errors import BudgetExceededError
-from planner.translate import NetState, Network
-from planner.wts import WTS
+from planner.search.wts import WTS
 
 __all__ = ["ProductBudget", "ProductGraph", "explore"]
 

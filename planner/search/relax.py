@@ -66,8 +66,8 @@ from grammar.ast import (
 )
 from grammar.printers import to_ascii
 from planner.errors import BudgetExceededError, PlannerError
-from planner.plan import PlanOptions, PlanResult, plan
-from planner.wts import WTS
+from planner.search.plan import PlanOptions, PlanResult, plan
+from planner.search.wts import WTS
 
 __all__ = [
     "Deadline",

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from fractions import Fraction
 
 from planner.errors import WordError
-from planner.words import LassoWord
+from planner.logic.words import LassoWord
 
 __all__ = ["TimedRun", "Visit"]
 

@@ -9,7 +9,7 @@ exact rationals. The graph is a frozen :class:`networkx.DiGraph`:
 * node attributes: ``labels`` (frozenset of propositions), ``center`` (3 Fractions);
 * edge attribute: ``duration`` (Fraction, > 0).
 
->>> from planner.workspace import Workspace
+>>> from planner.search.workspace import Workspace
 >>> ws = Workspace(cells=(2, 2), l_hat=Fraction(3, 2), l0=Fraction(1, 2), labels={3: {"goal"}})
 >>> t = build_wts(ws, duration="5", initial=[1])
 >>> sorted(t.graph.successors(1)), t.graph.edges[1, 2]["duration"], t.time_step()
@@ -28,8 +28,8 @@ import networkx as nx
 
 from grammar.ast import format_number
 from planner.errors import WorkspaceError
-from planner.exact import exact
-from planner.workspace import Workspace
+from planner.logic.exact import exact
+from planner.search.workspace import Workspace
 
 __all__ = ["WTS", "build_wts", "fraction_gcd"]
 

@@ -10,8 +10,8 @@ from fastapi.testclient import TestClient
 
 from app.core.config import get_settings
 from app.main import create_app
-from planner.emptiness import check
-from planner.formats.tchecker import from_tchecker
+from planner.automata.emptiness import check
+from planner.automata.formats.tchecker import from_tchecker
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,7 @@
-"""POST /v1/plans: an infeasible answer carries its diagnosis (planner.diagnose) on the wire."""
+"""POST /v1/plans: an infeasible answer carries its diagnosis on the wire.
+
+The diagnosis is computed by planner.search.diagnose.
+"""
 
 from __future__ import annotations
 

@@ -32,7 +32,7 @@ from grammar.ast import (
     Until,
     WeakNext,
 )
-from planner.words import LassoWord
+from planner.logic.words import LassoWord
 
 __all__ = [
     "INTERVAL_KINDS",

@@ -16,9 +16,9 @@ from fractions import Fraction
 import networkx as nx
 
 from grammar.ast import Formula, Interval, children
-from planner.semantics import Verdict, evaluate_finite
-from planner.words import FiniteWord
-from planner.wts import WTS
+from planner.logic.semantics import Verdict, evaluate_finite
+from planner.logic.words import FiniteWord
+from planner.search.wts import WTS
 
 
 def horizon(f: Formula) -> Fraction:

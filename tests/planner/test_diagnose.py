@@ -1,4 +1,4 @@
-"""Diagnosis of infeasible plans (planner.diagnose) and minimal relaxations (planner.relax).
+"""Diagnosis of infeasible plans and minimal relaxations (planner.search: diagnose, relax).
 
 * the issue's cases on the paper's workspace: ``G !obs & F[0,20] green`` (green
   first reachable at 25 s, relaxation to 25) and ``F G goal`` without stay loops;
@@ -19,13 +19,13 @@ import pytest
 from grammar import parse
 from grammar.ast import Formula
 from grammar.printers import to_ascii
-from planner.diagnose import diagnose, reach_times, with_stay
 from planner.errors import PlannerError
-from planner.plan import PlanOptions, plan
-from planner.relax import candidates, deadlines, relaxed, relaxed_bounds
-from planner.semantics import holds
-from planner.workspace import Workspace
-from planner.wts import WTS, build_wts
+from planner.logic.semantics import holds
+from planner.search.diagnose import diagnose, reach_times, with_stay
+from planner.search.plan import PlanOptions, plan
+from planner.search.relax import candidates, deadlines, relaxed, relaxed_bounds
+from planner.search.workspace import Workspace
+from planner.search.wts import WTS, build_wts
 from tests.planner.formulas import random_formula, random_lasso
 
 PAPER_LABELS = {5: {"blue"}, 14: {"green"}, 6: {"obs"}, 10: {"obs"}}

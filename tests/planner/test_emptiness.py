@@ -1,4 +1,4 @@
-"""The project's own Büchi emptiness check (planner.emptiness) on exported automata read back.
+"""The project's own Büchi emptiness check (planner.automata.emptiness) on exports read back.
 
 The TChecker export is non-Zeno by default, so the plain accepting-cycle check
 that ``tck-liveness`` performs answers for timed words on it:
@@ -21,15 +21,15 @@ from fractions import Fraction as Q
 import pytest
 
 from grammar import parse
-from planner.emptiness import check, is_empty
+from planner.automata.emptiness import check, is_empty
+from planner.automata.formats import export, read
+from planner.automata.formats.tchecker import from_tchecker, to_tchecker
+from planner.automata.formats.zeno import has_time_progress, with_time_progress
+from planner.automata.membership import accepts
+from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
+from planner.automata.translate import to_tba, translate
 from planner.errors import BudgetExceededError
-from planner.formats import export, read
-from planner.formats.tchecker import from_tchecker, to_tchecker
-from planner.formats.zeno import has_time_progress, with_time_progress
-from planner.membership import accepts
-from planner.semantics import holds
-from planner.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
-from planner.translate import to_tba, translate
+from planner.logic.semantics import holds
 from tests.planner.formulas import random_lasso
 from tests.planner.test_formats import _random_tba
 

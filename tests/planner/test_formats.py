@@ -1,4 +1,4 @@
-"""The exports of the explicit TBA (planner.formats) and their readers.
+"""The exports of the explicit TBA (planner.automata.formats) and their readers.
 
 * every format on hand-built TBAs (invariants, rational constants, several
   acceptance sets, several initial locations, no acceptance set), deterministic;
@@ -24,13 +24,21 @@ from typing import Any, cast
 
 import pytest
 
+from planner.automata.formats import FORMATS, READERS, export, read
+from planner.automata.formats._common import escape_ident, parse_guard_text, unescape_ident
+from planner.automata.formats.hoa import from_hoa, is_untimed, to_hoa
+from planner.automata.formats.tba_json import from_json, to_json
+from planner.automata.formats.tchecker import from_tchecker, to_tchecker
+from planner.automata.tba import (
+    TBA,
+    ClockConstraint,
+    ComparisonOp,
+    Cube,
+    Edge,
+    LetterGuard,
+    Location,
+)
 from planner.errors import AutomatonFormatError, FormatNotSupportedError
-from planner.formats import FORMATS, READERS, export, read
-from planner.formats._common import escape_ident, parse_guard_text, unescape_ident
-from planner.formats.hoa import from_hoa, is_untimed, to_hoa
-from planner.formats.tba_json import from_json, to_json
-from planner.formats.tchecker import from_tchecker, to_tchecker
-from planner.tba import TBA, ClockConstraint, ComparisonOp, Cube, Edge, LetterGuard, Location
 
 C = ClockConstraint
 G = LetterGuard
@@ -530,7 +538,7 @@ def _random_tba(rng: random.Random) -> TBA:
 
 
 def test_random_tbas_keep_their_language() -> None:
-    membership = pytest.importorskip("planner.membership")
+    membership = pytest.importorskip("planner.automata.membership")
     formulas = pytest.importorskip("tests.planner.formulas")
     rng = random.Random(2024)
     delays = (Q(1, 2), Q(1), Q(3, 2), Q(2))
@@ -554,9 +562,9 @@ def test_random_tbas_keep_their_language() -> None:
 
 def test_round_trip_keeps_the_language_of_translated_formulas() -> None:
     """The issue's criterion: ``accepts(read(export(tba(f))), w) == holds(f, w)``."""
-    translate = pytest.importorskip("planner.translate")
-    membership = pytest.importorskip("planner.membership")
-    semantics = pytest.importorskip("planner.semantics")
+    translate = pytest.importorskip("planner.automata.translate")
+    membership = pytest.importorskip("planner.automata.membership")
+    semantics = pytest.importorskip("planner.logic.semantics")
     formulas = pytest.importorskip("tests.planner.formulas")
     from planner.errors import BudgetExceededError
 

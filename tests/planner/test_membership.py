@@ -3,7 +3,7 @@
 The cross-check (issue 3's acceptance criterion) compares, for at least 300
 random formulas (fixed seed, depth ≤ 3, constants ≤ 4, every operator and all
 six interval kinds) and random lasso words (delays 1–3), the verdict of the
-exact evaluator :func:`planner.semantics.holds` with acceptance by
+exact evaluator :func:`planner.logic.semantics.holds` with acceptance by
 
 * the on-the-fly network of ``f`` and of ``¬f``, with the lattice ``F_⟨a,b⟩``
   and with the dense-time groups, and
@@ -38,13 +38,18 @@ from grammar.ast import (
     children,
 )
 from grammar.normal_forms import negate
-from planner.components_product import location_bound
+from planner.automata.components_product import location_bound
+from planner.automata.membership import (
+    accepting_cycle_exists,
+    accepts,
+    live_clocks,
+    network_accepts,
+)
+from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
+from planner.automata.translate import to_tba, translate
 from planner.errors import BudgetExceededError
-from planner.membership import accepting_cycle_exists, accepts, live_clocks, network_accepts
-from planner.semantics import holds
-from planner.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
-from planner.translate import to_tba, translate
-from planner.words import LassoWord
+from planner.logic.semantics import holds
+from planner.logic.words import LassoWord
 from tests.planner.formulas import random_formula, random_lasso
 
 PROPS = ("p", "q")

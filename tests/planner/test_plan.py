@@ -8,11 +8,11 @@ import pytest
 
 from grammar import parse
 from planner.errors import BudgetExceededError, PlannerError
-from planner.plan import PlanOptions, plan
-from planner.run import TimedRun, Visit
-from planner.semantics import holds
-from planner.workspace import Workspace
-from planner.wts import WTS, build_wts
+from planner.logic.semantics import holds
+from planner.search.plan import PlanOptions, plan
+from planner.search.run import TimedRun, Visit
+from planner.search.workspace import Workspace
+from planner.search.wts import WTS, build_wts
 
 PAPER_FORMULA = "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
 PAPER_LABELS = {5: {"blue"}, 14: {"green"}, 6: {"obs"}, 10: {"obs"}}

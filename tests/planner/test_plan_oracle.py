@@ -29,9 +29,9 @@ from grammar.ast import (
     WeakNext,
 )
 from grammar.printers import to_ascii
-from planner.plan import PlanOptions, plan
-from planner.workspace import Workspace
-from planner.wts import build_wts
+from planner.search.plan import PlanOptions, plan
+from planner.search.workspace import Workspace
+from planner.search.wts import build_wts
 from tests.planner.oracle import completion_time, horizon
 
 PROPS = ("a", "b", "c")

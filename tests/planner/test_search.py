@@ -1,6 +1,6 @@
 """The goal-directed search against the exhaustive reference, and the completion time.
 
-* The examples of the completion time's definition (``planner.objectives``).
+* The examples of the completion time's definition (``planner.search.objectives``).
 * On random instances (fixed seeds: grids up to 3x3, per-edge durations with
   decimals, bounded tasks with invariants that are literals or timed recurrences,
   infeasible ones too) the goal-directed search and the exhaustive search of the
@@ -24,9 +24,9 @@ import pytest
 from grammar import parse
 from grammar.ast import Always, And, Eventually, Formula, Interval, Not, Or, Prop
 from grammar.printers import to_ascii
-from planner.plan import PlanOptions, plan
-from planner.workspace import Workspace
-from planner.wts import WTS, build_wts
+from planner.search.plan import PlanOptions, plan
+from planner.search.workspace import Workspace
+from planner.search.wts import WTS, build_wts
 from tests.planner.test_plan_oracle import _formula
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))

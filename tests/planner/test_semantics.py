@@ -31,7 +31,7 @@ from grammar.ast import (
 )
 from grammar.normal_forms import core, negate, nnf
 from planner.errors import PlannerError, WordError
-from planner.semantics import (
+from planner.logic.semantics import (
     FiniteEvaluator,
     LassoEvaluator,
     Verdict,
@@ -40,7 +40,7 @@ from planner.semantics import (
     holds,
     truth_vector,
 )
-from planner.words import FiniteWord, LassoWord, as_time
+from planner.logic.words import FiniteWord, LassoWord, as_time
 from tests.planner.formulas import random_formula, random_interval, random_lasso
 
 PROPS = ("p", "q", "r")

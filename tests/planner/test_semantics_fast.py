@@ -31,8 +31,8 @@ from grammar.ast import (
     WeakNext,
     children,
 )
-from planner.semantics import FiniteEvaluator, LassoEvaluator, holds, truth_vector
-from planner.words import FiniteWord, LassoWord
+from planner.logic.semantics import FiniteEvaluator, LassoEvaluator, holds, truth_vector
+from planner.logic.words import FiniteWord, LassoWord
 from tests.planner.formulas import random_formula, random_lasso, random_letter
 from tests.planner.test_semantics import _naive
 

@@ -42,8 +42,8 @@ from grammar.ast import (
     WeakNext,
     children,
 )
-from planner.semantics import holds, truth_vector
-from planner.words import LassoWord
+from planner.logic.semantics import holds, truth_vector
+from planner.logic.words import LassoWord
 from tests.planner.formulas import INTERVAL_KINDS, OPERATORS, random_formula, random_lasso
 
 spot = pytest.importorskip("spot")

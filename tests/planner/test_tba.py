@@ -7,9 +7,9 @@ from fractions import Fraction
 import pytest
 
 from grammar import parse
+from planner.automata.tba import TBA, ClockConstraint, Cube, Edge, LetterGuard, Location
+from planner.automata.translate import to_tba, translate
 from planner.errors import PlannerError, TBAFormatError
-from planner.tba import TBA, ClockConstraint, Cube, Edge, LetterGuard, Location
-from planner.translate import to_tba, translate
 
 
 def test_clock_constraints() -> None:

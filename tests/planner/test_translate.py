@@ -26,13 +26,13 @@ from grammar.ast import (
     WeakNext,
 )
 from grammar.ast import Eventually as F
-from planner.components import NextComp, ReleaseComp, UntilOldest, UntilYoungest
-from planner.components_groups import FGroups, FLattice, GWindows
-from planner.components_product import location_bound
+from planner.automata.components import NextComp, ReleaseComp, UntilOldest, UntilYoungest
+from planner.automata.components_groups import FGroups, FLattice, GWindows
+from planner.automata.components_product import location_bound
+from planner.automata.translate import Budget, NetState, Network, rewrite, to_tba, translate
 from planner.errors import BudgetExceededError, WordError
-from planner.semantics import holds
-from planner.translate import Budget, NetState, Network, rewrite, to_tba, translate
-from planner.words import LassoWord
+from planner.logic.semantics import holds
+from planner.logic.words import LassoWord
 from tests.planner.formulas import random_formula, random_lasso
 
 
@@ -322,7 +322,7 @@ def to_spot(f: Formula) -> str:
 
 def test_untimed_against_spot() -> None:
     spot = pytest.importorskip("spot")
-    from planner.formats.hoa import to_hoa
+    from planner.automata.formats.hoa import to_hoa
 
     rng = random.Random(42)
     checked = 0
@@ -373,7 +373,7 @@ def _oracle_step(net: Network, state: NetState, letter: frozenset[str], delay: F
 
 def test_trigger_choice_against_the_power_set_oracle() -> None:
     """The top-down DNF choice (with dominance pruning) accepts exactly what 2^T accepts."""
-    from planner.membership import accepting_cycle_exists, network_accepts
+    from planner.automata.membership import accepting_cycle_exists, network_accepts
 
     rng = random.Random(99)
     checked = 0

@@ -7,8 +7,8 @@ from fractions import Fraction
 import pytest
 
 from planner.errors import InitialPoseError, WorkspaceError
-from planner.workspace import Box, Workspace
-from planner.wts import build_wts, fraction_gcd
+from planner.search.workspace import Box, Workspace
+from planner.search.wts import build_wts, fraction_gcd
 
 PAPER_LABELS = {5: {"blue"}, 14: {"green"}, 6: {"obs"}, 10: {"obs"}}
 

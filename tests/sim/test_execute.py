@@ -14,8 +14,8 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-from planner.run import TimedRun, Visit
-from planner.workspace import Workspace
+from planner.search.run import TimedRun, Visit
+from planner.search.workspace import Workspace
 from sim.controller import ControllerOptions, FunnelStartError, Gains, WrenchLimit
 from sim.execute import ExecutionResult, SolverSettings, execute, transitions_of
 from sim.kinematics import net_wrench

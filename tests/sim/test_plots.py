@@ -9,7 +9,7 @@ import matplotlib.image
 import numpy as np
 import pytest
 
-from planner.run import TimedRun, Visit
+from planner.search.run import TimedRun, Visit
 from sim import plots
 from sim.controller import ControllerOptions
 from sim.execute import ExecutionResult, execute

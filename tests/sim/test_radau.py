@@ -10,7 +10,7 @@ import pytest
 from scipy.integrate import OdeSolution, Radau, solve_ivp
 from scipy.integrate._ivp import radau as scipy_radau
 
-from planner.run import TimedRun, Visit
+from planner.search.run import TimedRun, Visit
 from sim import radau
 from sim.controller import ControllerOptions
 from sim.execute import SolverSettings, execute

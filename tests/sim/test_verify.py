@@ -12,8 +12,8 @@ import pytest
 
 import sim.results
 import sim.verify
-from planner.run import TimedRun, Visit
-from planner.workspace import Workspace
+from planner.search.run import TimedRun, Visit
+from planner.search.workspace import Workspace
 from sim.controller import ControllerOptions, PPCController, WrenchLimit
 from sim.execute import TransitionRecord, execute
 from sim.paper import paper_initial_state, paper_workspace

@@ -10,9 +10,8 @@ from app.api.routes.formulas import parse_formula
 from app.models.automata import AutomatonFacts, AutomatonRequest, AutomatonResponse
 from grammar.ast import format_number
 from grammar.printers import to_ascii
+from planner import Budget, export, to_tba, translate
 from planner.errors import FormatNotSupportedError, TBAFormatError
-from planner.formats import export
-from planner.translate import Budget, to_tba, translate
 
 router = APIRouter(prefix="/v1", tags=["automata"], dependencies=[ApiKeyDep])
 

@@ -1,20 +1,20 @@
-"""Exports of the explicit TBA (:class:`~planner.tba.TBA`) and readers, by format name.
+"""Exports of the explicit TBA (:class:`~planner.automata.tba.TBA`) and readers, by format name.
 
 =========  ======================================================  ======
 format     module                                                  reader
 =========  ======================================================  ======
-json       :mod:`planner.formats.tba_json` (schema, exact trip)    yes
-dot        :mod:`planner.formats.dot` (Graphviz, for viewing)      no
-tchecker   :mod:`planner.formats.tchecker` (tck-liveness input)    yes
-hoa        :mod:`planner.formats.hoa` (untimed fragment only)      yes
-uppaal     :mod:`planner.formats.uppaal` (XML, for simulation)     no
+json       :mod:`planner.automata.formats.tba_json` (schema, exact trip)    yes
+dot        :mod:`planner.automata.formats.dot` (Graphviz, for viewing)      no
+tchecker   :mod:`planner.automata.formats.tchecker` (tck-liveness input)    yes
+hoa        :mod:`planner.automata.formats.hoa` (untimed fragment only)      yes
+uppaal     :mod:`planner.automata.formats.uppaal` (XML, for simulation)     no
 =========  ======================================================  ======
 
 :func:`export` and :func:`read` dispatch on the name; an unknown name, or a
 reader asked of a write-only format, raises
 :class:`~planner.errors.FormatNotSupportedError` naming the format.
 
->>> from planner.tba import TBA, Edge, LetterGuard, Location
+>>> from planner.automata.tba import TBA, Edge, LetterGuard, Location
 >>> a = TBA((Location(0, "l0"),), (0,), (), ("p",), (Edge(0, 0, LetterGuard.TRUE),))
 >>> all(read(export(a, f), f) is not None for f in READERS)
 True
@@ -31,8 +31,8 @@ import importlib
 from collections.abc import Callable
 from typing import cast
 
+from planner.automata.tba import TBA
 from planner.errors import FormatNotSupportedError
-from planner.tba import TBA
 
 __all__ = ["FORMATS", "READERS", "export", "read", "reader", "writer"]
 
@@ -57,7 +57,7 @@ READERS: tuple[str, ...] = tuple(_READERS)
 
 def _load(module: str, name: str) -> Callable[..., object]:
     # Imported on first use: importing one format module does not import the others.
-    mod = importlib.import_module(f"planner.formats.{module}")
+    mod = importlib.import_module(f"planner.automata.formats.{module}")
     return cast(Callable[..., object], getattr(mod, name))
 
 
@@ -86,7 +86,7 @@ def reader(fmt: str) -> Callable[[str], TBA]:
 def export(tba: TBA, fmt: str, *, non_zeno: bool | None = None) -> str:
     """The text of ``tba`` in format ``fmt`` (one of :data:`FORMATS`).
 
-    ``non_zeno`` chooses the non-Zeno form (:mod:`planner.formats.zeno`) or the plain
+    ``non_zeno`` chooses the non-Zeno form (:mod:`planner.automata.formats.zeno`) or the plain
     automaton; ``None`` keeps the format's default (non-Zeno for tchecker and uppaal,
     plain for json and dot). HOA is untimed and has no such form: ``True`` is ignored
     there (its ``time-progress:`` header says why).

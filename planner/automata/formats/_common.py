@@ -5,7 +5,7 @@
   exports can use proposition and clock names whatever characters they hold.
 * :class:`BoolExpr` is a small boolean expression tree over proposition names
   (what HOA labels and the JSON ``guard`` strings denote); :func:`to_letter_guard`
-  puts it in the disjunctive normal form of :class:`~planner.tba.LetterGuard`,
+  puts it in the disjunctive normal form of :class:`~planner.automata.tba.LetterGuard`,
   and :func:`parse_guard_text` reads the spelling ``str(LetterGuard)`` prints
   (``p & !q | r``, ``true``, ``false``, parentheses).
 
@@ -20,8 +20,8 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from planner.automata.tba import Cube, LetterGuard
 from planner.errors import AutomatonFormatError, TBAFormatError
-from planner.tba import Cube, LetterGuard
 
 __all__ = [
     "BoolExpr",

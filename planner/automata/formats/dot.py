@@ -6,10 +6,10 @@ part: the letter guard, the clock guard, the resets (``x := 0``) and the
 acceptance marks (``{0 1}``, the indices of the sets, named in the graph
 label). Edges in some acceptance set are drawn bold. The output depends only
 on the automaton (same TBA, same text). ``non_zeno=True`` draws the non-Zeno
-form (:func:`~planner.formats.zeno.with_time_progress`); a comment says which.
+form (:func:`~planner.automata.formats.zeno.with_time_progress`); a comment says which.
 
 >>> from fractions import Fraction
->>> from planner.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
+>>> from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
 >>> a = TBA((Location(0, "l0", (ClockConstraint("x", "<=", Fraction(3)),)),), (0,), ("x",),
 ...         ("p",), (Edge(0, 0, LetterGuard.cube(["p"]), (), ("x",), frozenset({0})),), 1)
 >>> print(to_dot(a), end="")
@@ -29,9 +29,9 @@ digraph "tba" {
 
 from __future__ import annotations
 
-from planner.formats._common import quote
-from planner.formats.zeno import has_time_progress, with_time_progress
-from planner.tba import TBA, ClockConstraint
+from planner.automata.formats._common import quote
+from planner.automata.formats.zeno import has_time_progress, with_time_progress
+from planner.automata.tba import TBA, ClockConstraint
 
 __all__ = ["to_dot"]
 

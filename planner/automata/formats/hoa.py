@@ -1,6 +1,6 @@
 """HOA v1 (the Hanoi Omega-Automata format) for the untimed fragment, and a HOA reader.
 
-:func:`to_hoa` writes a :class:`~planner.tba.TBA` without clock constraints
+:func:`to_hoa` writes a :class:`~planner.automata.tba.TBA` without clock constraints
 (no clocks, or only the trivial guard ``x >= 0``, and no invariant; resets are
 dropped, they are harmless without constraints) as a transition-based
 generalized Büchi automaton: ``acc-name: generalized-Buchi n`` (``Buchi`` for
@@ -29,7 +29,7 @@ renumbered ``0..n-1`` in increasing order of ``k`` (``f`` gives one set that no
 edge is in). Alternation (``&`` in ``Start:`` or in a successor) is refused.
 Every error is an :class:`~planner.errors.AutomatonFormatError` naming the line.
 
->>> from planner.tba import TBA, Edge, LetterGuard, Location
+>>> from planner.automata.tba import TBA, Edge, LetterGuard, Location
 >>> a = TBA((Location(0, "l0"),), (0,), (), ("p", "q"),
 ...         (Edge(0, 0, LetterGuard.cube(["p"], ["q"]), acceptance=frozenset({0})),
 ...          Edge(0, 0, LetterGuard.TRUE)), 1)
@@ -56,9 +56,9 @@ from __future__ import annotations
 import re
 from dataclasses import dataclass
 
+from planner.automata.formats._common import BoolExpr, quote, to_letter_guard
+from planner.automata.tba import TBA, Edge, LetterGuard, Location
 from planner.errors import AutomatonFormatError, FormatNotSupportedError, TBAFormatError
-from planner.formats._common import BoolExpr, quote, to_letter_guard
-from planner.tba import TBA, Edge, LetterGuard, Location
 
 __all__ = ["TIME_PROGRESS", "from_hoa", "is_untimed", "to_hoa"]
 

@@ -37,7 +37,7 @@ unless marked optional, and no other key is allowed)::
   all names (strings) or all ``null`` (unnamed). A run accepts iff it takes,
   for every set, infinitely many edges whose ``acceptance`` lists it.
 * ``non_zeno`` says which automaton this is: ``true`` for the non-Zeno form of
-  :func:`~planner.formats.zeno.with_time_progress` (its last set is named
+  :func:`~planner.automata.formats.zeno.with_time_progress` (its last set is named
   ``"time progress: z >= u"``; every accepting run lets time diverge), ``false``
   for a plain one (accepting runs may be Zeno: a checker must then require time
   divergence itself). The writer always gives it; the reader requires it, when
@@ -51,7 +51,7 @@ problem, e.g. ``edges[3].clock_guard[0].bound: ...``. The round trip is exact:
 ``from_json(to_json(a)) == a``. A future incompatible change bumps ``version``;
 this reader refuses any version but 1.
 
->>> from planner.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
+>>> from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
 >>> a = TBA((Location(0, "l0"),), (0,), ("x",), ("p",),
 ...         (Edge(0, 0, LetterGuard.cube(["p"]), (ClockConstraint("x", "<", Fraction(5, 2)),),
 ...               ("x",), frozenset({0})),), 1, ("F p",))
@@ -72,10 +72,18 @@ from fractions import Fraction
 from typing import Any, cast
 
 from grammar.ast import format_number
+from planner.automata.formats._common import parse_guard_text
+from planner.automata.formats.zeno import has_time_progress, with_time_progress
+from planner.automata.tba import (
+    TBA,
+    ClockConstraint,
+    ComparisonOp,
+    Cube,
+    Edge,
+    LetterGuard,
+    Location,
+)
 from planner.errors import AutomatonFormatError, TBAFormatError
-from planner.formats._common import parse_guard_text
-from planner.formats.zeno import has_time_progress, with_time_progress
-from planner.tba import TBA, ClockConstraint, ComparisonOp, Cube, Edge, LetterGuard, Location
 
 __all__ = ["FORMAT", "VERSION", "from_json", "to_json", "to_json_obj"]
 
@@ -124,7 +132,7 @@ def to_json_obj(tba: TBA) -> dict[str, Any]:
 def to_json(tba: TBA, *, non_zeno: bool = False) -> str:
     """The JSON text of ``tba``: one location or edge per line, deterministic.
 
-    ``non_zeno=True`` writes :func:`~planner.formats.zeno.with_time_progress` of ``tba``.
+    ``non_zeno=True`` writes :func:`~planner.automata.formats.zeno.with_time_progress` of ``tba``.
     """
     obj = to_json_obj(with_time_progress(tba) if non_zeno else tba)
 

@@ -23,13 +23,13 @@ letter is read at time 0 (``_delay<=0`` on the edges leaving the fresh initial
 location ``start``, copies of the edges leaving the TBA's initial locations,
 whose invariants join their guards) and later delays are positive
 (``_delay>0``). TBA clocks are ``c_<name>``; names are escaped by
-:func:`~planner.formats._common.escape_ident` (``_`` doubles, other characters
+:func:`~planner.automata.formats._common.escape_ident` (``_`` doubles, other characters
 become ``_<hex>_``).
 
 **Zeno runs.** ``tck-liveness`` looks for accepting cycles of the zone graph and
 does not exclude Zeno runs (infinitely many steps in bounded time), which accept
 no timed word. So the export is *non-Zeno* by default: it is the TBA of
-:func:`~planner.formats.zeno.with_time_progress`, with the clock ``_zeno``
+:func:`~planner.automata.formats.zeno.with_time_progress`, with the clock ``_zeno``
 (``c___zeno``) and the acceptance set *time progress* (a copy of every edge
 guarded by ``c___zeno>=1``, in scaled units, that resets it), so that every
 accepting cycle lets time diverge and ``tck-liveness`` answers for timed words.
@@ -55,7 +55,7 @@ locations with the same clocks and acceptance merge into one DNF guard, and an
 edge entering an ``accepting`` location is in the one acceptance set. The
 result accepts the same timed words as the original TBA (it is not equal to it).
 
->>> from planner.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
+>>> from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
 >>> a = TBA((Location(0, "l0"),), (0,), ("x",), ("p",),
 ...         (Edge(0, 0, LetterGuard.cube(["p"]), (ClockConstraint("x", "<", Fraction(1, 2)),),
 ...               ("x",), frozenset({0})),), 1)
@@ -79,10 +79,18 @@ from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import cast
 
+from planner.automata.formats._common import escape_ident, unescape_ident
+from planner.automata.formats.zeno import has_time_progress, with_time_progress
+from planner.automata.tba import (
+    TBA,
+    ClockConstraint,
+    ComparisonOp,
+    Cube,
+    Edge,
+    LetterGuard,
+    Location,
+)
 from planner.errors import AutomatonFormatError, TBAFormatError
-from planner.formats._common import escape_ident, unescape_ident
-from planner.formats.zeno import has_time_progress, with_time_progress
-from planner.tba import TBA, ClockConstraint, ComparisonOp, Cube, Edge, LetterGuard, Location
 
 __all__ = ["ACCEPTING", "from_tchecker", "to_tchecker"]
 
@@ -119,7 +127,7 @@ def _one_line(text: str) -> str:
 def to_tchecker(tba: TBA, name: str = "tba", *, non_zeno: bool = True) -> str:
     """The TChecker model of ``tba`` (see the module docstring); ``name`` names the system.
 
-    ``non_zeno`` (the default) writes :func:`~planner.formats.zeno.with_time_progress`
+    ``non_zeno`` (the default) writes :func:`~planner.automata.formats.zeno.with_time_progress`
     of ``tba``, so that every accepting cycle lets time diverge; ``False`` writes the
     plain automaton, whose accepting cycles may be Zeno.
     """
@@ -134,7 +142,7 @@ def to_tchecker(tba: TBA, name: str = "tba", *, non_zeno: bool = True) -> str:
         else "no (the plain automaton: accepting cycles may be Zeno)"
     )
     out = [
-        "# TBA exported by planner.formats.tchecker",
+        "# TBA exported by planner.automata.formats.tchecker",
         f"# {tba.summary()}",
         f"# time scale: {scale}",
         f"# time progress: {progress}",
@@ -256,7 +264,7 @@ def _attrs(text: str | None, line: int) -> dict[str, str]:
 def _name(ident: str, prefix: str, line: int, what: str) -> str:
     if not ident.startswith(prefix):
         raise _fail(line, f"{what} {ident!r} does not start with {prefix!r} (written by "
-                    "planner.formats.tchecker?)")
+                    "planner.automata.formats.tchecker?)")
     try:
         return unescape_ident(ident[len(prefix):])
     except ValueError as exc:

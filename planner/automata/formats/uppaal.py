@@ -4,7 +4,7 @@ UPPAAL has no Büchi (accepting-cycle) query, so the acceptance condition is
 only shown, not checked: each transition's ``comments`` label lists its
 acceptance sets (``acceptance {0 1}``) and the global declaration names them.
 Check the Büchi condition with ``tck-liveness`` on the TChecker export
-(:mod:`planner.formats.tchecker`). The file says so in its declaration.
+(:mod:`planner.automata.formats.tchecker`). The file says so in its declaration.
 
 The model has two templates:
 
@@ -19,18 +19,18 @@ The model has two templates:
   delays positive (``t_delay > 0``), as in the TBA's semantics.
 
 **Zeno runs.** By default the model is the non-Zeno TBA of
-:func:`~planner.formats.zeno.with_time_progress` (the clock ``c___zeno`` and the
+:func:`~planner.automata.formats.zeno.with_time_progress` (the clock ``c___zeno`` and the
 set *time progress*: an accepting run must take the copies guarded by
 ``c___zeno >= 1`` infinitely often, so its time diverges); ``non_zeno=False``
 keeps the plain automaton. The declaration says which (``// time progress:``).
 
 Clock ``x`` is ``c_x`` and proposition ``p`` is ``ap_p`` (names escaped by
-:func:`~planner.formats._common.escape_ident`); constants are multiplied by
+:func:`~planner.automata.formats._common.escape_ident`); constants are multiplied by
 ``tba.time_scale()`` to make them integers (stated in the declaration).
 The XML is well formed (``xml.etree`` parses it) and deterministic.
 
 >>> import xml.etree.ElementTree as ET
->>> from planner.tba import TBA, Edge, LetterGuard, Location
+>>> from planner.automata.tba import TBA, Edge, LetterGuard, Location
 >>> a = TBA((Location(0, "l0"),), (0,), (), ("p",),
 ...         (Edge(0, 0, LetterGuard.cube(["p"]), acceptance=frozenset({0})),), 1)
 >>> root = ET.fromstring(to_uppaal(a, non_zeno=False))
@@ -47,9 +47,9 @@ from __future__ import annotations
 
 import xml.etree.ElementTree as ET
 
-from planner.formats._common import escape_ident
-from planner.formats.zeno import has_time_progress, with_time_progress
-from planner.tba import TBA, ClockConstraint, Cube, Edge
+from planner.automata.formats._common import escape_ident
+from planner.automata.formats.zeno import has_time_progress, with_time_progress
+from planner.automata.tba import TBA, ClockConstraint, Cube, Edge
 
 __all__ = ["to_uppaal"]
 
@@ -120,7 +120,7 @@ def to_uppaal(tba: TBA, *, non_zeno: bool = True) -> str:
     )
     names = tba.acceptance_names
     decl = [
-        "// TBA exported by planner.formats.uppaal, for viewing and simulating.",
+        "// TBA exported by planner.automata.formats.uppaal, for viewing and simulating.",
         f"// {tba.summary()}",
         "// UPPAAL has no Büchi (accepting-cycle) query: the acceptance sets below are shown in",
         "// the transitions' comments, not checked; use tck-liveness on the TChecker export.",

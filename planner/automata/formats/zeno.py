@@ -19,7 +19,7 @@ last acceptance set (:func:`has_time_progress`), so exports can say which
 automaton they hold.
 
 >>> from fractions import Fraction
->>> from planner.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
+>>> from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
 >>> a = TBA((Location(0, "l0"),), (0,), ("x",), ("p",),
 ...         (Edge(0, 0, LetterGuard.TRUE, (ClockConstraint("x", "<=", Fraction(5, 2)),)),), 0)
 >>> b = with_time_progress(a)
@@ -35,7 +35,7 @@ from __future__ import annotations
 
 from fractions import Fraction
 
-from planner.tba import TBA, ClockConstraint, Edge
+from planner.automata.tba import TBA, ClockConstraint, Edge
 
 __all__ = ["PROGRESS", "has_time_progress", "with_time_progress"]
 

@@ -1,0 +1,78 @@
+"""Timed Büchi automata: the model, the translation of MITL into it, and what reads it.
+
+This layer holds the explicit timed Büchi automaton (:mod:`~planner.automata.tba`), the
+translation of a formula into a network of one component per temporal subformula, searchable
+on the fly (:mod:`~planner.automata.translate` after the rewriting of
+:mod:`~planner.automata.rewrite`; the components are in the ``components*`` modules), the
+explicit product of those components (:func:`to_tba`, in
+:mod:`~planner.automata.components_product`), the checks on automata (acceptance of a lasso
+word in :mod:`~planner.automata.membership`, Büchi emptiness by zones in
+:mod:`~planner.automata.emptiness`) and the exports and readers of
+:mod:`planner.automata.formats`. It imports :mod:`planner.logic` (words, exact numbers),
+:mod:`planner.errors` and :mod:`grammar`, never :mod:`planner.search`. The component classes
+and skeletons are the translation's own parts: import them from their modules.
+"""
+
+from __future__ import annotations
+
+from planner.automata.components_product import location_bound, product_tba
+from planner.automata.emptiness import Emptiness, check, is_empty
+from planner.automata.formats import FORMATS, READERS, export, read, reader, writer
+from planner.automata.membership import (
+    DEFAULT_MAX_CONFIGS,
+    accepting_cycle_exists,
+    accepts,
+    live_clocks,
+    network_accepts,
+)
+from planner.automata.tba import (
+    TBA,
+    ClockConstraint,
+    ComparisonOp,
+    Cube,
+    Edge,
+    LetterGuard,
+    Location,
+)
+from planner.automata.translate import (
+    Budget,
+    NetState,
+    Network,
+    Successor,
+    rewrite,
+    to_tba,
+    translate,
+)
+
+__all__ = [
+    "DEFAULT_MAX_CONFIGS",
+    "FORMATS",
+    "READERS",
+    "TBA",
+    "Budget",
+    "ClockConstraint",
+    "ComparisonOp",
+    "Cube",
+    "Edge",
+    "Emptiness",
+    "LetterGuard",
+    "Location",
+    "NetState",
+    "Network",
+    "Successor",
+    "accepting_cycle_exists",
+    "accepts",
+    "check",
+    "export",
+    "is_empty",
+    "live_clocks",
+    "location_bound",
+    "network_accepts",
+    "product_tba",
+    "read",
+    "reader",
+    "rewrite",
+    "to_tba",
+    "translate",
+    "writer",
+]
