@@ -30,7 +30,7 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from grammar import parse
-from planner.automata.translate import Budget, to_tba, translate
+from planner.automata import Budget, to_tba, translate
 from planner.errors import BudgetExceededError
 
 

@@ -15,7 +15,7 @@ and skeletons are the translation's own parts: import them from their modules.
 
 from __future__ import annotations
 
-from planner.automata.components_product import location_bound, product_tba
+from planner.automata.components_product import location_bound, product_tba, to_tba
 from planner.automata.emptiness import Emptiness, check, is_empty
 from planner.automata.formats import FORMATS, READERS, export, read, reader, writer
 from planner.automata.membership import (
@@ -25,6 +25,7 @@ from planner.automata.membership import (
     live_clocks,
     network_accepts,
 )
+from planner.automata.rewrite import rewrite
 from planner.automata.tba import (
     TBA,
     ClockConstraint,
@@ -39,8 +40,6 @@ from planner.automata.translate import (
     NetState,
     Network,
     Successor,
-    rewrite,
-    to_tba,
     translate,
 )
 

@@ -211,3 +211,11 @@ def _simplify(guard: tuple[_Atom, ...]) -> tuple[_Atom, ...] | None:
     for k, (c, strict) in upper.items():
         out.append((k, "<" if strict else "<=", c))
     return tuple(sorted(out))
+
+
+def to_tba(network: Network, *, budget: Budget | None = None) -> TBA:
+    """The explicit TBA of ``network``: the product of its symbolic components.
+
+    The same as :func:`product_tba`; ``budget`` defaults to the network's own.
+    """
+    return product_tba(network, budget=budget)

@@ -12,7 +12,7 @@ accepted iff some reachable strongly connected component has an internal edge
 in every acceptance set (for no set: any internal edge, i.e. an infinite run).
 
 >>> from grammar import parse
->>> from planner.automata.translate import to_tba, translate
+>>> from planner.automata import to_tba, translate
 >>> w = LassoWord.from_delays([({"p"}, 1)], [(set(), 1), ({"q"}, 2)])
 >>> net = translate(parse("p & G F[1,3] q"))
 >>> network_accepts(net, w), accepts(to_tba(net), w)

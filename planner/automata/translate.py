@@ -1,7 +1,8 @@
 """MITL → component network (on the fly) and → explicit TBA (on demand).
 
-:func:`translate` rewrites a formula (NNF; bilateral until/release reduced to
-unilateral pieces, ``φ U_⟨a,b⟩ ψ ≡ F_⟨a,b⟩ ψ ∧ φ U_⟨a,∞) ψ`` and
+:func:`translate` rewrites a formula (:func:`~planner.automata.rewrite.rewrite`: NNF;
+bilateral until/release reduced to unilateral pieces,
+``φ U_⟨a,b⟩ ψ ≡ F_⟨a,b⟩ ψ ∧ φ U_⟨a,∞) ψ`` and
 ``φ R_⟨a,b⟩ ψ ≡ G_⟨a,b⟩ ψ ∨ φ R_⟨a,∞) ψ``), hash-conses the subformulas into a
 DAG, scales every constant to an integer and builds one component
 (:mod:`planner.automata.components`) per temporal subformula. The result is a
@@ -33,10 +34,12 @@ product search (network × WTS) is exact and finite (design note, section 5).
 ``translate(f, dense=True)`` uses the nondeterministic dense-time groups instead
 (fewer states when a/g is large, more when b/(b−a) is large).
 
-:func:`to_tba` builds the explicit :class:`~planner.automata.tba.TBA`, the product of
-the components as timed automata (``F_⟨a,b⟩`` in its dense-time form).
+:func:`~planner.automata.components_product.to_tba` builds the explicit
+:class:`~planner.automata.tba.TBA`, the product of the components as timed automata
+(``F_⟨a,b⟩`` in its dense-time form).
 
 >>> from grammar import parse
+>>> from planner.automata.components_product import to_tba
 >>> net = translate(parse("G (p -> F[0,2] q)"))
 >>> [s0] = net.initial()
 >>> [(s1, acc)] = net.step(s0, frozenset({"p"}), Fraction(0))
@@ -71,7 +74,6 @@ from grammar.ast import (
     Until,
     WeakNext,
 )
-from grammar.normal_forms import nnf
 from planner.automata.components import (
     Age,
     Bounds,
@@ -84,12 +86,17 @@ from planner.automata.components import (
 )
 from planner.automata.components_groups import FGroups, FLattice, GWindows
 from planner.automata.components_skeleton import Skeletons
-from planner.automata.tba import TBA
+from planner.automata.rewrite import (
+    collect_constants,
+    collect_props,
+    rewrite,
+    subformula_name,
+    top_conjuncts,
+)
 from planner.errors import BudgetExceededError, WordError
 
-__all__ = ["Budget", "NetState", "Network", "Successor", "rewrite", "to_tba", "translate"]
+__all__ = ["Budget", "NetState", "Network", "Successor", "translate"]
 
-_T, _F = BoolConst(True), BoolConst(False)
 _EMPTY: frozenset[str] = frozenset()
 
 
@@ -120,120 +127,6 @@ Successor = tuple[NetState, frozenset[int]]
 """A successor state and the acceptance sets hit by the step."""
 
 
-# ------------------------------------------------------------------ rewriting
-
-
-def _and(a: Formula, b: Formula) -> Formula:
-    if a == _F or b == _F:
-        return _F
-    if a == _T:
-        return b
-    if b == _T:
-        return a
-    return And(a, b)
-
-
-def _or(a: Formula, b: Formula) -> Formula:
-    if a == _T or b == _T:
-        return _T
-    if a == _F:
-        return b
-    if b == _F:
-        return a
-    return Or(a, b)
-
-
-def _from(iv: Interval) -> Interval:
-    return Interval(iv.lo, None, iv.lo_closed, False)
-
-
-def rewrite(f: Formula) -> Formula:
-    """NNF with the bilateral U/R reduced and ``true U``/``false R`` as ``F``/``G``.
-
-    >>> from grammar import parse
-    >>> rewrite(parse("!(p U[1,2] q)")) == parse("G[1,2] !q | !p R[1,inf) !q")
-    True
-    """
-    return _rw(nnf(f), {})
-
-
-def _rw(f: Formula, memo: dict[Formula, Formula]) -> Formula:
-    done = memo.get(f)
-    if done is not None:
-        return done
-    out: Formula
-    match f:
-        case BoolConst() | Prop() | Not():
-            out = f
-        case And(a, b):
-            out = _and(_rw(a, memo), _rw(b, memo))
-        case Or(a, b):
-            out = _or(_rw(a, memo), _rw(b, memo))
-        case Next(i, a):
-            out = Next(i, _rw(a, memo))
-        case WeakNext(i, a):
-            out = WeakNext(i, _rw(a, memo))
-        case Eventually(i, a):
-            ra = _rw(a, memo)
-            out = _F if ra == _F else (_T if ra == _T and i.contains_zero else Eventually(i, ra))
-        case Always(i, a):
-            ra = _rw(a, memo)
-            out = _T if ra == _T else Always(i, ra)
-        case Until(i, a, b):
-            ra, rb = _rw(a, memo), _rw(b, memo)
-            if ra == _T:
-                out = _rw(Eventually(i, rb), memo)
-            elif rb == _F:
-                out = _F
-            elif i.lo > 0 and i.hi is not None:
-                out = _and(_rw(Eventually(i, rb), memo), Until(_from(i), ra, rb))
-            else:
-                out = Until(i, ra, rb)
-        case Release(i, a, b):
-            ra, rb = _rw(a, memo), _rw(b, memo)
-            if ra == _F:
-                out = _rw(Always(i, rb), memo)
-            elif rb == _T:
-                out = _T
-            elif i.lo > 0 and i.hi is not None:
-                out = _or(_rw(Always(i, rb), memo), Release(_from(i), ra, rb))
-            else:
-                out = Release(i, ra, rb)
-        case _:  # pragma: no cover
-            raise TypeError(f"not an NNF formula: {f!r}")
-    memo[f] = out
-    return out
-
-
-def _constants(f: Formula, acc: set[Fraction]) -> None:
-    match f:
-        case Next(i, a) | WeakNext(i, a) | Eventually(i, a) | Always(i, a):
-            acc.update(i.constants())
-            _constants(a, acc)
-        case Until(i, a, b) | Release(i, a, b):
-            acc.update(i.constants())
-            _constants(a, acc)
-            _constants(b, acc)
-        case And(a, b) | Or(a, b):
-            _constants(a, acc)
-            _constants(b, acc)
-        case _:
-            pass
-
-
-def _props(f: Formula, acc: set[str]) -> None:
-    match f:
-        case Prop(name):
-            acc.add(name)
-        case Not(a) | Next(_, a) | WeakNext(_, a) | Eventually(_, a) | Always(_, a):
-            _props(a, acc)
-        case And(a, b) | Or(a, b) | Until(_, a, b) | Release(_, a, b):
-            _props(a, acc)
-            _props(b, acc)
-        case _:
-            pass
-
-
 # ------------------------------------------------------------------ the network
 
 
@@ -255,11 +148,11 @@ class Network:
         self.budget = budget
         self.rewritten = rewrite(formula)
         props: set[str] = set()
-        _props(self.rewritten, props)
+        collect_props(self.rewritten, props)
         self.props: tuple[str, ...] = tuple(sorted(props))
         self._propset = frozenset(props)
         consts: set[Fraction] = set()
-        _constants(self.rewritten, consts)
+        collect_constants(self.rewritten, consts)
         self.scale = math.lcm(time_denominator, *(c.denominator for c in consts))
         self.skeletons = Skeletons(budget.max_dnf_terms)
         self._comp_of: dict[tuple[bool, Formula], int] = {}
@@ -273,7 +166,7 @@ class Network:
             # The top-level invariants get components of their own, never shared with the
             # rest of the task, so that "the rest is discharged" is a property of a state.
             root = self.skeletons.const(True)
-            for conjunct in _top_conjuncts(self.rewritten):
+            for conjunct in top_conjuncts(self.rewritten):
                 self._in_invariant = isinstance(conjunct, Always) and conjunct.interval.is_full
                 root = self.skeletons.conj(root, self._skel(conjunct))
             self._in_invariant = False
@@ -339,7 +232,7 @@ class Network:
         cid = self._comp_of.get((self._in_invariant, f))
         if cid is not None:
             return cid
-        name = _text(f)
+        name = subformula_name(f)
         comp: Component
         match f:
             case Next(i, a) | WeakNext(i, a):
@@ -507,38 +400,3 @@ def translate(
     """
     return Network(f, dense=dense, budget=budget, separate_invariants=separate_invariants,
                    time_denominator=time_denominator)
-
-
-def _top_conjuncts(f: Formula) -> list[Formula]:
-    out: list[Formula] = []
-    todo = [f]
-    while todo:
-        g = todo.pop()
-        if isinstance(g, And):
-            todo += [g.right, g.left]
-        else:
-            out.append(g)
-    return out
-
-
-def _text(f: Formula) -> str:
-    """A readable name of a subformula (ASCII; ``repr`` if a bound has no decimal spelling)."""
-    from grammar.printers import to_ascii
-
-    try:
-        return to_ascii(f)
-    except ValueError:
-        return repr(f)
-
-
-# ------------------------------------------------------------------ explicit TBA
-
-
-def to_tba(network: Network, *, budget: Budget | None = None) -> TBA:
-    """The explicit TBA of ``network``: the product of its symbolic components.
-
-    See :func:`planner.automata.components_product.product_tba`.
-    """
-    from planner.automata.components_product import product_tba
-
-    return product_tba(network, budget=budget)

@@ -21,13 +21,13 @@ from fractions import Fraction as Q
 import pytest
 
 from grammar import parse
+from planner.automata import to_tba, translate
 from planner.automata.emptiness import check, is_empty
 from planner.automata.formats import export, read
 from planner.automata.formats.tchecker import from_tchecker, to_tchecker
 from planner.automata.formats.zeno import has_time_progress, with_time_progress
 from planner.automata.membership import accepts
 from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
-from planner.automata.translate import to_tba, translate
 from planner.errors import BudgetExceededError
 from planner.logic.semantics import holds
 from tests.planner.formulas import random_lasso

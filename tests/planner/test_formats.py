@@ -562,7 +562,7 @@ def test_random_tbas_keep_their_language() -> None:
 
 def test_round_trip_keeps_the_language_of_translated_formulas() -> None:
     """The issue's criterion: ``accepts(read(export(tba(f))), w) == holds(f, w)``."""
-    translate = pytest.importorskip("planner.automata.translate")
+    translate = pytest.importorskip("planner.automata")
     membership = pytest.importorskip("planner.automata.membership")
     semantics = pytest.importorskip("planner.logic.semantics")
     formulas = pytest.importorskip("tests.planner.formulas")

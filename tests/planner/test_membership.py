@@ -38,6 +38,7 @@ from grammar.ast import (
     children,
 )
 from grammar.normal_forms import negate
+from planner.automata import to_tba, translate
 from planner.automata.components_product import location_bound
 from planner.automata.membership import (
     accepting_cycle_exists,
@@ -46,7 +47,6 @@ from planner.automata.membership import (
     network_accepts,
 )
 from planner.automata.tba import TBA, ClockConstraint, Edge, LetterGuard, Location
-from planner.automata.translate import to_tba, translate
 from planner.errors import BudgetExceededError
 from planner.logic.semantics import holds
 from planner.logic.words import LassoWord

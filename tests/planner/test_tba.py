@@ -7,8 +7,8 @@ from fractions import Fraction
 import pytest
 
 from grammar import parse
+from planner.automata import to_tba, translate
 from planner.automata.tba import TBA, ClockConstraint, Cube, Edge, LetterGuard, Location
-from planner.automata.translate import to_tba, translate
 from planner.errors import PlannerError, TBAFormatError
 
 
