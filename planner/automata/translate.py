@@ -74,17 +74,9 @@ from grammar.ast import (
     Until,
     WeakNext,
 )
-from planner.automata.components import (
-    Age,
-    Bounds,
-    Component,
-    LocalState,
-    NextComp,
-    ReleaseComp,
-    UntilOldest,
-    UntilYoungest,
-)
+from planner.automata.components import Age, Bounds, Component, LocalState
 from planner.automata.components_groups import FGroups, FLattice, GWindows
+from planner.automata.components_single import NextComp, ReleaseComp, UntilOldest, UntilYoungest
 from planner.automata.components_skeleton import Skeletons
 from planner.automata.rewrite import (
     collect_constants,

@@ -40,15 +40,9 @@ import math
 from collections.abc import Callable, Iterable
 from fractions import Fraction
 
-from planner.automata.components import (
-    Component,
-    LocalState,
-    NextComp,
-    ReleaseComp,
-    UntilOldest,
-    UntilYoungest,
-)
+from planner.automata.components import Component, LocalState
 from planner.automata.components_groups import FGroups, FLattice, GWindows
+from planner.automata.components_single import NextComp, ReleaseComp, UntilOldest, UntilYoungest
 from planner.automata.translate import NetState, Network
 from planner.search.wts import WTS
 

@@ -64,7 +64,7 @@ from grammar.ast import (
 from grammar.facts import propositions
 from grammar.normal_forms import nnf
 from grammar.printers import to_ascii
-from planner.automata.components import ReleaseComp
+from planner.automata.components_single import ReleaseComp
 from planner.automata.translate import NetState, Network
 from planner.search.wts import WTS
 

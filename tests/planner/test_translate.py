@@ -27,9 +27,9 @@ from grammar.ast import (
 )
 from grammar.ast import Eventually as F
 from planner.automata import Budget, NetState, Network, rewrite, to_tba, translate
-from planner.automata.components import NextComp, ReleaseComp, UntilOldest, UntilYoungest
 from planner.automata.components_groups import FGroups, FLattice, GWindows
 from planner.automata.components_product import location_bound
+from planner.automata.components_single import NextComp, ReleaseComp, UntilOldest, UntilYoungest
 from planner.errors import BudgetExceededError, WordError
 from planner.logic.semantics import holds
 from planner.logic.words import LassoWord
