@@ -31,7 +31,7 @@ from typing import Any
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
-from grammar import ast
+import grammar.ast as ast
 from grammar.errors import (
     FormulaError,
     FormulaNumberTooLongError,
