@@ -1,7 +1,9 @@
 """Errors of the planner: one root, :class:`PlannerError`, and specific subclasses.
 
-Shared by every planner module; add a subclass at the end when a new kind of
-failure needs its own name (and its own stable error type in the API).
+Shared by every planner module: this module stays at the top of the package, the
+foundation that all three layers (:mod:`planner.logic`, :mod:`planner.automata`,
+:mod:`planner.search`) import, and imports nothing of them. Add a subclass at the end
+when a new kind of failure needs its own name (and its own stable error type in the API).
 """
 
 from __future__ import annotations

@@ -1,14 +1,14 @@
 """Exports of the explicit TBA (:class:`~planner.automata.tba.TBA`) and readers, by format name.
 
-=========  ======================================================  ======
-format     module                                                  reader
-=========  ======================================================  ======
-json       :mod:`planner.automata.formats.tba_json` (schema, exact trip)    yes
-dot        :mod:`planner.automata.formats.dot` (Graphviz, for viewing)      no
-tchecker   :mod:`planner.automata.formats.tchecker` (tck-liveness input)    yes
-hoa        :mod:`planner.automata.formats.hoa` (untimed fragment only)      yes
-uppaal     :mod:`planner.automata.formats.uppaal` (XML, for simulation)     no
-=========  ======================================================  ======
+=========  ==============================================================  ======
+format     module                                                          reader
+=========  ==============================================================  ======
+json       :mod:`~planner.automata.formats.tba_json` (schema, exact trip)  yes
+dot        :mod:`~planner.automata.formats.dot` (Graphviz, for viewing)    no
+tchecker   :mod:`~planner.automata.formats.tchecker` (tck-liveness input)  yes
+hoa        :mod:`~planner.automata.formats.hoa` (untimed fragment only)    yes
+uppaal     :mod:`~planner.automata.formats.uppaal` (XML, for simulation)   no
+=========  ==============================================================  ======
 
 :func:`export` and :func:`read` dispatch on the name; an unknown name, or a
 reader asked of a write-only format, raises
