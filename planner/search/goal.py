@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 from planner.automata.components_groups import FLattice
 from planner.automata.translate import NetState, Network
 from planner.errors import BudgetExceededError
-from planner.search.bounds import Bounds
+from planner.search.bounds import Bounds, recurrent_tour
 from planner.search.cycles import Continuation, Found
 from planner.search.lasso import cycle_lower_bound
 from planner.search.objectives import Completion
@@ -328,7 +328,8 @@ class CompletionSearch:
             self._cont = Continuation(
                 post, self._post_expand, self.network,
                 lambda w: self._group(post.key[w][:2]), self._to_region, lb,
-                self._check_time, self._from_region, self.recurrent)
+                self._check_time, self._from_region, self.recurrent,
+                recurrent_tour(self.wts, self.recurrent, self.keep))
         s = self._post_node(k)
         found = self._cont.best(s)
         if found is None and self.is_live(k):

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 
@@ -47,9 +47,11 @@ def scc_ids(g: ProductGraph) -> tuple[list[int], list[bool]]:
     """Tarjan's strongly connected components, iteratively.
 
     Returns the component id of each node and, per component, whether it holds
-    a cycle (more than one node, or a self-loop).
+    a cycle (more than one node, or a self-loop). Each frame of the explicit stack
+    holds an iterator over its node's edges, so an edge is looked at once.
     """
     n = g.num_nodes
+    succ = g.succ
     index = [-1] * n
     low = [0] * n
     on_stack = [False] * n
@@ -60,42 +62,40 @@ def scc_ids(g: ProductGraph) -> tuple[list[int], list[bool]]:
     for root in range(n):
         if index[root] != -1:
             continue
-        work: list[tuple[int, int]] = [(root, 0)]
         index[root] = low[root] = counter
         counter += 1
         stack.append(root)
         on_stack[root] = True
+        work: list[tuple[int, Iterator[tuple[int, int, bool]]]] = [(root, iter(succ[root]))]
         while work:
-            v, i = work[-1]
-            out = g.succ[v]
-            if i < len(out):
-                work[-1] = (v, i + 1)
-                w = out[i][0]
-                if index[w] == -1:
+            v, edges = work[-1]
+            for w, _, _ in edges:
+                if index[w] == -1:  # descend; this frame resumes after w
                     index[w] = low[w] = counter
                     counter += 1
                     stack.append(w)
                     on_stack[w] = True
-                    work.append((w, 0))
-                elif on_stack[w]:
-                    low[v] = min(low[v], index[w])
-                continue
-            work.pop()
-            if work:
-                u = work[-1][0]
-                low[u] = min(low[u], low[v])
-            if low[v] == index[v]:
-                c = len(cyclic)
-                members = []
-                while True:
-                    w = stack.pop()
-                    on_stack[w] = False
-                    comp[w] = c
-                    members.append(w)
-                    if w == v:
-                        break
-                self_loop = any(w == v for w, _, _ in g.succ[v])
-                cyclic.append(len(members) > 1 or self_loop)
+                    work.append((w, iter(succ[w])))
+                    break
+                if on_stack[w] and index[w] < low[v]:
+                    low[v] = index[w]
+            else:  # every edge of v seen
+                work.pop()
+                if work:
+                    u = work[-1][0]
+                    if low[v] < low[u]:
+                        low[u] = low[v]
+                if low[v] == index[v]:
+                    c = len(cyclic)
+                    size = 0
+                    while True:
+                        w = stack.pop()
+                        on_stack[w] = False
+                        comp[w] = c
+                        size += 1
+                        if w == v:
+                            break
+                    cyclic.append(size > 1 or any(w == v for w, _, _ in succ[v]))
     return comp, cyclic
 
 
@@ -134,12 +134,13 @@ Cover = Callable[[int, int], bool] | None
 def _dijkstra(
     g: ProductGraph,
     start: int,
-    allowed: Callable[[int], bool],
+    comp: list[int] | None,
     limit: int | None,
     target: int | None,
     cover: Cover = None,
 ) -> tuple[dict[int, int], dict[int, list[int]], int | None, list[int], int]:
-    """Distances from ``start`` (tight predecessors kept); with ``target``, also the
+    """Distances from ``start`` (tight predecessors kept), through the nodes of
+    ``start``'s component only when ``comp`` (SCC ids) is given; with ``target``, also the
     cheapest return to it (``target == start``: the shortest cycle) and the
     nodes whose edge into it achieves that cost. With ``cover``, a node ``w`` with
     ``cover(w, target)`` counts as a return too (the first cheapest such node is
@@ -153,6 +154,10 @@ def _dijkstra(
     settled: set[int] = set()
     bound = math.inf if limit is None else limit  # exact: int/float comparisons are exact
     succ = g.succ
+    ids = comp if comp is not None else []
+    home = ids[start] if ids else -1
+    covering = cover if target is not None else None
+    tgt = -1 if target is None else target
     while heap:
         d, v = heapq.heappop(heap)
         if v in settled:
@@ -164,14 +169,14 @@ def _dijkstra(
             nd = d + c
             if nd > bound:
                 continue
-            if w == target or (cover is not None and target is not None and cover(w, target)):
+            if w == tgt or (covering is not None and covering(w, tgt)):
                 if back is None or nd < back:
                     back, back_pred, back_node = nd, [v], w
                 elif nd == back and w == back_node:
                     back_pred.append(v)
                 if w == start:
                     continue
-            if not allowed(w):
+            if home >= 0 and ids[w] != home:
                 continue
             old = dist.get(w)
             if old is None or nd < old:
@@ -262,8 +267,7 @@ def _shortest_cycle(
     With ``cover``, the cheapest path back to a node covering ``a`` (its last node is
     that one)."""
     if cover is not None:
-        dist, pred, back, back_pred, end = _dijkstra(
-            g, a, lambda w: True, limit, a, cover)
+        dist, pred, back, back_pred, end = _dijkstra(g, a, None, limit, a, cover)
         if back is None:
             return None
         if end == a:
@@ -271,11 +275,7 @@ def _shortest_cycle(
         dist[end] = back
         pred[end] = back_pred
         return back, _lex_path(g, dist.get, pred, [a], back_pred, end, back)
-    if comp is None:
-        dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: True, limit, a)
-    else:
-        c = comp[a]
-        dist, pred, back, back_pred, _ = _dijkstra(g, a, lambda w: comp[w] == c, limit, a)
+    dist, pred, back, back_pred, _ = _dijkstra(g, a, comp, limit, a)
     if back is None:
         return None
     return back, _lex_path(g, dist.get, pred, [a], back_pred, a, back)
@@ -285,12 +285,18 @@ def _seq(g: ProductGraph, nodes: Iterable[int]) -> tuple[int, ...]:
     return tuple(g.region(v) for v in nodes)
 
 
-def best_alpha_lasso(g: ProductGraph, alpha: Fraction) -> Lasso | None:
-    """The lasso minimising ``prefix + α · cycle`` (``None`` when there is none)."""
+def best_alpha_lasso(g: ProductGraph, alpha: Fraction, cycle_floor: int = 0) -> Lasso | None:
+    """The lasso minimising ``prefix + α · cycle`` (``None`` when there is none).
+
+    ``cycle_floor`` is a lower bound (ticks) on every accepting cycle's cost, e.g.
+    :func:`planner.search.bounds.recurrent_tour`: heads too far from the start to beat the best
+    lasso found even with such a cycle are not searched (the answer is the same)."""
     heads, comp, _ = _cycle_nodes(g)
     if not heads:
         return None
-    gmin = min(c for out in g.succ for _, c, _ in out)
+    # A cycle costs at least its cheapest move (of the WTS: no pass over the product's edges).
+    gmin = max(min((c for out in g.wts.tick_moves.values() for _, _, c in out), default=0),
+               cycle_floor)
     pred_all = g.predecessors()
     best: tuple[Fraction, int, tuple[int, ...]] | None = None
     best_lasso: Lasso | None = None

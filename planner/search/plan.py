@@ -39,6 +39,7 @@ from grammar.ast import Formula
 from planner.automata.translate import Budget, Network, translate
 from planner.errors import BudgetExceededError, PlannerError
 from planner.logic.semantics import holds
+from planner.search.bounds import recurrent_tour
 from planner.search.goal import SearchResult, completion_search
 from planner.search.lasso import Lasso, best_alpha_lasso, best_completion_lasso
 from planner.search.objectives import (
@@ -228,7 +229,9 @@ def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> Plan
                                     "obligation open forever); the plan minimises prefix + "
                                     "alpha x cycle instead")
         else:
-            lasso = best_alpha_lasso(g, Fraction(options.alpha))
+            floor = recurrent_tour(wts, recurrent_regions(formula, wts),
+                                   keeping_regions(formula, wts))
+            lasso = best_alpha_lasso(g, Fraction(options.alpha), floor)
         if lasso is not None:
             pre, cyc = _from_graph(g, lasso)
             found = _Found(pre, cyc, lasso.prefix_cost, lasso.cycle_cost, lasso.completion)

@@ -169,3 +169,72 @@ def test_huge_durations_stay_exact() -> None:
 def test_negative_alpha_is_refused() -> None:
     with pytest.raises(PlannerError, match="alpha must be >= 0"):
         PlanOptions(alpha=Fraction(-1))
+
+
+def test_the_tour_bound_never_changes_the_weighted_answer() -> None:
+    """``best_alpha_lasso`` skips heads that cannot win even with a cycle as short as the
+    recurrent sets' tour (:func:`planner.search.bounds.recurrent_tour`): on random recurrence
+    tasks the lasso is the one found without the bound, and the bound is never above
+    its cycle."""
+    import random
+
+    from planner.automata.translate import translate
+    from planner.search.bounds import recurrent_tour
+    from planner.search.lasso import best_alpha_lasso
+    from planner.search.objectives import keeping_regions, recurrent_regions
+    from planner.search.product import explore
+
+    rng = random.Random(4242)
+    bounded = 0
+    for _ in range(120):
+        nx_, ny = rng.choice([(2, 2), (3, 2), (3, 3), (4, 3)])
+        labels = {r: {p for p in "abco" if rng.random() < (0.1 if p == "o" else 0.3)}
+                  for r in range(2, nx_ * ny + 1)}
+        ws = Workspace(cells=(nx_, ny), l_hat=1, l0=1,
+                       labels={k: v for k, v in labels.items() if v})
+        wts = build_wts(ws, rng.choice(["1", "1.5", "2.25"]))
+        props = rng.sample("abc", rng.choice([2, 3]))
+        text = " & ".join([*(f"G F {p}" for p in props), *(["G !o"] if rng.random() < 0.6 else [])])
+        f = parse(text)
+        alpha = Fraction(rng.choice([0, 1, 3, 10]))
+        g = explore(wts, translate(f, time_denominator=wts.tick_scale))
+        floor = recurrent_tour(wts, recurrent_regions(f, wts), keeping_regions(f, wts))
+        plain, pruned = best_alpha_lasso(g, alpha), best_alpha_lasso(g, alpha, floor)
+        assert plain == pruned, (text, ws.labels)
+        if plain is not None:
+            assert floor <= plain.cycle_cost * wts.tick_scale, (text, floor, plain)
+            bounded += floor > 0
+    assert bounded >= 40
+
+
+def test_the_components_are_those_of_networkx() -> None:
+    """``lasso.scc_ids`` against networkx on random graphs: the same partition into
+    strongly connected components, and "holds a cycle" exactly when the component has
+    two nodes or more or a self-loop."""
+    import random
+
+    import networkx as nx
+
+    from planner.search.lasso import scc_ids
+    from planner.search.product import ProductGraph
+
+    rng = random.Random(77)
+    wts = paper_wts()
+    for _ in range(200):
+        n = rng.randint(1, 40)
+        g = ProductGraph(wts, None, 1, 1)  # type: ignore[arg-type]
+        g.key = [(1, None, 0)] * n  # type: ignore[list-item]
+        g.succ = [[(rng.randrange(n), 1, False) for _ in range(rng.choice([0, 1, 2, 3]))]
+                  for _ in range(n)]
+        comp, cyclic = scc_ids(g)
+        ref = nx.DiGraph()
+        ref.add_nodes_from(range(n))
+        ref.add_edges_from((v, w) for v, out in enumerate(g.succ) for w, _, _ in out)
+        want = {frozenset(c) for c in nx.strongly_connected_components(ref)}
+        got: dict[int, set[int]] = {}
+        for v, c in enumerate(comp):
+            got.setdefault(c, set()).add(v)
+        assert {frozenset(c) for c in got.values()} == want
+        for c, members in got.items():
+            loop = any(ref.has_edge(v, v) for v in members)
+            assert cyclic[c] == (len(members) > 1 or loop)
