@@ -12,8 +12,7 @@ from typing import Any
 from grammar import Formula
 from grammar.ast import format_number
 from grammar.printers import to_ascii
-from planner.plan import PlanResult
-from planner.run import TimedRun, Visit
+from planner import PlanResult, TimedRun, Visit
 
 __all__ = ["plan_to_dict", "run_to_dict"]
 

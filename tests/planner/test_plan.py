@@ -8,11 +8,11 @@ import pytest
 
 from grammar import parse
 from planner.errors import BudgetExceededError, PlannerError
-from planner.plan import PlanOptions, plan
-from planner.run import TimedRun, Visit
-from planner.semantics import holds
-from planner.workspace import Workspace
-from planner.wts import WTS, build_wts
+from planner.logic.semantics import holds
+from planner.search.plan import PlanOptions, plan
+from planner.search.run import TimedRun, Visit
+from planner.search.workspace import Workspace
+from planner.search.wts import WTS, build_wts
 
 PAPER_FORMULA = "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
 PAPER_LABELS = {5: {"blue"}, 14: {"green"}, 6: {"obs"}, 10: {"obs"}}
@@ -173,16 +173,16 @@ def test_negative_alpha_is_refused() -> None:
 
 def test_the_tour_bound_never_changes_the_weighted_answer() -> None:
     """``best_alpha_lasso`` skips heads that cannot win even with a cycle as short as the
-    recurrent sets' tour (:func:`planner.bounds.recurrent_tour`): on random recurrence
+    recurrent sets' tour (:func:`planner.search.bounds.recurrent_tour`): on random recurrence
     tasks the lasso is the one found without the bound, and the bound is never above
     its cycle."""
     import random
 
-    from planner.bounds import recurrent_tour
-    from planner.lasso import best_alpha_lasso
-    from planner.objectives import keeping_regions, recurrent_regions
-    from planner.product import explore
-    from planner.translate import translate
+    from planner.automata.translate import translate
+    from planner.search.bounds import recurrent_tour
+    from planner.search.lasso import best_alpha_lasso
+    from planner.search.objectives import keeping_regions, recurrent_regions
+    from planner.search.product import explore
 
     rng = random.Random(4242)
     bounded = 0
@@ -215,8 +215,8 @@ def test_the_components_are_those_of_networkx() -> None:
 
     import networkx as nx
 
-    from planner.lasso import scc_ids
-    from planner.product import ProductGraph
+    from planner.search.lasso import scc_ids
+    from planner.search.product import ProductGraph
 
     rng = random.Random(77)
     wts = paper_wts()
