@@ -1,4 +1,4 @@
-"""Diagnosis benchmark: what explaining an infeasible plan costs (planner.search.diagnose).
+"""Diagnosis benchmark: what explaining an infeasible plan costs (planner.search.diagnosis).
 
 Cases:
 
@@ -32,8 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from grammar import parse
 from grammar.ast import format_number
 from grammar.printers import to_ascii
-from planner.search.diagnose import diagnose
-from planner.search.plan import PlanOptions, plan
+from planner.search.diagnosis import diagnose
+from planner.search.planning import PlanOptions, plan
 from planner.search.workspace import Workspace
 from planner.search.wts import WTS, build_wts
 

@@ -43,9 +43,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from grammar import parse
 from grammar.ast import format_number
-from planner.automata.translate import translate
+from planner.automata.network import translate
 from planner.errors import BudgetExceededError
-from planner.search.plan import PlanOptions, plan
+from planner.search.planning import PlanOptions, plan
 from planner.search.workspace import Workspace
 from planner.search.wts import WTS, build_wts
 

@@ -105,3 +105,19 @@ def test_modules_stay_under_450_lines(package: str) -> None:
     long = {name: n for name, path in MODULES.items() if name.split(".")[0] == package
             and (n := len(path.read_text(encoding="utf-8").splitlines())) > MAX_LINES}
     assert not long, f"modules over {MAX_LINES} lines: {long}"
+
+
+@pytest.mark.parametrize("package", sorted(
+    name for name, path in MODULES.items()
+    if path.name == "__init__.py" and name.split(".")[0] in ("grammar", "planner", "sim")))
+def test_no_module_is_hidden_by_a_name_its_package_exports(package: str) -> None:
+    """``import planner.search.planning as m`` must give the module: a package that
+    re-exports a function named like one of its modules hides the module behind it."""
+    import importlib
+
+    pkg = importlib.import_module(package)
+    hidden = sorted(
+        child for child in MODULES
+        if child.rpartition(".")[0] == package and hasattr(pkg, child.rpartition(".")[2])
+        and getattr(pkg, child.rpartition(".")[2]) is not importlib.import_module(child))
+    assert not hidden, f"{package} exports names that hide its modules: {hidden}"

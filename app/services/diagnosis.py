@@ -1,4 +1,4 @@
-"""The diagnosis of an infeasible plan (:mod:`planner.search.diagnose`) as wire data.
+"""The diagnosis of an infeasible plan (:mod:`planner.search.diagnosis`) as wire data.
 
 Runs in the planning worker, after the plan, within what is left of the same
 time budget, and with at most :data:`MAX_CALLS` more plan calls.
@@ -26,7 +26,7 @@ def _planned(result: PlanResult, formula: Formula, initial: int) -> dict[str, An
 
 
 def diagnosis_to_dict(d: Diagnosis, initial: int) -> dict[str, Any]:
-    """A :class:`~planner.search.diagnose.Diagnosis` as a ``DiagnosisOut`` body."""
+    """A :class:`~planner.search.diagnosis.Diagnosis` as a ``DiagnosisOut`` body."""
     waiting = None
     if d.waiting is not None and d.stay is not None:
         waiting = {"stay": float(d.stay), "stay_exact": format_number(d.stay),

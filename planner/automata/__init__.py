@@ -2,8 +2,8 @@
 
 This layer holds the explicit timed Büchi automaton (:mod:`~planner.automata.tba`), the
 translation of a formula into a network of one component per temporal subformula, searchable
-on the fly (:mod:`~planner.automata.translate` after the rewriting of
-:mod:`~planner.automata.rewrite`; the components are in the ``components*`` modules), the
+on the fly (:mod:`~planner.automata.network` after the rewriting of
+:mod:`~planner.automata.rewriting`; the components are in the ``components*`` modules), the
 explicit product of those components (:func:`to_tba`, in
 :mod:`~planner.automata.components_product`), the checks on automata (acceptance of a lasso
 word in :mod:`~planner.automata.membership`, Büchi emptiness by zones in
@@ -25,7 +25,14 @@ from planner.automata.membership import (
     live_clocks,
     network_accepts,
 )
-from planner.automata.rewrite import rewrite
+from planner.automata.network import (
+    Budget,
+    NetState,
+    Network,
+    Successor,
+    translate,
+)
+from planner.automata.rewriting import rewrite
 from planner.automata.tba import (
     TBA,
     ClockConstraint,
@@ -34,13 +41,6 @@ from planner.automata.tba import (
     Edge,
     LetterGuard,
     Location,
-)
-from planner.automata.translate import (
-    Budget,
-    NetState,
-    Network,
-    Successor,
-    translate,
 )
 
 __all__ = [

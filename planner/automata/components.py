@@ -1,6 +1,6 @@
 """The model of the components of the MITL → TBA translation, one per temporal subformula.
 
-Every temporal subformula ``ψ`` (after the rewriting of :mod:`planner.automata.rewrite`)
+Every temporal subformula ``ψ`` (after the rewriting of :mod:`planner.automata.rewriting`)
 gets a trigger proposition ``t_ψ`` and a component that enforces only
 "``t_ψ`` at position ``j`` ⇒ ``ψ`` holds at ``j``" (design note, section 4).
 Operands are *skeletons*: propositional formulas over the atomic propositions

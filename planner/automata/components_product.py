@@ -13,7 +13,7 @@ and dropped when unsatisfiable; clocks that no edge tests are left out (e.g.
 the spare group clocks of an ``F_⟨a,b⟩`` that fires once).
 
 >>> from grammar import parse
->>> from planner.automata.translate import translate
+>>> from planner.automata.network import translate
 >>> a = product_tba(translate(parse("p U[0,3] q")))
 >>> a.num_locations, a.num_clocks, sorted(str(e.guard) for e in a.out_edges(0))
 (3, 1, ['p', 'q'])
@@ -30,7 +30,7 @@ from planner.automata.tba import TBA, ClockConstraint, Cube, Edge, LetterGuard, 
 from planner.errors import BudgetExceededError
 
 if TYPE_CHECKING:  # pragma: no cover
-    from planner.automata.translate import Budget, Network
+    from planner.automata.network import Budget, Network
 
 __all__ = ["location_bound", "product_tba", "top_level"]
 

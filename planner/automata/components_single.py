@@ -5,7 +5,7 @@ oldest for ``φ U_I ψ`` with ``I = [0,b⟩`` (its deadline comes first), the
 youngest for ``φ U_⟨a,∞) ψ`` (also ``F`` and untimed ``U``, with a Büchi set)
 and for the bounded ``φ R_I ψ``, the oldest for ``φ R_⟨a,∞) ψ``; ``X_I`` and
 ``WX_I`` time the next event from the one that triggered them. The intervals
-here are unilateral (:mod:`planner.automata.rewrite` reduces the bilateral U/R);
+here are unilateral (:mod:`planner.automata.rewriting` reduces the bilateral U/R);
 ``F_⟨a,b⟩`` and ``G_⟨a,b⟩`` with ``0 < a < b < ∞`` need groups of requests
 (:mod:`planner.automata.components_groups`). The model they share (modes, slots,
 symbolic and concrete alternatives) is :mod:`planner.automata.components`.

@@ -27,8 +27,8 @@ from collections.abc import Callable, Hashable, Iterable
 from fractions import Fraction
 from typing import NamedTuple, TypeVar, cast
 
+from planner.automata.network import NetState, Network
 from planner.automata.tba import TBA, ClockConstraint, LetterGuard
-from planner.automata.translate import NetState, Network
 from planner.errors import BudgetExceededError
 from planner.logic.words import LassoWord
 

@@ -1,6 +1,6 @@
 """MITL → component network (on the fly) and → explicit TBA (on demand).
 
-:func:`translate` rewrites a formula (:func:`~planner.automata.rewrite.rewrite`: NNF;
+:func:`translate` rewrites a formula (:func:`~planner.automata.rewriting.rewrite`: NNF;
 bilateral until/release reduced to unilateral pieces,
 ``φ U_⟨a,b⟩ ψ ≡ F_⟨a,b⟩ ψ ∧ φ U_⟨a,∞) ψ`` and
 ``φ R_⟨a,b⟩ ψ ≡ G_⟨a,b⟩ ψ ∨ φ R_⟨a,∞) ψ``), hash-conses the subformulas into a
@@ -78,7 +78,7 @@ from planner.automata.components import Age, Bounds, Component, LocalState
 from planner.automata.components_groups import FGroups, FLattice, GWindows
 from planner.automata.components_single import NextComp, ReleaseComp, UntilOldest, UntilYoungest
 from planner.automata.components_skeleton import Skeletons
-from planner.automata.rewrite import (
+from planner.automata.rewriting import (
     collect_constants,
     collect_props,
     rewrite,

@@ -1,7 +1,7 @@
 """Timed words and what MITL formulas mean on them: the exact reference of the planner.
 
 This layer holds the exact-number helpers every bound and duration goes through
-(:mod:`~planner.logic.exact`: text, integers and Fractions in, Fractions out, floats refused),
+(:mod:`~planner.logic.numbers`: text, integers and Fractions in, Fractions out, floats refused),
 the timed words (:mod:`~planner.logic.words`: finite words and lasso words ``u·v^ω`` with exact
 times) and their semantics: the pointwise evaluator of a formula on a lasso word
 (:mod:`~planner.logic.semantics`) and the four-valued verdicts on a finite prefix
@@ -13,7 +13,7 @@ the other way round, and every run the planner returns is certified by :func:`ho
 
 from __future__ import annotations
 
-from planner.logic.exact import (
+from planner.logic.numbers import (
     HARD_BOUNDS,
     NumberBounds,
     NumberBoundsError,

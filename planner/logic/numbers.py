@@ -21,12 +21,12 @@ exponent of at most ``max_exponent`` in magnitude. ``Fraction("1e-15000000")`` w
 >>> exact("1e-15000000")
 Traceback (most recent call last):
 ...
-planner.logic.exact.NumberBoundsError: value '1e-15000000' has an exponent of -15000000, over the \
-limit of 1000 in magnitude
+planner.logic.numbers.NumberBoundsError: value '1e-15000000' has an exponent of \
+-15000000, over the limit of 1000 in magnitude
 >>> check_number("1.25e3", "x", NumberBounds(max_digits=2))
 Traceback (most recent call last):
 ...
-planner.logic.exact.NumberBoundsError: x '1.25e3' has 3 digits, over the limit of 2
+planner.logic.numbers.NumberBoundsError: x '1.25e3' has 3 digits, over the limit of 2
 
 Text is read with ASCII digits only (no ``"1_000"``, no other scripts' digits), so that what
 was checked is what is converted.
@@ -110,8 +110,8 @@ def check_number(x: object, what: str = "value", bounds: NumberBounds = HARD_BOU
     >>> check_number("9" * 5000, "bound")
     Traceback (most recent call last):
     ...
-    planner.logic.exact.NumberBoundsError: bound '999999999999999999999999'… (5000 characters) has \
-5000 digits, over the limit of 1000
+    planner.logic.numbers.NumberBoundsError: bound '999999999999999999999999'… (5000 characters) \
+has 5000 digits, over the limit of 1000
     """
     limit_d, limit_e = bounds.max_digits, bounds.max_exponent
     if isinstance(x, bool):

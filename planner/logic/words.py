@@ -31,7 +31,7 @@ from decimal import Decimal
 from fractions import Fraction
 
 from planner.errors import WordError
-from planner.logic.exact import exact
+from planner.logic.numbers import exact
 
 __all__ = ["FiniteWord", "LassoWord", "Letter", "LetterLike", "TimeLike", "as_letter", "as_time"]
 

@@ -9,7 +9,7 @@ closing (:mod:`~planner.search.goal`, :mod:`~planner.search.bounds`,
 :mod:`~planner.search.cycles`) and the exhaustive lasso extraction (:mod:`~planner.search.lasso`),
 then the entry point :func:`plan`, which certifies every run with the evaluator of
 :mod:`planner.logic`, and the diagnosis of an infeasible task with its minimal relaxations
-(:mod:`~planner.search.diagnose`, :mod:`~planner.search.relax`). It is the top layer: it
+(:mod:`~planner.search.diagnosis`, :mod:`~planner.search.relax`). It is the top layer: it
 imports :mod:`planner.automata`, :mod:`planner.logic`, :mod:`planner.errors` and
 :mod:`grammar`, and nothing imports it but :mod:`planner` itself and the packages above (sim,
 app). The search machinery (product graph, A*, bounds, cycles, lassos) is imported from its
@@ -18,7 +18,7 @@ modules; the names here are what callers of the planner use.
 
 from __future__ import annotations
 
-from planner.search.diagnose import (
+from planner.search.diagnosis import (
     Cause,
     ConjunctVerdict,
     Diagnosis,
@@ -27,7 +27,7 @@ from planner.search.diagnose import (
     reach_times,
 )
 from planner.search.objectives import invariants
-from planner.search.plan import Objective, PlanOptions, PlanResult, PlanStatistics, plan
+from planner.search.planning import Objective, PlanOptions, PlanResult, PlanStatistics, plan
 from planner.search.relax import (
     Deadline,
     Relaxation,

@@ -21,7 +21,7 @@ that uses it stays exact. :meth:`Bounds.dead` also says when a pending deadline
 (``F[0,b]``, ``U[0,b]``, ``F[a,b]``) can no longer be met, whatever the run does.
 
 >>> from grammar import parse
->>> from planner.automata.translate import translate
+>>> from planner.automata.network import translate
 >>> from planner.search.workspace import Workspace
 >>> from planner.search.wts import build_wts
 >>> wts = build_wts(Workspace(cells=(4, 1), l_hat=1, l0=1, labels={4: {"a"}}), 2)
@@ -44,7 +44,7 @@ from fractions import Fraction
 from planner.automata.components import Component, LocalState
 from planner.automata.components_groups import FGroups, FLattice, GWindows
 from planner.automata.components_single import NextComp, ReleaseComp, UntilOldest, UntilYoungest
-from planner.automata.translate import NetState, Network
+from planner.automata.network import NetState, Network
 from planner.search.wts import WTS
 
 __all__ = ["Bounds", "recurrent_tour"]

@@ -3,7 +3,7 @@
 After the task is discharged only the invariants remain, and every step is
 accepting (:mod:`planner.search.goal`). A *cycle* from a node ``a`` is a path back to
 a node ``w`` of the same region whose network state covers ``a``'s
-(:meth:`~planner.automata.translate.Network._covers`): repeating the region cycle from
+(:meth:`~planner.automata.network.Network._covers`): repeating the region cycle from
 ``a`` then goes on forever (``w`` can do all that ``a`` did, and so on), so the
 run ``link · cycle^ω`` is accepted; the exact evaluator certifies it anyway. The
 exhaustive reference (:func:`planner.search.lasso.best_completion_lasso`) uses the
@@ -24,7 +24,7 @@ import itertools
 import math
 from collections.abc import Callable
 
-from planner.automata.translate import NetState, Network
+from planner.automata.network import NetState, Network
 from planner.search.lasso import _lex_path
 from planner.search.product import ProductGraph
 

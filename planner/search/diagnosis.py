@@ -1,7 +1,7 @@
 """Why a task is infeasible, and what would make it feasible.
 
-:func:`diagnose` takes an infeasible :class:`~planner.search.plan.PlanResult` and
-answers, with more calls of :func:`~planner.search.plan.plan` (capped in number and
+:func:`diagnose` takes an infeasible :class:`~planner.search.planning.PlanResult` and
+answers, with more calls of :func:`~planner.search.planning.plan` (capped in number and
 seconds by a :class:`~planner.search.relax.SearchBudget`):
 
 * **waiting**: without stay loops, whether the task plans once every region may
@@ -24,7 +24,7 @@ the invariants even without deadlines), ``conflict`` (each conjunct plans with
 the invariants, not all together), ``unknown`` (the caps ran out first).
 
 >>> from grammar import parse
->>> from planner.search.plan import plan
+>>> from planner.search.planning import plan
 >>> from planner.search.workspace import Workspace
 >>> from planner.search.wts import build_wts
 >>> ws = Workspace(cells=(4, 4), l_hat="1.5", l0="0.5",
@@ -61,7 +61,7 @@ from grammar.ast import (
 )
 from grammar.printers import to_ascii
 from planner.search.objectives import holds_on, is_propositional
-from planner.search.plan import PlanOptions, PlanResult
+from planner.search.planning import PlanOptions, PlanResult
 from planner.search.relax import (
     Deadline,
     Relaxation,

@@ -16,7 +16,7 @@ continuation does not depend on what the prefix met.
 
 **Dominance.** A node ``v`` is not expanded when a node ``u`` of the same region
 was reached strictly earlier and ``u``'s network state *covers* ``v``'s (the
-network's simulation, :meth:`~planner.automata.translate.Network._covers`: every timed
+network's simulation, :meth:`~planner.automata.network.Network._covers`: every timed
 continuation accepted from ``v`` is accepted from ``u``, and discharge is
 monotone in it). Following from ``u`` the region path that ``v`` would follow
 reaches, earlier by the same amount, a node at least as complete and as live, so
@@ -37,7 +37,7 @@ import time
 from dataclasses import dataclass, field
 
 from planner.automata.components_groups import FLattice
-from planner.automata.translate import NetState, Network
+from planner.automata.network import NetState, Network
 from planner.errors import BudgetExceededError
 from planner.search.bounds import Bounds, recurrent_tour
 from planner.search.cycles import Continuation, Found

@@ -22,7 +22,7 @@ from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from fractions import Fraction
 
-from planner.automata.translate import NetState
+from planner.automata.network import NetState
 from planner.search.product import ProductGraph
 
 __all__ = ["Lasso", "best_alpha_lasso", "best_completion_lasso", "live_nodes", "scc_ids"]

@@ -19,7 +19,7 @@ kept forever, which the plan's cycle does.
 
 On the product this is a property of one node, so no look-ahead over
 continuations is needed: with the invariants given components of their own
-(:func:`~planner.automata.translate.translate` with ``separate_invariants=True``), a node
+(:func:`~planner.automata.network.translate` with ``separate_invariants=True``), a node
 is complete when every component of the task is discharged in its network state
 (:meth:`~planner.automata.components.Component.discharged`): idle, or a bounded ``G``
 whose window has closed. :class:`Completion` checks that.
@@ -65,7 +65,7 @@ from grammar.facts import propositions
 from grammar.normal_forms import nnf
 from grammar.printers import to_ascii
 from planner.automata.components_single import ReleaseComp
-from planner.automata.translate import NetState, Network
+from planner.automata.network import NetState, Network
 from planner.search.wts import WTS
 
 __all__ = [
@@ -184,7 +184,7 @@ class Completion:
     invariants' components are not shared with the rest of the task.
 
     >>> from grammar import parse
-    >>> from planner.automata.translate import translate
+    >>> from planner.automata.network import translate
     >>> net = translate(parse("G !o & F[0,9] a"), separate_invariants=True)
     >>> done = Completion(net)
     >>> [s0] = net.initial()

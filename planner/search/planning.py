@@ -30,13 +30,17 @@ Objectives:
 
 from __future__ import annotations
 
+import gc
+import threading
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from fractions import Fraction
 from typing import Literal
 
 from grammar.ast import Formula
-from planner.automata.translate import Budget, Network, translate
+from planner.automata.network import Budget, Network, translate
 from planner.errors import BudgetExceededError, PlannerError
 from planner.logic.semantics import holds
 from planner.search.bounds import recurrent_tour
@@ -176,12 +180,48 @@ def _found_from_search(r: SearchResult, scale: int) -> _Found:
                   Fraction(r.period_ticks, scale), Fraction(r.completion_ticks, scale))
 
 
+_gc_lock = threading.Lock()
+_gc_depth = 0
+_gc_was_enabled = False
+
+
+@contextmanager
+def _collector_paused() -> Iterator[None]:
+    """Pause Python's cyclic garbage collector for the duration of a plan.
+
+    The searches allocate hundreds of thousands of small tuples (nodes, states, edges) that
+    form no reference cycles: reference counting frees them, and the cyclic collector only
+    scans them again and again as they survive (W1 N=120: 2.7 s with it, 1.6 s without,
+    ``bench/plan.py``). Plans running at once in threads share one pause: the collector is
+    enabled again, if it was on, when the last of them ends. Memory stays bounded by the
+    plan's budgets either way.
+    """
+    global _gc_depth, _gc_was_enabled
+    with _gc_lock:
+        if _gc_depth == 0:
+            _gc_was_enabled = gc.isenabled()
+            gc.disable()
+        _gc_depth += 1
+    try:
+        yield
+    finally:
+        with _gc_lock:
+            _gc_depth -= 1
+            if _gc_depth == 0 and _gc_was_enabled:
+                gc.enable()
+
+
 def plan(wts: WTS, formula: Formula, options: PlanOptions | None = None) -> PlanResult:
     """Plan ``formula`` on ``wts``; see the module docstring.
 
     Raises :class:`~planner.errors.BudgetExceededError` when a budget runs out
     (the message names it), never hangs.
     """
+    with _collector_paused():
+        return _plan(wts, formula, options)
+
+
+def _plan(wts: WTS, formula: Formula, options: PlanOptions | None) -> PlanResult:
     options = options or PlanOptions()
     started = time.monotonic()
     shape = deadline_shape(formula)

@@ -17,7 +17,7 @@ Dijkstra from the initial nodes over the whole reachable product, within a
 budget of nodes and seconds, and keeps the explicit graph for the lasso search.
 
 >>> from grammar import parse
->>> from planner.automata.translate import translate
+>>> from planner.automata.network import translate
 >>> from planner.search.workspace import Workspace
 >>> from planner.search.wts import build_wts
 >>> ws = Workspace(cells=(3, 1), l_hat=1, l0=1, labels={3: {"goal"}})
@@ -34,7 +34,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-from planner.automata.translate import NetState, Network
+from planner.automata.network import NetState, Network
 from planner.errors import BudgetExceededError
 from planner.search.wts import WTS
 

@@ -66,7 +66,7 @@ from grammar.ast import (
 )
 from grammar.printers import to_ascii
 from planner.errors import BudgetExceededError, PlannerError
-from planner.search.plan import PlanOptions, PlanResult, plan
+from planner.search.planning import PlanOptions, PlanResult, plan
 from planner.search.wts import WTS
 
 __all__ = [

@@ -32,7 +32,7 @@ from typing import Literal
 
 from grammar.ast import format_number
 from planner.errors import InitialPoseError, WorkspaceError
-from planner.logic.exact import exact
+from planner.logic.numbers import exact
 
 __all__ = [
     "DEFAULT_MAX_REGIONS",

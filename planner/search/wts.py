@@ -28,7 +28,7 @@ import networkx as nx
 
 from grammar.ast import format_number
 from planner.errors import WorkspaceError
-from planner.logic.exact import exact
+from planner.logic.numbers import exact
 from planner.search.workspace import Workspace
 
 __all__ = ["WTS", "build_wts", "fraction_gcd"]

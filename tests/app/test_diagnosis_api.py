@@ -1,6 +1,6 @@
 """POST /v1/plans: an infeasible answer carries its diagnosis on the wire.
 
-The diagnosis is computed by planner.search.diagnose.
+The diagnosis is computed by planner.search.diagnosis.
 """
 
 from __future__ import annotations

@@ -21,8 +21,8 @@ from grammar.ast import Formula
 from grammar.printers import to_ascii
 from planner.errors import PlannerError
 from planner.logic.semantics import holds
-from planner.search.diagnose import diagnose, reach_times, with_stay
-from planner.search.plan import PlanOptions, plan
+from planner.search.diagnosis import diagnose, reach_times, with_stay
+from planner.search.planning import PlanOptions, plan
 from planner.search.relax import candidates, deadlines, relaxed, relaxed_bounds
 from planner.search.workspace import Workspace
 from planner.search.wts import WTS, build_wts

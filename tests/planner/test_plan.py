@@ -9,7 +9,7 @@ import pytest
 from grammar import parse
 from planner.errors import BudgetExceededError, PlannerError
 from planner.logic.semantics import holds
-from planner.search.plan import PlanOptions, plan
+from planner.search.planning import PlanOptions, plan
 from planner.search.run import TimedRun, Visit
 from planner.search.workspace import Workspace
 from planner.search.wts import WTS, build_wts
@@ -178,7 +178,7 @@ def test_the_tour_bound_never_changes_the_weighted_answer() -> None:
     its cycle."""
     import random
 
-    from planner.automata.translate import translate
+    from planner.automata.network import translate
     from planner.search.bounds import recurrent_tour
     from planner.search.lasso import best_alpha_lasso
     from planner.search.objectives import keeping_regions, recurrent_regions
@@ -238,3 +238,43 @@ def test_the_components_are_those_of_networkx() -> None:
         for c, members in got.items():
             loop = any(ref.has_edge(v, v) for v in members)
             assert cyclic[c] == (len(members) > 1 or loop)
+
+
+def test_a_plan_pauses_the_cyclic_collector_and_restores_it() -> None:
+    """The collector is off while a plan runs (its tuples hold no cycles) and back in the
+    state it was in afterwards, also when the plan fails or plans overlap in threads."""
+    import gc
+    import threading
+
+    import planner.search.planning as planning
+
+    seen: list[bool] = []
+    real = planning.explore
+
+    def spy(*args, **kwargs):  # type: ignore[no-untyped-def]
+        seen.append(gc.isenabled())
+        return real(*args, **kwargs)
+
+    planning.explore = spy  # type: ignore[assignment]
+    try:
+        assert gc.isenabled()
+        plan(paper_wts(), parse("G F green"))
+        assert seen == [False] and gc.isenabled()
+        with pytest.raises(BudgetExceededError):
+            plan(paper_wts(), parse("G F green"), PlanOptions(max_states=3))
+        assert gc.isenabled()
+        gc.disable()
+        try:
+            plan(paper_wts(), parse("G F green"))
+            assert not gc.isenabled()
+        finally:
+            gc.enable()
+        threads = [threading.Thread(target=plan, args=(paper_wts(), parse("G F blue")))
+                   for _ in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        assert gc.isenabled() and planning._gc_depth == 0
+    finally:
+        planning.explore = real  # type: ignore[assignment]

@@ -29,7 +29,7 @@ from grammar.ast import (
     WeakNext,
 )
 from grammar.printers import to_ascii
-from planner.search.plan import PlanOptions, plan
+from planner.search.planning import PlanOptions, plan
 from planner.search.workspace import Workspace
 from planner.search.wts import build_wts
 from tests.planner.oracle import completion_time, horizon

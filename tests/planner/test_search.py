@@ -24,7 +24,7 @@ import pytest
 from grammar import parse
 from grammar.ast import Always, And, Eventually, Formula, Interval, Not, Or, Prop
 from grammar.printers import to_ascii
-from planner.search.plan import PlanOptions, plan
+from planner.search.planning import PlanOptions, plan
 from planner.search.workspace import Workspace
 from planner.search.wts import WTS, build_wts
 from tests.planner.test_plan_oracle import _formula

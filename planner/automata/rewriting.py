@@ -4,7 +4,7 @@
 until/release to unilateral pieces, ``φ U_⟨a,b⟩ ψ ≡ F_⟨a,b⟩ ψ ∧ φ U_⟨a,∞) ψ`` and
 ``φ R_⟨a,b⟩ ψ ≡ G_⟨a,b⟩ ψ ∨ φ R_⟨a,∞) ψ``, simplifying the Boolean constants on the
 way; ``true U`` and ``false R`` become ``F`` and ``G``. The component network of
-:mod:`planner.automata.translate` is built from the rewritten formula, with its
+:mod:`planner.automata.network` is built from the rewritten formula, with its
 constants (:func:`collect_constants`, for the time scale), its propositions
 (:func:`collect_props`), its top-level conjuncts (:func:`top_conjuncts`, for the
 invariants) and a readable name per subformula (:func:`subformula_name`).
