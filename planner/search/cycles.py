@@ -154,25 +154,22 @@ class Continuation:
                     continue
             else:
                 found = self.cycle(a, None if best is None else best[0])
-            if found is None:
-                continue
-            cost, cycle = found
-            if best is not None and (cost, d) >= best:
-                continue
-            link = [s] if a == s else _lex_path(post, dist.get, pred, [s], pred[a], a, d)
-            best = (cost, d)
-            out = (cost, d, link, cycle)
+            if found is not None and (best is None or (found[0], d) < best):
+                best, out = (found[0], d), self._found(s, a, d, found, dist, pred)
         if best is None:
             for d, a in waiting:
                 if best is not None and self.period_bound(post.region(a)) >= best[0]:
                     continue
                 found = self.cycle(a, None if best is None else best[0])
-                if found is None or (best is not None and (found[0], d) >= best):
-                    continue
-                link = [s] if a == s else _lex_path(post, dist.get, pred, [s], pred[a], a, d)
-                best = (found[0], d)
-                out = (found[0], d, link, found[1])
+                if found is not None and (best is None or (found[0], d) < best):
+                    best, out = (found[0], d), self._found(s, a, d, found, dist, pred)
         return out
+
+    def _found(self, s: int, a: int, d: int, cycle: tuple[int, list[int]],
+               dist: dict[int, int], pred: dict[int, list[int]]) -> Found:
+        """The continuation through head ``a`` (link ``d`` from ``s``) and its cycle."""
+        link = [s] if a == s else _lex_path(self.post, dist.get, pred, [s], pred[a], a, d)
+        return (cycle[0], d, link, cycle[1])
 
     def _maximal(self, states: list[NetState]) -> list[NetState]:
         covers = self.network._covers
@@ -214,9 +211,8 @@ class Continuation:
         for i, regions in enumerate(self.recurrent):
             if out is None or mask >> i & 1 or len(regions) > 64:
                 continue
-            ways = [self.to_region(r).get(region) for r in regions if r in to_home]
-            via = [w + to_home[r] for w, r in zip(ways, (r for r in regions if r in to_home),
-                                                   strict=True) if w is not None]
+            via = [self.to_region(r)[region] + to_home[r] for r in regions
+                   if r in to_home and region in self.to_region(r)]
             out = max(out, min(via)) if via else None
         self._h[key] = out
         return out
