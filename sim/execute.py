@@ -44,6 +44,7 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
+from scipy.integrate import OdeSolution
 
 from grammar import parse
 from grammar.ast import Formula
@@ -130,9 +131,81 @@ EPS_REPRESENTABLE = 30.0
 
 def _integrate(
     loop: ClosedLoop, rec: TransitionRecord, x0: FloatArray, solver: SolverSettings,
+    on_step: Callable[[float], None], pauses: list[float],
+) -> tuple[FloatArray, FloatArray, Any, Failure | None]:
+    """Step the solver from ``rec.t0`` to ``rec.t1``: steps, their interpolant (callable on
+    times, ``(12, n)``) and any failure; the compiled core (:mod:`sim.core`) or the reference
+    path (:func:`_step_reference`) does the stepping."""
+    stall: tuple[float, FloatArray, str] | None
+    exit_: tuple[float, FloatArray, float] | None = None
+    if solver.compiled():
+        from sim.core import integrate_transition
+
+        run = integrate_transition(loop, rec.t0, rec.t1, x0, solver, pauses, on_step)
+        ts, ys, dense, stall = run.ts, run.ys, run.dense, run.stall
+        rec.nfev, rec.njev, rec.nlu = run.nfev, run.njev, run.nlu
+        loop.outside = run.outside
+        if run.event:
+            t_exit = _event_time(loop, dense, float(ts[-2]), float(ts[-1]))
+            exit_ = (t_exit, np.asarray(dense(t_exit)), loop.gap(float(ts[-2]), ys[-2]))
+            ts[-1], ys[-1] = t_exit, exit_[1]
+    else:
+        ts_l, ys_l, pieces, stall, exit_ = _step_reference(loop, rec, x0, solver, on_step)
+        ts, ys = np.array(ts_l), np.array(ys_l).reshape(-1, 12)
+        dense = _Reference(ts_l, pieces)
+    # The fused dynamics never look at the end-effector frames: check their Euler angles at
+    # every accepted step (vectorised, once) and cut the transition at the first bad one.
+    ok = loop.ctrl.poses_ok(ys)
+    if not np.all(ok):
+        k = int(np.argmin(ok))
+        ts, ys, dense = ts[: k + 1], ys[: k + 1], dense.head(k)
+        stall, exit_ = (float(ts[k]), ys[k], "kinematic singularity: an end effector or the "
+                        "object is past the pitch guard"), None
+    rec.steps = len(ts) - 1
+    rec.nan_evaluations = loop.outside
+    failure = None
+    if stall is not None:
+        t_last, y_last, message = stall
+        gap = loop.gap(t_last, y_last)
+        cause, why = _cause(loop, gap, solver, y_last, t_last)
+        if message.startswith("kinematic singularity"):
+            cause, why = "genuine", "the pose left the range of the roll-pitch-yaw angles"
+        failure = _failure(loop, rec, t_last, y_last, cause,
+                           f"solver stalled at t = {t_last:.9g} s with 1 - max|xi| = {gap:.3g} "
+                           f"({message}): {why}", solver)
+    elif exit_ is not None:
+        t_exit, y_exit, before = exit_
+        cause, why = _cause(loop, before, solver)
+        failure = _failure(loop, rec, t_exit, y_exit, cause,
+                           f"funnel exit: 1 - max|xi| reached 0 at t = {t_exit:.9g} s (it was "
+                           f"{before:.3g} at the last accepted step, t = {ts[-2]:.9g} s): "
+                           f"{why}", solver)
+    return ts, ys, dense, failure
+
+
+class _Reference:
+    """The reference solver's interpolants of consecutive steps, callable like
+    :class:`scipy.integrate.OdeSolution`."""
+
+    def __init__(self, ts: list[float], dense: list[Any]) -> None:
+        self.ts, self.dense = ts, dense
+
+    def __len__(self) -> int:
+        return len(self.dense)
+
+    def head(self, k: int) -> _Reference:
+        return _Reference(self.ts[: k + 1], self.dense[:k])
+
+    def __call__(self, t: Any) -> FloatArray:
+        return np.asarray(OdeSolution(self.ts[: len(self.dense) + 1], self.dense)(t))
+
+
+def _step_reference(
+    loop: ClosedLoop, rec: TransitionRecord, x0: FloatArray, solver: SolverSettings,
     on_step: Callable[[float], None],
-) -> tuple[list[float], list[FloatArray], list[Any], Failure | None]:
-    """Step the solver from ``rec.t0`` to ``rec.t1``; steps, interpolants and any failure."""
+) -> tuple[list[float], list[FloatArray], list[Any], tuple[float, FloatArray, str] | None,
+           tuple[float, FloatArray, float] | None]:
+    """The pure-Python stepping: solver objects of :mod:`sim.solver`, checks in Python."""
     cls = solver.integrator()
     kwargs: dict[str, Any] = {"rtol": solver.rtol, "atol": solver.atol,
                               "max_step": solver.max_step}
@@ -166,35 +239,8 @@ def _integrate(
                      f"{solver.min_step:g} s" if ode.step_size < solver.min_step
                      else f"more than max_steps = {solver.max_steps} steps")
             break
-    # The fused dynamics never look at the end-effector frames: check their Euler angles at
-    # every accepted step (vectorised, once) and cut the transition at the first bad one.
-    ok = loop.ctrl.poses_ok(np.array(ys))
-    if not np.all(ok):
-        k = int(np.argmin(ok))
-        ts, ys, dense = ts[: k + 1], ys[: k + 1], dense[:k]
-        stall, exit_ = (ts[k], ys[k], "kinematic singularity: an end effector or the object "
-                        "is past the pitch guard"), None
     rec.nfev, rec.njev, rec.nlu = int(ode.nfev), int(ode.njev), int(ode.nlu)
-    rec.steps = len(ts) - 1
-    rec.nan_evaluations = loop.outside
-    failure = None
-    if stall is not None:
-        t_last, y_last, message = stall
-        gap = loop.gap(t_last, y_last)
-        cause, why = _cause(loop, gap, solver, y_last, t_last)
-        if message.startswith("kinematic singularity"):
-            cause, why = "genuine", "the pose left the range of the roll-pitch-yaw angles"
-        failure = _failure(loop, rec, t_last, y_last, cause,
-                           f"solver stalled at t = {t_last:.9g} s with 1 - max|xi| = {gap:.3g} "
-                           f"({message}): {why}", solver)
-    elif exit_ is not None:
-        t_exit, y_exit, before = exit_
-        cause, why = _cause(loop, before, solver)
-        failure = _failure(loop, rec, t_exit, y_exit, cause,
-                           f"funnel exit: 1 - max|xi| reached 0 at t = {t_exit:.9g} s (it was "
-                           f"{before:.3g} at the last accepted step, t = {ts[-2]:.9g} s): "
-                           f"{why}", solver)
-    return ts, ys, dense, failure
+    return ts, ys, dense, stall, exit_
 
 
 def _event_time(loop: ClosedLoop, interp: Any, t_a: float, t_b: float) -> float:
@@ -272,8 +318,9 @@ def execute(
         formula = parse(formula)
     t_total = float(visits[-1].time)
     records: list[TransitionRecord] = []
-    steps: list[tuple[float, FloatArray, int]] = []
-    pieces: list[tuple[list[float], list[Any], int]] = []
+    steps: list[tuple[FloatArray, FloatArray, int]] = []
+    pieces: list[tuple[FloatArray, Any, int]] = []
+    pauses = [k * 0.005 * t_total for k in range(1, 201)]
     failure: Failure | None = None
     last = [0.0]
 
@@ -305,17 +352,17 @@ def execute(
         loop = ClosedLoop(plant, fast, ctrl, funnel, solver.jacobian)
         tic = time.perf_counter()
         try:
-            ts, ys, dense, failure = _integrate(loop, rec, x, solver, on_step)
+            ts, ys, dense, failure = _integrate(loop, rec, x, solver, on_step, pauses)
         except SimulationError as exc:
             rec.wall_time = time.perf_counter() - tic
             failure = _failure(loop, rec, t0, x, "numerical", f"{type(exc).__name__}: {exc}",
                                solver)
             break
         rec.wall_time = time.perf_counter() - tic
-        steps.extend((t, y, j) for t, y in zip(ts, ys, strict=True))
-        if dense:
+        steps.append((ts, ys, j))
+        if len(dense):
             pieces.append((ts[: len(dense) + 1], dense, j))
-        rec.t_end, rec.x_end = ts[-1], ys[-1]
+        rec.t_end, rec.x_end = float(ts[-1]), ys[-1]
         x = ys[-1]
         if failure is not None:
             break
@@ -328,7 +375,7 @@ def execute(
         visits=visits, records=records, steps=steps, pieces=pieces, failure=failure,
         formula=formula, obstacles=frozenset(obstacles), sample_rate=sample_rate,
         cycles=cycles, profile=profile, wall_start=wall0, initial_state=np.asarray(
-            initial_state if initial_state is not None else steps[0][1] if steps else x),
+            initial_state if initial_state is not None else steps[0][1][0] if steps else x),
     )
 
 

@@ -75,7 +75,10 @@ class SolverSettings:
     ``"plant"`` or ``"finite-difference"``, see :class:`~sim.closed_loop.ClosedLoop`),
     ``boundary_tolerance`` (a stall or crossing with ``1 - max |xi|`` below it counts as a
     genuine exit), ``boundary_band`` (so does a stall within it), ``min_step`` (s) and
-    ``max_steps`` (per transition): a solver below the one or past the other has stalled."""
+    ``max_steps`` (per transition): a solver below the one or past the other has stalled.
+    ``core`` is ``"compiled"`` (default: the numba core of :mod:`sim.core` runs the
+    integration when it applies, see :meth:`compiled`) or ``"reference"`` (the pure-Python
+    path, always)."""
 
     method: str = "Radau"
     rtol: float = 1e-6
@@ -87,6 +90,7 @@ class SolverSettings:
     boundary_band: float = 1e-6
     min_step: float = 1e-10
     max_steps: int = 200_000
+    core: str = "compiled"
 
     def __post_init__(self) -> None:
         if self.method not in SOLVERS:
@@ -100,6 +104,14 @@ class SolverSettings:
             raise ParameterError("solver.jacobian", "must be fused, plant or finite-difference")
         if self.first_step is not None and not self.first_step > 0.0:
             raise ParameterError("solver.first_step", "must be > 0 or None")
+        if self.core not in ("compiled", "reference"):
+            raise ParameterError("solver.core", "must be compiled or reference")
+
+    def compiled(self) -> bool:
+        """Whether the compiled core runs the integration: ``core="compiled"`` with the
+        in-project Radau and the fused Jacobian (the other methods and Jacobians exist for
+        cross-checks and run the reference path)."""
+        return self.core == "compiled" and self.method == "Radau" and self.jacobian == "fused"
 
     def integrator(self) -> Any:
         """The solver class of :attr:`method` (SciPy's Radau in place of the in-project one
@@ -116,4 +128,4 @@ class SolverSettings:
                 "first_step": self.first_step, "jacobian": self.jacobian,
                 "min_step": self.min_step, "max_steps": self.max_steps,
                 "boundary_tolerance": self.boundary_tolerance,
-                "boundary_band": self.boundary_band}
+                "boundary_band": self.boundary_band, "core": self.core}

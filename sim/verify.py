@@ -30,7 +30,6 @@ from fractions import Fraction
 from typing import Any
 
 import numpy as np
-from scipy.integrate import OdeSolution
 
 from grammar.ast import Formula
 from grammar.printers import to_ascii
@@ -313,22 +312,23 @@ class ExecutionResult:
 def build_result(
     *, run: TimedRun, workspace: Workspace, system: CoupledSystem, controller: PPCController,
     solver: SolverSettings, visits: list[Visit], records: list[TransitionRecord],
-    steps: list[tuple[float, FloatArray, int]], pieces: list[tuple[list[float], list[Any], int]],
+    steps: list[tuple[FloatArray, FloatArray, int]], pieces: list[tuple[FloatArray, Any, int]],
     failure: Failure | None, formula: Formula | None, obstacles: frozenset[str],
     sample_rate: float, cycles: int, profile: str, wall_start: float, initial_state: FloatArray,
 ) -> ExecutionResult:
     """Assemble the traces, verdicts and summary of an execution (see :func:`execute`)."""
     geo = Geometry.of(workspace)
     ctrl = controller
-    st_t = np.array([s[0] for s in steps])
-    st_x = np.array([s[1] for s in steps]).reshape(-1, 12)
-    st_j = np.array([s[2] for s in steps], dtype=int)
+    st_t = np.concatenate([s[0] for s in steps]) if steps else np.zeros(0)
+    st_x = np.vstack([s[1] for s in steps]) if steps else np.zeros((0, 12))
+    st_j = (np.concatenate([np.full(len(s[0]), s[2]) for s in steps]) if steps
+            else np.zeros(0, int))
     step_trace = _trace(ctrl, geo, records, st_t, st_x, st_j)
     s_t, s_x, s_j = [], [], []
     for ts, dense, j in pieces:
         last = j == records[-1].index
-        times = sample_times(ts[0], ts[-1], sample_rate, include_end=last)
-        sol = OdeSolution(ts, dense)
+        times = sample_times(float(ts[0]), float(ts[-1]), sample_rate, include_end=last)
+        sol = dense  # callable on times: (12, n), like scipy's OdeSolution
         s_t.append(times)
         s_x.append(np.asarray(sol(times)).T.reshape(len(times), 12))
         s_j.append(np.full(len(times), j))
