@@ -42,7 +42,7 @@ _PROFILES = {"quintic": 0.0, "cubic": 1.0, "linear": 2.0}
 
 
 def _digest() -> str:
-    import numba  # type: ignore[import-untyped]
+    import numba
 
     h = hashlib.sha256(f"{numba.__version__} {sys.version} {platform.machine()}".encode())
     here = Path(__file__).resolve().parent
@@ -78,14 +78,14 @@ def cache_dir() -> Path:
 def _load() -> Any:
     """Import the compiled modules with numba's cache pointed at :func:`cache_dir` (numba
     reads the setting when a function is decorated; it is restored afterwards)."""
-    from numba.core import config  # type: ignore[import-untyped]
+    from numba.core import config
 
-    old = config.CACHE_DIR
-    config.CACHE_DIR = str(cache_dir())
+    old = getattr(config, "CACHE_DIR")  # noqa: B009 - numba's config has no stub for it
+    setattr(config, "CACHE_DIR", str(cache_dir()))  # noqa: B010
     try:
         from sim import core_radau
     finally:
-        config.CACHE_DIR = old
+        setattr(config, "CACHE_DIR", old)  # noqa: B010
     return core_radau
 
 
@@ -96,8 +96,25 @@ S = _radau
 def pack(loop: ClosedLoop) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """``fp``, ``mp``, ``ag``, ``dist`` of :mod:`sim.core_model` for the closed loop."""
     from sim.core_model import (
-        FP_DELTA, FP_DS, FP_DUR, FP_DV, FP_ETA, FP_FF, FP_GS, FP_GV, FP_LS, FP_LV, FP_PROF,
-        FP_REFRESH, FP_SINF, FP_SIZE, FP_ST0, FP_START, FP_T0F, FP_VINF)
+        FP_DELTA,
+        FP_DS,
+        FP_DUR,
+        FP_DV,
+        FP_ETA,
+        FP_FF,
+        FP_GS,
+        FP_GV,
+        FP_LS,
+        FP_LV,
+        FP_PROF,
+        FP_REFRESH,
+        FP_SINF,
+        FP_SIZE,
+        FP_ST0,
+        FP_START,
+        FP_T0F,
+        FP_VINF,
+    )
 
     fast, funnel, ctrl = loop.fast, loop.funnel, loop.ctrl
     seg = funnel.segment

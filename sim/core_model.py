@@ -26,9 +26,14 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 from numba import njit
 
-__all__ = ["FP_SIZE", "disturbance", "dynamics", "gap", "jacobian", "wrench"]
+from sim.kinematics import FloatArray
+
+IntArray = npt.NDArray[np.int64]
+
+__all__ = ["FP_SIZE", "IntArray", "disturbance", "dynamics", "gap", "jacobian", "wrench"]
 
 FP_T0F, FP_ST0, FP_DUR, FP_PROF = 0, 1, 2, 3
 FP_START, FP_DELTA, FP_ETA = 4, 7, 10
@@ -41,7 +46,7 @@ JAC_OK, JAC_OUTSIDE, JAC_PITCH = 0, 1, 2
 
 
 @njit(cache=True)
-def desired(t, fp, pd, vd):  # type: ignore[no-untyped-def]
+def desired(t: float, fp: FloatArray, pd: FloatArray, vd: FloatArray) -> None:
     """``x_d`` and ``x_d_dot`` (6 each) of the segment at ``t`` into ``pd``, ``vd``."""
     dur = fp[FP_DUR]
     tau = (t - fp[FP_ST0]) / dur
@@ -66,7 +71,7 @@ def desired(t, fp, pd, vd):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def gap(t, x, fp, sc):  # type: ignore[no-untyped-def]
+def gap(t: float, x: FloatArray, fp: FloatArray, sc: FloatArray) -> float:
     """``1 - max |xi|`` at ``(t, x)``, ``-inf`` where some ``|xi_s| >= 1``
     (:meth:`sim.closed_loop.ClosedLoop.gap`); ``sc`` scratch of 12."""
     pd, vd = sc[0:6], sc[6:12]
@@ -86,7 +91,8 @@ def gap(t, x, fp, sc):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _funnel_a(t, x, fp, limit, a, dp, dv, sc):  # type: ignore[no-untyped-def]
+def _funnel_a(t: float, x: FloatArray, fp: FloatArray, limit: float, a: FloatArray, dp: FloatArray,
+              dv: FloatArray, sc: FloatArray) -> bool:
     """``a`` (and, if ``dp`` has 6 entries, its diagonal derivatives) of the velocity funnel;
     ``False`` outside the funnel or past the pitch guard."""
     pd, vd = sc[0:6], sc[6:12]
@@ -110,11 +116,12 @@ def _funnel_a(t, x, fp, limit, a, dp, dv, sc):  # type: ignore[no-untyped-def]
         if deriv:
             dv[k] = 4.0 * (1.0 + xv * eps_v) / (one * one * rv * rv)
             dp[k] = dv[k] * gs * 2.0 / ((1.0 - xi * xi) * rs)
-    return abs(x[4]) <= limit
+    return bool(abs(x[4]) <= limit)
 
 
 @njit(cache=True)
-def wrench(t, x, fp, limit, w, sc):  # type: ignore[no-untyped-def]
+def wrench(t: float, x: FloatArray, fp: FloatArray, limit: float, w: FloatArray, sc: FloatArray
+       ) -> bool:
     """The agents' net wrench ``-g_v [a_f; J_O^{-T} a_t]`` into ``w`` (6); ``sc`` scratch of
     18. ``False`` outside the funnel or past the pitch guard."""
     a = sc[12:18]
@@ -132,14 +139,15 @@ def wrench(t, x, fp, limit, w, sc):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def disturbance(t, dist, out):  # type: ignore[no-untyped-def]
+def disturbance(t: float, dist: FloatArray, out: FloatArray) -> None:
     """``amp sin(freq t + phase)`` of every body into ``out`` (6 (N + 1))."""
     for k in range(out.shape[0]):
         out[k] = dist[0, k] * math.sin(dist[1, k] * t + dist[2, k])
 
 
 @njit(cache=True)
-def dynamics(x, wl, dv, mp, ag, out):  # type: ignore[no-untyped-def]
+def dynamics(x: FloatArray, wl: FloatArray, dv: FloatArray, mp: FloatArray, ag: FloatArray,
+             out: FloatArray) -> bool:
     """``x_dot`` (12) under the net wrench ``wl`` (6) with the disturbances ``dv`` at the same
     time (:meth:`sim.closed_loop.FastDynamics.rhs_lists`, same operations); ``False`` past
     the pitch guard."""
@@ -244,7 +252,8 @@ def dynamics(x, wl, dv, mp, ag, out):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _mass_inverse(x, mp, ag, big, inv):  # type: ignore[no-untyped-def]
+def _mass_inverse(x: FloatArray, mp: FloatArray, ag: FloatArray, big: FloatArray, inv: FloatArray
+              ) -> None:
     """``Mb^{-1}`` (6x6) about ``p_O`` into ``inv`` (Gauss-Jordan, partial pivoting); ``big``
     scratch 6x6 (:meth:`sim.closed_loop.FastDynamics.wrench_matrix`)."""
     cf, sf, ct, st = math.cos(x[3]), math.sin(x[3]), math.cos(x[4]), math.sin(x[4])
@@ -303,7 +312,9 @@ def _mass_inverse(x, mp, ag, big, inv):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def jacobian(t, x, fp, mp, ag, dist, smooth, meta, out, sc, dv, big, inv):  # type: ignore[no-untyped-def]
+def jacobian(t: float, x: FloatArray, fp: FloatArray, mp: FloatArray, ag: FloatArray,
+             dist: FloatArray, smooth: FloatArray, meta: FloatArray, out: FloatArray,
+             sc: FloatArray, dv: FloatArray, big: FloatArray, inv: FloatArray) -> int:
     """The fused closed-loop Jacobian (12x12) into ``out``
     (:meth:`sim.closed_loop.ClosedLoop.jac`): the analytic ``(df/dW) (dW/dx)`` plus forward
     differences of the plant at a frozen ``W``, kept in ``smooth`` and refreshed when ``t``
@@ -379,6 +390,6 @@ def jacobian(t, x, fp, mp, ag, dist, smooth, meta, out, sc, dv, big, inv):  # ty
 
 
 @njit(cache=True)
-def _outside(t, x, fp, sc):  # type: ignore[no-untyped-def]
+def _outside(t: float, x: FloatArray, fp: FloatArray, sc: FloatArray) -> bool:
     """Whether some ``|xi_s|`` or ``|xi_v|`` is not below 1 at ``(t, x)``."""
     return not gap(t, x, fp, sc) > 0.0

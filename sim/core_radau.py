@@ -21,8 +21,9 @@ import math
 import numpy as np
 from numba import njit
 
-from sim.core_model import JAC_OK, disturbance, dynamics, gap, jacobian, wrench
-from sim.radau import MAX_FACTOR, MIN_FACTOR, MU_COMPLEX, MU_REAL, NEWTON_MAXITER, C, E, P, T, TI
+from sim.core_model import JAC_OK, IntArray, disturbance, dynamics, gap, jacobian, wrench
+from sim.kinematics import FloatArray
+from sim.radau import MAX_FACTOR, MIN_FACTOR, MU_COMPLEX, MU_REAL, NEWTON_MAXITER, TI, C, E, P, T
 
 __all__ = ["S_SIZE", "integrate"]
 
@@ -42,7 +43,7 @@ _NM = NEWTON_MAXITER
 
 
 @njit(cache=True)
-def _lu(a, piv):  # type: ignore[no-untyped-def]
+def _lu(a: FloatArray, piv: IntArray) -> None:
     """In-place LU with partial pivoting (LAPACK's ``getf2``: first largest pivot; a zero
     pivot leaves its column, and the solve then gives non-finite values)."""
     n = a.shape[0]
@@ -69,7 +70,7 @@ def _lu(a, piv):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _solve(a, piv, b):  # type: ignore[no-untyped-def]
+def _solve(a: FloatArray, piv: IntArray, b: FloatArray) -> None:
     """``b <- A^{-1} b`` from :func:`_lu`'s factors."""
     n = a.shape[0]
     for c in range(n):
@@ -89,18 +90,20 @@ def _solve(a, piv, b):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _factor_step(h_abs, h_abs_old, error_norm, error_norm_old):  # type: ignore[no-untyped-def]
+def _factor_step(h_abs: float, h_abs_old: float, error_norm: float, error_norm_old: float) -> float:
     """:func:`sim.radau._factor` (``nan`` for an unknown previous step)."""
     if error_norm == 0.0:
         return math.inf
     mult = 1.0
     if not math.isnan(error_norm_old) and not math.isnan(h_abs_old):
         mult = h_abs / h_abs_old * (error_norm_old / error_norm) ** 0.25
-    return min(1.0, mult) * error_norm ** -0.25
+    return float(min(1.0, mult) * error_norm ** -0.25)
 
 
 @njit(cache=True)
-def _call(t, y, fp, mp, ag, dist, dv, sc, out, st):  # type: ignore[no-untyped-def]
+def _call(t: float, y: FloatArray, fp: FloatArray, mp: FloatArray, ag: FloatArray,
+          dist: FloatArray, dv: FloatArray, sc: FloatArray, out: FloatArray, st: FloatArray
+      ) -> None:
     """One counted right-hand side; ``nan`` (and one more outside evaluation) where the law
     is undefined."""
     st[S_NFEV] += 1.0
@@ -114,7 +117,9 @@ def _call(t, y, fp, mp, ag, dist, dv, sc, out, st):  # type: ignore[no-untyped-d
 
 
 @njit(cache=True)
-def _jac(t, y, fp, mp, ag, dist, st, smooth, jm, sc, dv, big, inv, yj):  # type: ignore[no-untyped-def]
+def _jac(t: float, y: FloatArray, fp: FloatArray, mp: FloatArray, ag: FloatArray, dist: FloatArray,
+         st: FloatArray, smooth: FloatArray, jm: FloatArray, sc: FloatArray, dv: FloatArray,
+         big: FloatArray, inv: FloatArray, yj: FloatArray) -> bool:
     st[S_NJEV] += 1.0
     code = jacobian(t, y, fp, mp, ag, dist, smooth, st[S_META:S_META + 2], jm, sc, dv, big, inv)
     if code != JAC_OK:
@@ -125,7 +130,8 @@ def _jac(t, y, fp, mp, ag, dist, st, smooth, jm, sc, dv, big, inv, yj):  # type:
 
 
 @njit(cache=True)
-def _factor(jm, h, lur, pivr, luc, pivc):  # type: ignore[no-untyped-def]
+def _factor(jm: FloatArray, h: float, lur: FloatArray, pivr: IntArray, luc: FloatArray,
+            pivc: IntArray) -> None:
     n = jm.shape[0]
     a, b = _MU_CR / h, _MU_CI / h
     for i in range(n):
@@ -145,8 +151,10 @@ def _factor(jm, h, lur, pivr, luc, pivc):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def integrate(fp, mp, ag, dist, st, y, f, jm, smooth, lur, pivr, luc, pivc, ts, ys, qs, count,
-              t_pause, yj):  # type: ignore[no-untyped-def]
+def integrate(fp: FloatArray, mp: FloatArray, ag: FloatArray, dist: FloatArray, st: FloatArray,
+              y: FloatArray, f: FloatArray, jm: FloatArray, smooth: FloatArray, lur: FloatArray,
+              pivr: IntArray, luc: FloatArray, pivc: IntArray, ts: FloatArray, ys: FloatArray,
+              qs: FloatArray, count: int, t_pause: float, yj: FloatArray) -> tuple[int, int]:
     """Step from ``st[S_T]`` towards ``st[S_TB]``: ``(status, count)`` with the accepted
     steps ``1 .. count`` in ``ts``, ``ys`` and the polynomials of steps ``0 .. count - 1`` in
     ``qs`` (``y(t) = ys[k] + qs[k] [x, x^2, x^3]``, ``x = (t - ts[k]) / (ts[k+1] - ts[k])``).

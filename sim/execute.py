@@ -138,6 +138,7 @@ def _integrate(
     path (:func:`_step_reference`) does the stepping."""
     stall: tuple[float, FloatArray, str] | None
     exit_: tuple[float, FloatArray, float] | None = None
+    dense: Any
     if solver.compiled():
         from sim.core import integrate_transition
 

@@ -8,8 +8,9 @@ funnel boundary the step-size control amplifies that into a few steps more or fe
   failure's cause, transition and DOF are equal;
 * the first failure's time agrees to the solver's tolerance (genuine failures; a numerical
   failure is a matter of rounding by definition, only its cause is compared);
-* margins in metres agree to 1e-6 m (measured: 1.4e-7 m), funnel margins (``1 - max |xi|``, dimensionless) to
-  5e-5 and peak force norms to 5e-4 relative on completed runs: both are maxima over the
+* margins in metres agree to 1e-6 m (measured: 1.4e-7 m), funnel margins
+  (``1 - max |xi|``, dimensionless) to 5e-5 and peak force norms to 5e-4 relative on
+  completed runs: both are maxima over the
   solver's own step grid, which differs by those few steps between the two paths (measured:
   at most 1.3e-5 and 1.3e-4, both on the 4-agent run);
 * solver counts agree to 10 % (measured: 3 %).
