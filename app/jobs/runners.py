@@ -85,14 +85,21 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
 
 
 def preload() -> None:
-    """Import what the runners need (numpy, scipy, the planner, the simulation) and run one
-    tiny simulation: a worker calls this when it starts, so no job pays for the set-up."""
+    """Import what the runners need (numpy, scipy, the planner, the simulation), load the
+    simulation's compiled core (:func:`sim.core.warm_up`: from its disk cache, or built once)
+    and run one tiny simulation: a worker calls this when it starts, so no job pays for the
+    set-up."""
+    import contextlib
     import importlib
 
     for name in ("app.jobs.simulation", "app.services.convert", "sim.execute", "sim.plots"):
         importlib.import_module(name)
     from app.jobs.simulation import warm_up
 
+    with contextlib.suppress(Exception):  # without it the first job loads the core
+        from sim.core import warm_up as warm_up_core
+
+        warm_up_core()
     warm_up()
 
 
