@@ -26,6 +26,7 @@ __all__ = [
     "DOF_NAMES",
     "Cause",
     "Failure",
+    "StepRecord",
     "Trace",
     "TransitionRecord",
     "Verdict",
@@ -185,6 +186,35 @@ class Trace:
         })
         assert isinstance(out, dict)
         return out
+
+
+@dataclass(frozen=True)
+class StepRecord:
+    """Input sizes and funnel ratios at every accepted solver step (the resolution at which the
+    peaks are found; the 100 Hz samples can miss a 10 ms spike after a switch).
+
+    Shapes, with ``n`` steps and ``N`` agents: ``t`` (n) s, ``transition`` (n),
+    ``force_norm`` and ``torque_norm`` (n, N) ``||f_i||`` (N) and ``||tau_i||`` (N m),
+    ``xi_s`` and ``xi_v`` (n, 6) the funnel ratios ``|e_k| / rho_k`` of positions and
+    velocities, ``ratio`` (n) their maximum (the funnels hold while it is below 1).
+    """
+
+    t: FloatArray
+    transition: np.ndarray
+    force_norm: FloatArray
+    torque_norm: FloatArray
+    xi_s: FloatArray
+    xi_v: FloatArray
+    ratio: FloatArray
+
+    @staticmethod
+    def of(steps: Trace) -> StepRecord:
+        """The record of a trace at the solver's steps (array operations only)."""
+        xi_s, xi_v = np.abs(steps.xi_s), np.abs(steps.xi_v)
+        ratio = (np.maximum(xi_s.max(axis=1), xi_v.max(axis=1)) if len(steps)
+                 else np.zeros(0))
+        return StepRecord(steps.t, steps.transition, np.linalg.norm(steps.u[..., :3], axis=2),
+                          np.linalg.norm(steps.torque, axis=2), xi_s, xi_v, ratio)
 
 
 @dataclass

@@ -23,6 +23,7 @@ system in no region.
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -37,7 +38,8 @@ from planner import LassoWord, TimedRun, Visit, Workspace, holds
 from sim.controller import PPCController
 from sim.kinematics import FloatArray, net_wrench
 from sim.params import CoupledSystem
-from sim.results import Failure, Trace, TransitionRecord, Verdict, dumps, plain, project_version
+from sim.results import (
+    Failure, StepRecord, Trace, TransitionRecord, Verdict, dumps, plain, project_version)
 from sim.solver import SolverSettings
 
 __all__ = ["ExecutionResult", "Geometry", "build_result", "sample_times"]
@@ -56,24 +58,33 @@ class Geometry:
     origin: FloatArray  # (dim,)
     side: float
     ids: dict[tuple[int, ...], int]
+    lookup: np.ndarray  # ids by cell index, shape = the grid's cell counts (0: no region)
 
     @staticmethod
     def of(ws: Workspace) -> Geometry:
         """Floats of ``ws``."""
         regs = ws.regions
+        lookup = np.zeros(tuple(int(c) for c in ws.cells[: ws.dim]), dtype=int)
+        for r in regs:
+            lookup[tuple(r.index)] = r.id
         return Geometry(
             dim=ws.dim, l_hat=float(ws.l_hat), l0=float(ws.l0),
             lower=np.array([[float(v) for v in r.lower] for r in regs]),
             upper=np.array([[float(v) for v in r.upper] for r in regs]),
             centre=np.array([[float(v) for v in r.center] for r in regs]),
             origin=np.array([float(v) for v in ws.origin[: ws.dim]]),
-            side=float(ws.side), ids={r.index: r.id for r in regs},
+            side=float(ws.side), ids={r.index: r.id for r in regs}, lookup=lookup,
         )
 
     def region_ids(self, p: FloatArray) -> np.ndarray:
         """Id of the cell holding each row of ``p`` (n, 3); 0 outside the grid."""
-        idx = np.floor((p[:, : self.dim] - self.origin) / self.side).astype(int)
-        return np.array([self.ids.get(tuple(int(v) for v in row), 0) for row in idx])
+        idx = np.floor((p[:, : self.dim] - self.origin) / self.side)
+        shape = np.array(self.lookup.shape)
+        inside = np.all((idx >= 0) & (idx < shape), axis=1)
+        out = np.zeros(p.shape[0], dtype=int)
+        cells = idx[inside].astype(int)
+        out[inside] = self.lookup[tuple(cells.T)]
+        return out
 
     def box_margin(self, p: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
         """Distance from each row of ``p`` to the boundary of the box, minus ``L_hat`` (m)."""
@@ -279,7 +290,8 @@ class ExecutionResult:
     """What :func:`~sim.execute.execute` returns: verdicts, failure, traces and settings.
 
     ``samples`` is the trace at the sample rate, ``steps`` at the solver's steps; both are
-    kept as arrays for plotting and turned into plain lists by :meth:`as_dict`.
+    kept as arrays for plotting and turned into plain lists by :meth:`as_dict`;
+    :attr:`step_record` has the input norms and funnel ratios at every solver step.
     """
 
     ok: bool
@@ -292,6 +304,14 @@ class ExecutionResult:
     workspace: Workspace = field(repr=False)
     visits: list[Visit] = field(repr=False)
     agents: int = 0
+
+    @functools.cached_property
+    def step_record(self) -> StepRecord:
+        """``||f_i||``, ``||tau_i||`` and the funnel ratios at each solver step
+        (:class:`~sim.results.StepRecord`: ``t`` (n), ``transition`` (n), ``force_norm`` and
+        ``torque_norm`` (n, N), ``xi_s`` and ``xi_v`` (n, 6), ``ratio`` (n)), where the peaks
+        of :attr:`summary` are found."""
+        return StepRecord.of(self.steps)
 
     def as_dict(self, *, include_samples: bool = True) -> dict[str, object]:
         """Plain JSON data: only str/int/float/bool/list/dict/None, never NaN."""

@@ -61,7 +61,7 @@ def test_only_the_default_integration_is_compiled() -> None:
     assert not SolverSettings(core="reference").compiled()
     assert not SolverSettings(method="scipy-Radau").compiled()
     assert not SolverSettings(jacobian="plant").compiled()
-    with pytest.raises(ValueError, match="solver.core"):
+    with pytest.raises(ValueError, match=r"solver\.core"):
         SolverSettings(core="fast")
 
 
