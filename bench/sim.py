@@ -1,14 +1,24 @@
-"""Wall time and real-time factor of the paper's example, with the paper's gains and with the
-feedforward option (not in the paper).
+"""Wall time and real-time factor of whole simulations, compiled core against the reference.
 
-Run: ``python bench/sim.py`` (``--repeats N``, ``--plan fastest|paper``, ``--method
-Radau|scipy-Radau`` for the in-project or SciPy's integrator, ``--output NAME``). Prints a
-table and writes ``bench/results/sim.json``. Each figure is the median over the repeats of one full
-:func:`sim.execute.execute` call (integration, traces at 100 Hz, verdicts, summary; no
-plots), for the prefix plus one cycle of the plan; the real-time factor is simulated time
-over the median wall time (the CPU-time factor is printed too: on a shared machine the wall
-time includes waiting for a core). Targets: 10x real time with the paper's gains, 50x with
-feedforward.
+Run: ``python bench/sim.py`` (``--repeats N`` for the compiled runs, ``--reference-repeats``,
+``--plan fastest|paper``, ``--no-cold``, ``--output NAME``). Prints a table and writes
+``bench/results/sim.json``. Each figure is the median over the repeats of one full
+:func:`sim.execute.execute` call (integration, traces at 100 Hz, verdicts, summary; no plots).
+Cases:
+
+* ``paper gains``, ``feedforward``: the paper's example (prefix plus one cycle, 50 s);
+* ``N=1``, ``N=16``: the same run with 1 and 16 agents (paper gains);
+* ``short moves``: a 6 x 6 planar grid of 4 m cells, 18 moves of 4 s each along a
+  boustrophedon (72 s, paper gains);
+* ``cold process``: a fresh interpreter importing the package and running the paper case
+  once, against the compiled core's warm disk cache (total from process start, and the part
+  after the imports); ``cold process, no cache`` builds the core into an empty cache dir
+  (once per install and version).
+
+For each case the reference path (``SolverSettings(core="reference")``, pure Python) runs in
+the same process and its ratio is printed. Targets on an idle machine: paper gains 100x real
+time, feedforward 300x, N=16 50x, short moves 30x, each at least 7x the reference. On a
+shared machine the wall time includes waiting for a core: the load average is recorded.
 """
 
 from __future__ import annotations
@@ -18,71 +28,150 @@ import json
 import os
 import platform
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
+from fractions import Fraction
 from pathlib import Path
+from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from sim.execute import execute
+from planner import TimedRun, Visit, Workspace
+from sim.execute import ExecutionResult, execute
 from sim.options import ControllerOptions
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.paper import PAPER_FORMULA, PlanName, paper_initial_state, paper_run, paper_workspace
+from sim.params import paper_rod_system
 from sim.solver import SolverSettings
 
-CASES = {"paper gains": ControllerOptions(), "feedforward": ControllerOptions(feedforward=True)}
-TARGETS = {"paper gains": 10.0, "feedforward": 50.0}
+TARGETS = {"paper gains": 100.0, "feedforward": 300.0, "N=1": None, "N=16": 50.0,
+           "short moves": 30.0}
+MIN_SPEEDUP = 7.0
+
+
+def short_moves() -> tuple[TimedRun, Workspace]:
+    """18 moves of 4 s over a 6 x 6 grid of 4 m cells (16 in the prefix, 2 in the cycle)."""
+    ws = Workspace(cells=(6, 6), l_hat=Fraction(3, 2), l0=Fraction(1, 2))
+    by_index = {r.index: r for r in ws.regions}
+    snake = [(i if j % 2 == 0 else 5 - i, j) for j in range(6) for i in range(6)]
+    cells = [by_index[k] for k in snake[:17]]
+    step = Fraction(4)
+    visits = [Visit(r.id, k * step, r.labels, r.center) for k, r in enumerate(cells)]
+    last, back = by_index[snake[17]], by_index[snake[16]]
+    cycle = (Visit(last.id, 17 * step, last.labels, last.center),
+             Visit(back.id, 18 * step, back.labels, back.center))
+    return TimedRun(tuple(visits[:17]), cycle, 2 * step), ws
+
+
+def cases(plan: PlanName) -> dict[str, dict[str, Any]]:
+    ws = paper_workspace()
+    paper = {"run": paper_run(plan, ws), "workspace": ws, "formula": PAPER_FORMULA,
+             "initial_state": paper_initial_state()}
+    run, grid = short_moves()
+    c = grid.regions[0].center
+    x0 = paper_initial_state()
+    x0[:2] = float(c[0]), float(c[1])
+    return {
+        "paper gains": paper,
+        "feedforward": {**paper, "options": ControllerOptions(feedforward=True)},
+        "N=1": {**paper, "system": paper_rod_system(agents=1)},
+        "N=16": {**paper, "system": paper_rod_system(agents=16)},
+        "short moves": {"run": run, "workspace": grid, "initial_state": x0},
+    }
+
+
+def timed(kw: dict[str, Any], core: str, repeats: int) -> tuple[list[float], list[float],
+                                                                   ExecutionResult]:
+    walls, cpus, last = [], [], None
+    args = dict(kw)
+    run, ws = args.pop("run"), args.pop("workspace")
+    for _ in range(repeats):
+        t0, c0 = time.perf_counter(), time.process_time()
+        last = execute(run, ws, solver=SolverSettings(core=core), **args)
+        walls.append(time.perf_counter() - t0)
+        cpus.append(time.process_time() - c0)
+    assert last is not None
+    return walls, cpus, last
+
+
+COLD = """
+import time
+t0 = time.perf_counter()
+from sim.execute import execute
+from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+t1 = time.perf_counter()
+ws = paper_workspace()
+res = execute(paper_run("fastest", ws), ws, initial_state=paper_initial_state(),
+              formula=PAPER_FORMULA)
+t2 = time.perf_counter()
+print(t1 - t0, t2 - t1, res.ok)
+"""
+
+
+def cold(env: dict[str, str] | None = None) -> tuple[float, float, float]:
+    """Process wall time, imports, first simulation (s) of a fresh interpreter."""
+    t0 = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", COLD], capture_output=True, text=True,
+                         check=True, cwd=Path(__file__).resolve().parent.parent,
+                         env={**os.environ, **(env or {})})
+    total = time.perf_counter() - t0
+    imports, first, ok = out.stdout.split()
+    assert ok == "True", out
+    return total, float(imports), float(first)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--repeats", type=int, default=5)
+    ap.add_argument("--reference-repeats", type=int, default=1)
     ap.add_argument("--plan", choices=("fastest", "paper"), default="fastest")
-    ap.add_argument("--method", default="Radau",
-                    help="SolverSettings.method: Radau (in-project, default) or scipy-Radau")
+    ap.add_argument("--no-cold", action="store_true", help="skip the cold-process rows")
     ap.add_argument("--output", default="sim.json", help="file name in bench/results")
     args = ap.parse_args()
-    solver_settings = SolverSettings(method=args.method)
-    ws = paper_workspace()
-    run = paper_run(args.plan, ws)
-    rows = []
-    print(f"{'case':<12} {'sim s':>6} {'median wall s':>14} {'min wall s':>11} {'x real time':>12}"
-          f" {'x (cpu)':>8} {'target':>7} {'steps':>6} {'nfev':>7} {'njev':>5} {'ok':>3}")
-    for name, options in CASES.items():
-        walls, cpus, last = [], [], None
-        for _ in range(args.repeats):
-            t0, c0 = time.perf_counter(), time.process_time()
-            last = execute(run, ws, initial_state=paper_initial_state(), formula=PAPER_FORMULA,
-                           options=options, solver=solver_settings)
-            walls.append(time.perf_counter() - t0)
-            cpus.append(time.process_time() - c0)
-        assert last is not None
-        simulated = float(last.summary["simulated_time"])
-        med = statistics.median(walls)
-        solver = last.summary["solver"]
+    rows: list[dict[str, Any]] = []
+    print(f"{'case':<28} {'sim s':>6} {'wall s':>8} {'x real':>8} {'x cpu':>7} {'target':>7}"
+          f" {'ref s':>7} {'speedup':>8} {'steps':>6} {'nfev':>7} {'ok':>3}")
+    for name, kw in cases(args.plan).items():
+        timed(kw, "compiled", 1)  # load the core before timing
+        walls, cpus, res = timed(kw, "compiled", args.repeats)
+        ref_walls, _, ref = timed(kw, "reference", args.reference_repeats)
+        simulated = float(res.summary["simulated_time"])
+        med, ref_med = statistics.median(walls), statistics.median(ref_walls)
+        target = TARGETS[name]
         row = {
-            "case": name, "plan": args.plan, "method": args.method, "simulated_s": simulated,
-            "repeats": len(walls),
+            "case": name, "plan": args.plan, "simulated_s": simulated, "repeats": len(walls),
             "median_wall_s": med, "min_wall_s": min(walls),
-            "median_cpu_s": statistics.median(cpus),
-            "real_time_factor": simulated / med,
-            "cpu_real_time_factor": simulated / statistics.median(cpus),
-            "target": TARGETS[name],
-            "meets_target": simulated / med >= TARGETS[name], "ok": last.ok,
-            "solver": solver,
-            "peak_force_N": [p["force_norm"] for p in last.summary["peak_inputs"]],
+            "median_cpu_s": statistics.median(cpus), "real_time_factor": simulated / med,
+            "cpu_real_time_factor": simulated / statistics.median(cpus), "target": target,
+            "meets_target": None if target is None else simulated / med >= target,
+            "reference_median_wall_s": ref_med, "reference_repeats": len(ref_walls),
+            "speedup": ref_med / med, "meets_speedup": ref_med / med >= MIN_SPEEDUP,
+            "ok": res.ok, "reference_ok": ref.ok, "solver": res.summary["solver"],
+            "reference_solver": ref.summary["solver"],
         }
         rows.append(row)
-        print(f"{name:<12} {simulated:>6.0f} {med:>14.2f} {min(walls):>11.2f} "
-              f"{row['real_time_factor']:>12.1f} {row['cpu_real_time_factor']:>8.1f} "
-              f"{TARGETS[name]:>7.0f} {solver['steps']:>6} "
-              f"{solver['nfev']:>7} {solver['njev']:>5} {'yes' if last.ok else 'no':>3}")
+        print(f"{name:<28} {simulated:>6.0f} {med:>8.3f} {row['real_time_factor']:>8.1f} "
+              f"{row['cpu_real_time_factor']:>7.1f} {target or 0:>7.0f} {ref_med:>7.2f} "
+              f"{row['speedup']:>8.1f} {res.summary['solver']['steps']:>6} "
+              f"{res.summary['solver']['nfev']:>7} {'yes' if res.ok else 'no':>3}")
+    if not args.no_cold:
+        with tempfile.TemporaryDirectory() as empty:
+            for name, env in (("cold process", None),
+                              ("cold process, no cache", {"MITL_SIM_CACHE_DIR": empty})):
+                total, imports, first = cold(env)
+                rows.append({"case": name, "process_wall_s": total, "imports_s": imports,
+                             "first_simulation_s": first,
+                             "meets_target": first < 3.0 if env is None else None})
+                print(f"{name:<28} process {total:.2f} s: imports {imports:.2f} s, "
+                      f"first simulation {first:.2f} s")
     out = Path(__file__).resolve().parent / "results" / args.output
     out.parent.mkdir(exist_ok=True)
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    load = os.getloadavg() if hasattr(os, "getloadavg") else None
     out.write_text(json.dumps({"benchmark": "sim", "python": platform.python_version(),
                                "machine": platform.machine(), "cpus": os.cpu_count(),
-                               "load_average_1min": load, "rows": rows}, indent=2) + "\n")
-    print(f"wrote {out}")
+                               "load_average": load, "rows": rows}, indent=2) + "\n")
+    print(f"load average {load}; wrote {out}")
 
 
 if __name__ == "__main__":

@@ -49,9 +49,14 @@ def plain(value: object) -> object:
         if value.dtype.kind in "iub":
             return value.tolist()
         if value.dtype.kind == "f":
-            if np.all(np.isfinite(value)):
+            if value.ndim == 0:
+                return plain(float(value))
+            finite = np.isfinite(value)
+            if np.all(finite):
                 return value.tolist()
-            return [plain(v) for v in value.tolist()]
+            out = value.astype(object)  # whole-array: no Python loop over the samples
+            out[~finite] = None
+            return out.tolist()
         return plain(value.tolist())
     if isinstance(value, list | tuple):
         return [plain(v) for v in value]

@@ -24,6 +24,7 @@ system in no region.
 from __future__ import annotations
 
 import functools
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -39,7 +40,14 @@ from sim.controller import PPCController
 from sim.kinematics import FloatArray, net_wrench
 from sim.params import CoupledSystem
 from sim.results import (
-    Failure, StepRecord, Trace, TransitionRecord, Verdict, dumps, plain, project_version)
+    Failure,
+    StepRecord,
+    Trace,
+    TransitionRecord,
+    Verdict,
+    plain,
+    project_version,
+)
 from sim.solver import SolverSettings
 
 __all__ = ["ExecutionResult", "Geometry", "build_result", "sample_times"]
@@ -319,14 +327,17 @@ class ExecutionResult:
             "ok": self.ok, "summary": self.summary, "transitions": self.transitions,
             "failure": None if self.failure is None else self.failure.as_dict(),
             "settings": self.settings,
-            "samples": self.samples.as_dict(self.agents) if include_samples else None,
         })
         assert isinstance(out, dict)
+        # already plain (Trace.as_dict): not walked again, sample by sample
+        out["samples"] = self.samples.as_dict(self.agents) if include_samples else None
         return out
 
     def to_json(self, *, include_samples: bool = True) -> str:
-        """:meth:`as_dict` as JSON text."""
-        return dumps(self.as_dict(include_samples=include_samples))
+        """:meth:`as_dict` as JSON text (compact, ``allow_nan=False``, like
+        :func:`~sim.results.dumps`)."""
+        return json.dumps(self.as_dict(include_samples=include_samples), allow_nan=False,
+                          separators=(",", ":"))
 
 
 def build_result(
