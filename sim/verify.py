@@ -37,8 +37,9 @@ from grammar.ast import Formula
 from grammar.printers import to_ascii
 from planner import LassoWord, TimedRun, Visit, Workspace, holds
 from sim.controller import PPCController
-from sim.kinematics import FloatArray, net_wrench
+from sim.kinematics import FloatArray
 from sim.params import CoupledSystem
+from sim.peaks import force_ratios, net_wrench_check, peaks
 from sim.results import (
     Failure,
     StepRecord,
@@ -259,40 +260,6 @@ def _mitl(formula: Formula | None, run: TimedRun, visits: list[Visit], reached: 
             "loop_start": len(visits), "period": str(run.period)}
 
 
-def _peaks(tr: Trace, names: list[str]) -> list[dict[str, object]]:
-    out = []
-    for i, name in enumerate(names):
-        u = tr.u[:, i, :]
-        f, tq, m = (np.linalg.norm(u[:, :3], axis=1), np.linalg.norm(tr.torque[:, i], axis=1),
-                    np.linalg.norm(u[:, 3:], axis=1))
-        k = int(np.argmax(f)) if len(f) else 0
-        out.append({"agent": i + 1, "name": name,
-                    "abs": np.abs(u).max(axis=0) if len(u) else np.zeros(6),
-                    "force_norm": float(f.max()) if len(f) else 0.0,
-                    "force_at": float(tr.t[k]) if len(f) else None,
-                    "moment_norm": float(m.max()) if len(m) else 0.0,
-                    "torque_norm": float(tq.max()) if len(tq) else 0.0})
-    return out
-
-
-def _ratios(tr: Trace, shares: FloatArray, tiny: float) -> list[dict[str, Any]]:
-    f1 = tr.u[:, 0, :3]
-    n1 = np.linalg.norm(f1, axis=1)
-    ok = n1 > tiny * max(float(n1.max()) if len(n1) else 0.0, 1e-300)
-    out: list[dict[str, Any]] = []
-    for i in range(1, tr.u.shape[1]):
-        expect = float(shares[i] / shares[0])
-        fi = tr.u[ok, i, :3]
-        ratio = (fi * f1[ok]).sum(axis=1) / n1[ok] ** 2
-        dev = np.linalg.norm(fi - expect * f1[ok], axis=1) / n1[ok]
-        out.append({"agent": i + 1, "expected": expect,
-                    "min": float(ratio.min()) if ratio.size else None,
-                    "max": float(ratio.max()) if ratio.size else None,
-                    "max_deviation": float(dev.max()) if dev.size else None,
-                    "samples": int(ok.sum())})
-    return out
-
-
 @dataclass
 class ExecutionResult:
     """What :func:`~sim.execute.execute` returns: verdicts, failure, traces and settings.
@@ -401,7 +368,7 @@ def build_result(
     mitl = _mitl(formula, run, visits, reached, workspace, cycles, complete)
     mitl_ok = mitl["verdict"] in ("satisfied", "not checked")
     names = [a.name or f"agent {i + 1}" for i, a in enumerate(system.agents)]
-    check = _net_wrench_check(ctrl, system, samples)
+    check = net_wrench_check(ctrl, system, samples)
     wall = time.perf_counter() - wall_start
     simulated = float(records[-1].t_end - records[0].t0) if records else 0.0
     ok = all(v.holds for v in run_verdicts) and mitl_ok
@@ -409,8 +376,8 @@ def build_result(
         "ok": ok,
         "verdicts": [v.as_dict() for v in run_verdicts],
         "mitl": mitl,
-        "peak_inputs": _peaks(both, names),
-        "force_ratios": _ratios(samples, ctrl.shares, 1e-6),
+        "peak_inputs": peaks(both, names),
+        "force_ratios": force_ratios(samples, ctrl.shares, 1e-6),
         "net_wrench_residual": check,
         "max_abs_ez": float(np.abs(both.e_s[:, 2]).max()) if len(both) else None,
         "solver": {k: sum(int(r.stats()[k]) for r in records)  # type: ignore[call-overload]
@@ -437,22 +404,3 @@ def build_result(
     }
     return ExecutionResult(ok, summary, transitions, failure, samples, step_trace, settings,
                            workspace, visits, ctrl.n)
-
-
-def _net_wrench_check(ctrl: PPCController, system: CoupledSystem,
-                      samples: Trace) -> float | None:
-    """``max |sum_i J_Oi^T u_i + g_v a| / max |g_v a|`` on up to 50 samples (independent of
-    the controller's own algebra: :func:`sim.kinematics.net_wrench`; the internal-force
-    term, when on, is in the null space of ``G^T`` and does not change it)."""
-    if len(samples) == 0:
-        return None
-    idx = np.unique(np.linspace(0, len(samples) - 1, min(50, len(samples))).astype(int))
-    worst, scale = 0.0, 0.0
-    for k in idx:
-        x = samples.x[k]
-        got = net_wrench(x[:6], system.grasps, samples.u[k].reshape(-1))
-        xi_v, rho_v = samples.xi_v[k], samples.rho_v[k]
-        want = -ctrl.gains.g_v * 2.0 * np.arctanh(xi_v) * 2.0 / ((1.0 - xi_v**2) * rho_v)
-        worst = max(worst, float(np.abs(got - want).max()))
-        scale = max(scale, float(np.abs(want).max()))
-    return worst / scale if scale > 0 else 0.0
