@@ -38,7 +38,7 @@ import numpy as np
 
 from sim.errors import KinematicSingularityError, ParameterError
 from sim.funnel import Funnel, FunnelErrors, FunnelLaw, Gains
-from sim.input_law import GraspGeometry, InputLaw
+from sim.input_law import InputLaw
 from sim.jacobians import a_jacobian, input_jacobian, net_wrench_jacobian
 from sim.kinematics import PITCH_LIMIT, FloatArray, Grasp
 from sim.options import (
@@ -46,7 +46,7 @@ from sim.options import (
     add_internal_force,
     check_options,
     feedforward_factor,
-    internal_force_term,
+    internal_force_many,
     position_rho_s0,
 )
 from sim.trajectory import Segment
@@ -171,12 +171,9 @@ class PPCController:
         u, tau = self.law.inputs_many(err.a, geo)
         f_int = self.options.internal_force
         if f_int is not None:
-            for k in range(t.shape[0]):
-                geo_k = GraspGeometry(geo.jo_inv_t[k], geo.levers[k], geo.je[k])
-                du = internal_force_term(f_int, geo_k, self.n)
-                u[k] += du
-                tau[k] += np.linalg.solve(np.transpose(geo.je[k], (0, 2, 1)),
-                                          du[:, 3:, None])[..., 0]
+            du, dtau = internal_force_many(f_int, geo, self.n)
+            u += du
+            tau += dtau
         return {"x_d": err.x_d, "e_s": err.e_s, "rho_s": err.rho_s, "xi_s": err.xi_s,
                 "e_v": err.e_v, "rho_v": err.rho_v, "xi_v": err.xi_v, "u": u, "torque": tau}
 

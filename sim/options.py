@@ -37,6 +37,7 @@ __all__ = [
     "add_internal_force",
     "check_options",
     "feedforward_factor",
+    "internal_force_many",
     "internal_force_term",
     "position_rho_s0",
 ]
@@ -128,6 +129,27 @@ def internal_force_term(internal_force: tuple[float, ...], geo: GraspGeometry,
     t_i = (geo.jo_inv_t @ w[3:])[None, :] - cross(geo.levers, w[:3])
     proj[:, 3:] = np.einsum("nji,nj->ni", geo.je, t_i)
     return np.asarray(f - proj / n)
+
+
+def internal_force_many(internal_force: tuple[float, ...], geo: GraspGeometry,
+                        n: int) -> tuple[FloatArray, FloatArray]:
+    """:func:`internal_force_term` at many instants (a stacked ``geo``, leading axis ``t``):
+    the term ``(t, N, 6)`` and the torques it adds, ``J_Ei^{-T}`` times its moment rows
+    ``(t, N, 3)``; array operations only."""
+    f = np.asarray(internal_force, dtype=np.float64).reshape(n, 6)
+    je_t = np.transpose(geo.je, (0, 1, 3, 2))  # (t, N, 3, 3)
+    jo_t = np.linalg.inv(geo.jo_inv_t)  # (t, 3, 3)
+    moments = np.broadcast_to(f[None, :, 3:, None], (*geo.je.shape[:2], 3, 1))
+    torque = cross(geo.levers, f[None, :, :3]) + np.linalg.solve(je_t, moments)[..., 0]
+    w_f = f[:, :3].sum(axis=0)
+    w_t = np.einsum("tij,tj->ti", jo_t, torque.sum(axis=1))
+    t_i = np.einsum("tij,tj->ti", geo.jo_inv_t, w_t)[:, None, :] - cross(geo.levers, w_f)
+    proj = np.empty((geo.je.shape[0], n, 6))
+    proj[..., :3] = w_f
+    proj[..., 3:] = np.einsum("tnji,tnj->tni", geo.je, t_i)
+    du = f[None] - proj / n
+    dtau = np.linalg.solve(je_t, du[..., 3:, None])[..., 0]
+    return np.asarray(du), np.asarray(dtau, dtype=np.float64)
 
 
 def add_internal_force(u: FloatArray, tau: FloatArray, geo: GraspGeometry,

@@ -285,3 +285,16 @@ def test_end_effector_branch_follows_the_kinematics() -> None:
             assert np.allclose(u[6 * i: 6 * i + 6], want, atol=1e-9)
             assert np.allclose(sig["u"][0, i], want, atol=1e-9)
         assert ctrl.poses_ok(x[None, :]).tolist() == [True]
+
+
+def test_signals_many_with_the_internal_force_match_each_instant() -> None:
+    ctrl = controller(internal_force=tuple(np.linspace(-3, 3, 18)))
+    f = ctrl.start(0.0, X0, SEG)
+    times = np.array([0.02, 0.05, 0.08, 0.1])
+    xs = np.array([inside_state(ctrl, f, float(t), seed) for seed, t in enumerate(times)])
+    many = ctrl.signals_many(times, xs, f)
+    for k, t in enumerate(times):
+        one = ctrl.signals(float(t), xs[k], f)
+        assert one is not None
+        assert np.allclose(many["u"][k], one.u, rtol=1e-12, atol=1e-12)
+        assert np.allclose(many["torque"][k], one.torque, rtol=1e-12, atol=1e-12)
