@@ -79,9 +79,16 @@ def gap(t: float, x: FloatArray, fp: FloatArray, sc: FloatArray) -> float:
     dt = t - fp[FP_T0F]
     ff = fp[FP_FF]
     m = 0.0
+    ls_, es, lv_, ev = math.nan, 0.0, math.nan, 0.0
     for k in range(6):
-        rs = fp[FP_DS + k] * math.exp(-fp[FP_LS + k] * dt) + fp[FP_SINF + k]
-        rv = fp[FP_DV + k] * math.exp(-fp[FP_LV + k] * dt) + fp[FP_VINF + k]
+        if fp[FP_LS + k] != ls_:  # one exp per distinct rate (the same value as six)
+            ls_ = fp[FP_LS + k]
+            es = math.exp(-ls_ * dt)
+        if fp[FP_LV + k] != lv_:
+            lv_ = fp[FP_LV + k]
+            ev = math.exp(-lv_ * dt)
+        rs = fp[FP_DS + k] * es + fp[FP_SINF + k]
+        rv = fp[FP_DV + k] * ev + fp[FP_VINF + k]
         xi = (x[k] - pd[k]) / rs
         if not -1.0 < xi < 1.0:
             return -math.inf
@@ -100,9 +107,16 @@ def _funnel_a(t: float, x: FloatArray, fp: FloatArray, limit: float, a: FloatArr
     dt = t - fp[FP_T0F]
     ff = fp[FP_FF]
     deriv = dp.shape[0] == 6
+    ls_, es, lv_, ev = math.nan, 0.0, math.nan, 0.0
     for k in range(6):
-        rs = fp[FP_DS + k] * math.exp(-fp[FP_LS + k] * dt) + fp[FP_SINF + k]
-        rv = fp[FP_DV + k] * math.exp(-fp[FP_LV + k] * dt) + fp[FP_VINF + k]
+        if fp[FP_LS + k] != ls_:  # one exp per distinct rate (the same value as six)
+            ls_ = fp[FP_LS + k]
+            es = math.exp(-ls_ * dt)
+        if fp[FP_LV + k] != lv_:
+            lv_ = fp[FP_LV + k]
+            ev = math.exp(-lv_ * dt)
+        rs = fp[FP_DS + k] * es + fp[FP_SINF + k]
+        rv = fp[FP_DV + k] * ev + fp[FP_VINF + k]
         xi = (x[k] - pd[k]) / rs
         if not -1.0 < xi < 1.0:
             return False

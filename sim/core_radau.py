@@ -36,6 +36,9 @@ S_SIZE = 22
 
 FINISHED, FAILED, EVENT, STALL_MIN, STALL_MAX, PAUSE, JAC_FAILED = range(7)
 """:func:`integrate`'s status codes (FAILED: step size below the spacing of doubles)."""
+PAUSE_STEPS = 2000
+"""Steps after which a call returns anyway, so that Python sees progress, cancellations and
+signals (Ctrl-C) at least every few milliseconds, however slowly the solver advances."""
 
 _MU_R, _MU_CR, _MU_CI = MU_REAL, MU_COMPLEX.real, MU_COMPLEX.imag
 _C, _E, _P, _T, _TI = C.copy(), E.copy(), P.copy(), T.copy(), TI.copy()
@@ -157,13 +160,15 @@ def integrate(fp: FloatArray, mp: FloatArray, ag: FloatArray, dist: FloatArray, 
               qs: FloatArray, count: int, t_pause: float, yj: FloatArray) -> tuple[int, int]:
     """Step from ``st[S_T]`` towards ``st[S_TB]``: ``(status, count)`` with the accepted
     steps ``1 .. count`` in ``ts``, ``ys`` and the polynomials of steps ``0 .. count - 1`` in
-    ``qs`` (``y(t) = ys[k] + qs[k] [x, x^2, x^3]``, ``x = (t - ts[k]) / (ts[k+1] - ts[k])``).
+    ``qs`` (``y(t) = ys[k] + qs[k] [x, x^2, x^3]``, ``x = (t - ts[k]) / (ts[k+1] - ts[k])``);
+    it returns ``PAUSE`` at ``t_pause``, with full buffers or after :data:`PAUSE_STEPS`.
     ``jm`` is the frozen Jacobian, ``smooth`` its plant part, ``lur``/``pivr`` and
     ``luc``/``pivc`` the factors of the real and complex systems (kept between calls); ``yj``
     receives the state where a Jacobian could not be evaluated (``JAC_FAILED``).
     """
     n = y.shape[0]
     cap = ts.shape[0] - 1
+    entry = count
     nd = dist.shape[1]
     sc = np.empty(160)
     dv = np.empty(nd)
@@ -359,5 +364,5 @@ def integrate(fp: FloatArray, mp: FloatArray, ag: FloatArray, dist: FloatArray, 
             return STALL_MIN, count
         if count + 1 > st[S_MAXSTEPS]:
             return STALL_MAX, count
-        if t_new >= t_pause or count == cap:
+        if t_new >= t_pause or count == cap or count - entry >= PAUSE_STEPS:
             return PAUSE, count
