@@ -1,8 +1,8 @@
 """Wall time and real-time factor of whole simulations, compiled core against the reference.
 
 Run: ``python bench/sim.py`` (``--repeats N`` for the compiled runs, ``--reference-repeats``,
-``--plan fastest|paper``, ``--no-cold``, ``--output NAME``). Prints a table and writes
-``bench/results/sim.json``. Each figure is the median over the repeats of one full
+``--plan fastest|paper``, ``--case NAME``, ``--no-cold``, ``--output NAME``). Prints a table
+and writes ``bench/results/sim.json``. Each figure is the median over the repeats of one full
 :func:`sim.execute.execute` call (integration, traces at 100 Hz, verdicts, summary; no plots).
 Cases:
 
@@ -127,12 +127,16 @@ def main() -> None:
     ap.add_argument("--reference-repeats", type=int, default=1)
     ap.add_argument("--plan", choices=("fastest", "paper"), default="fastest")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-process rows")
+    ap.add_argument("--case", action="append", choices=list(TARGETS),
+                    help="run only this case (repeatable; default: all)")
     ap.add_argument("--output", default="sim.json", help="file name in bench/results")
     args = ap.parse_args()
     rows: list[dict[str, Any]] = []
     print(f"{'case':<28} {'sim s':>6} {'wall s':>8} {'x real':>8} {'x cpu':>7} {'target':>7}"
           f" {'ref s':>7} {'speedup':>8} {'steps':>6} {'nfev':>7} {'ok':>3}")
     for name, kw in cases(args.plan).items():
+        if args.case and name not in args.case:
+            continue
         timed(kw, "compiled", 1)  # load the core before timing
         walls, cpus, res = timed(kw, "compiled", args.repeats)
         ref_walls, _, ref = timed(kw, "reference", args.reference_repeats)
