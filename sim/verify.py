@@ -23,6 +23,8 @@ system in no region.
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 import time
 from dataclasses import dataclass, field
@@ -30,15 +32,23 @@ from fractions import Fraction
 from typing import Any
 
 import numpy as np
-from scipy.integrate import OdeSolution
 
 from grammar.ast import Formula
 from grammar.printers import to_ascii
 from planner import LassoWord, TimedRun, Visit, Workspace, holds
 from sim.controller import PPCController
-from sim.kinematics import FloatArray, net_wrench
+from sim.kinematics import FloatArray
 from sim.params import CoupledSystem
-from sim.results import Failure, Trace, TransitionRecord, Verdict, dumps, plain, project_version
+from sim.peaks import force_ratios, net_wrench_check, peaks
+from sim.results import (
+    Failure,
+    StepRecord,
+    Trace,
+    TransitionRecord,
+    Verdict,
+    plain,
+    project_version,
+)
 from sim.solver import SolverSettings
 
 __all__ = ["ExecutionResult", "Geometry", "build_result", "sample_times"]
@@ -57,24 +67,33 @@ class Geometry:
     origin: FloatArray  # (dim,)
     side: float
     ids: dict[tuple[int, ...], int]
+    lookup: np.ndarray  # ids by cell index, shape = the grid's cell counts (0: no region)
 
     @staticmethod
     def of(ws: Workspace) -> Geometry:
         """Floats of ``ws``."""
         regs = ws.regions
+        lookup = np.zeros(tuple(int(c) for c in ws.cells[: ws.dim]), dtype=int)
+        for r in regs:
+            lookup[tuple(r.index)] = r.id
         return Geometry(
             dim=ws.dim, l_hat=float(ws.l_hat), l0=float(ws.l0),
             lower=np.array([[float(v) for v in r.lower] for r in regs]),
             upper=np.array([[float(v) for v in r.upper] for r in regs]),
             centre=np.array([[float(v) for v in r.center] for r in regs]),
             origin=np.array([float(v) for v in ws.origin[: ws.dim]]),
-            side=float(ws.side), ids={r.index: r.id for r in regs},
+            side=float(ws.side), ids={r.index: r.id for r in regs}, lookup=lookup,
         )
 
     def region_ids(self, p: FloatArray) -> np.ndarray:
         """Id of the cell holding each row of ``p`` (n, 3); 0 outside the grid."""
-        idx = np.floor((p[:, : self.dim] - self.origin) / self.side).astype(int)
-        return np.array([self.ids.get(tuple(int(v) for v in row), 0) for row in idx])
+        idx = np.floor((p[:, : self.dim] - self.origin) / self.side)
+        shape = np.array(self.lookup.shape)
+        inside = np.all((idx >= 0) & (idx < shape), axis=1)
+        out = np.zeros(p.shape[0], dtype=int)
+        cells = idx[inside].astype(int)
+        out[inside] = self.lookup[tuple(cells.T)]
+        return out
 
     def box_margin(self, p: FloatArray, lower: FloatArray, upper: FloatArray) -> FloatArray:
         """Distance from each row of ``p`` to the boundary of the box, minus ``L_hat`` (m)."""
@@ -241,46 +260,13 @@ def _mitl(formula: Formula | None, run: TimedRun, visits: list[Visit], reached: 
             "loop_start": len(visits), "period": str(run.period)}
 
 
-def _peaks(tr: Trace, names: list[str]) -> list[dict[str, object]]:
-    out = []
-    for i, name in enumerate(names):
-        u = tr.u[:, i, :]
-        f, tq, m = (np.linalg.norm(u[:, :3], axis=1), np.linalg.norm(tr.torque[:, i], axis=1),
-                    np.linalg.norm(u[:, 3:], axis=1))
-        k = int(np.argmax(f)) if len(f) else 0
-        out.append({"agent": i + 1, "name": name,
-                    "abs": np.abs(u).max(axis=0) if len(u) else np.zeros(6),
-                    "force_norm": float(f.max()) if len(f) else 0.0,
-                    "force_at": float(tr.t[k]) if len(f) else None,
-                    "moment_norm": float(m.max()) if len(m) else 0.0,
-                    "torque_norm": float(tq.max()) if len(tq) else 0.0})
-    return out
-
-
-def _ratios(tr: Trace, shares: FloatArray, tiny: float) -> list[dict[str, Any]]:
-    f1 = tr.u[:, 0, :3]
-    n1 = np.linalg.norm(f1, axis=1)
-    ok = n1 > tiny * max(float(n1.max()) if len(n1) else 0.0, 1e-300)
-    out: list[dict[str, Any]] = []
-    for i in range(1, tr.u.shape[1]):
-        expect = float(shares[i] / shares[0])
-        fi = tr.u[ok, i, :3]
-        ratio = (fi * f1[ok]).sum(axis=1) / n1[ok] ** 2
-        dev = np.linalg.norm(fi - expect * f1[ok], axis=1) / n1[ok]
-        out.append({"agent": i + 1, "expected": expect,
-                    "min": float(ratio.min()) if ratio.size else None,
-                    "max": float(ratio.max()) if ratio.size else None,
-                    "max_deviation": float(dev.max()) if dev.size else None,
-                    "samples": int(ok.sum())})
-    return out
-
-
 @dataclass
 class ExecutionResult:
     """What :func:`~sim.execute.execute` returns: verdicts, failure, traces and settings.
 
     ``samples`` is the trace at the sample rate, ``steps`` at the solver's steps; both are
-    kept as arrays for plotting and turned into plain lists by :meth:`as_dict`.
+    kept as arrays for plotting and turned into plain lists by :meth:`as_dict`;
+    :attr:`step_record` has the input norms and funnel ratios at every solver step.
     """
 
     ok: bool
@@ -294,41 +280,53 @@ class ExecutionResult:
     visits: list[Visit] = field(repr=False)
     agents: int = 0
 
+    @functools.cached_property
+    def step_record(self) -> StepRecord:
+        """``||f_i||``, ``||tau_i||`` and the funnel ratios at each solver step
+        (:class:`~sim.results.StepRecord`: ``t`` (n), ``transition`` (n), ``force_norm`` and
+        ``torque_norm`` (n, N), ``xi_s`` and ``xi_v`` (n, 6), ``ratio`` (n)), where the peaks
+        of :attr:`summary` are found."""
+        return StepRecord.of(self.steps)
+
     def as_dict(self, *, include_samples: bool = True) -> dict[str, object]:
         """Plain JSON data: only str/int/float/bool/list/dict/None, never NaN."""
         out = plain({
             "ok": self.ok, "summary": self.summary, "transitions": self.transitions,
             "failure": None if self.failure is None else self.failure.as_dict(),
             "settings": self.settings,
-            "samples": self.samples.as_dict(self.agents) if include_samples else None,
         })
         assert isinstance(out, dict)
+        # already plain (Trace.as_dict): not walked again, sample by sample
+        out["samples"] = self.samples.as_dict(self.agents) if include_samples else None
         return out
 
     def to_json(self, *, include_samples: bool = True) -> str:
-        """:meth:`as_dict` as JSON text."""
-        return dumps(self.as_dict(include_samples=include_samples))
+        """:meth:`as_dict` as JSON text (compact, ``allow_nan=False``, like
+        :func:`~sim.results.dumps`)."""
+        return json.dumps(self.as_dict(include_samples=include_samples), allow_nan=False,
+                          separators=(",", ":"))
 
 
 def build_result(
     *, run: TimedRun, workspace: Workspace, system: CoupledSystem, controller: PPCController,
     solver: SolverSettings, visits: list[Visit], records: list[TransitionRecord],
-    steps: list[tuple[float, FloatArray, int]], pieces: list[tuple[list[float], list[Any], int]],
+    steps: list[tuple[FloatArray, FloatArray, int]], pieces: list[tuple[FloatArray, Any, int]],
     failure: Failure | None, formula: Formula | None, obstacles: frozenset[str],
     sample_rate: float, cycles: int, profile: str, wall_start: float, initial_state: FloatArray,
 ) -> ExecutionResult:
     """Assemble the traces, verdicts and summary of an execution (see :func:`execute`)."""
     geo = Geometry.of(workspace)
     ctrl = controller
-    st_t = np.array([s[0] for s in steps])
-    st_x = np.array([s[1] for s in steps]).reshape(-1, 12)
-    st_j = np.array([s[2] for s in steps], dtype=int)
+    st_t = np.concatenate([s[0] for s in steps]) if steps else np.zeros(0)
+    st_x = np.vstack([s[1] for s in steps]) if steps else np.zeros((0, 12))
+    st_j = (np.concatenate([np.full(len(s[0]), s[2]) for s in steps]) if steps
+            else np.zeros(0, int))
     step_trace = _trace(ctrl, geo, records, st_t, st_x, st_j)
     s_t, s_x, s_j = [], [], []
     for ts, dense, j in pieces:
         last = j == records[-1].index
-        times = sample_times(ts[0], ts[-1], sample_rate, include_end=last)
-        sol = OdeSolution(ts, dense)
+        times = sample_times(float(ts[0]), float(ts[-1]), sample_rate, include_end=last)
+        sol = dense  # callable on times: (12, n), like scipy's OdeSolution
         s_t.append(times)
         s_x.append(np.asarray(sol(times)).T.reshape(len(times), 12))
         s_j.append(np.full(len(times), j))
@@ -370,7 +368,7 @@ def build_result(
     mitl = _mitl(formula, run, visits, reached, workspace, cycles, complete)
     mitl_ok = mitl["verdict"] in ("satisfied", "not checked")
     names = [a.name or f"agent {i + 1}" for i, a in enumerate(system.agents)]
-    check = _net_wrench_check(ctrl, system, samples)
+    check = net_wrench_check(ctrl, system, samples)
     wall = time.perf_counter() - wall_start
     simulated = float(records[-1].t_end - records[0].t0) if records else 0.0
     ok = all(v.holds for v in run_verdicts) and mitl_ok
@@ -378,8 +376,8 @@ def build_result(
         "ok": ok,
         "verdicts": [v.as_dict() for v in run_verdicts],
         "mitl": mitl,
-        "peak_inputs": _peaks(both, names),
-        "force_ratios": _ratios(samples, ctrl.shares, 1e-6),
+        "peak_inputs": peaks(both, names),
+        "force_ratios": force_ratios(samples, ctrl.shares, 1e-6),
         "net_wrench_residual": check,
         "max_abs_ez": float(np.abs(both.e_s[:, 2]).max()) if len(both) else None,
         "solver": {k: sum(int(r.stats()[k]) for r in records)  # type: ignore[call-overload]
@@ -406,22 +404,3 @@ def build_result(
     }
     return ExecutionResult(ok, summary, transitions, failure, samples, step_trace, settings,
                            workspace, visits, ctrl.n)
-
-
-def _net_wrench_check(ctrl: PPCController, system: CoupledSystem,
-                      samples: Trace) -> float | None:
-    """``max |sum_i J_Oi^T u_i + g_v a| / max |g_v a|`` on up to 50 samples (independent of
-    the controller's own algebra: :func:`sim.kinematics.net_wrench`; the internal-force
-    term, when on, is in the null space of ``G^T`` and does not change it)."""
-    if len(samples) == 0:
-        return None
-    idx = np.unique(np.linspace(0, len(samples) - 1, min(50, len(samples))).astype(int))
-    worst, scale = 0.0, 0.0
-    for k in idx:
-        x = samples.x[k]
-        got = net_wrench(x[:6], system.grasps, samples.u[k].reshape(-1))
-        xi_v, rho_v = samples.xi_v[k], samples.rho_v[k]
-        want = -ctrl.gains.g_v * 2.0 * np.arctanh(xi_v) * 2.0 / ((1.0 - xi_v**2) * rho_v)
-        worst = max(worst, float(np.abs(got - want).max()))
-        scale = max(scale, float(np.abs(want).max()))
-    return worst / scale if scale > 0 else 0.0
