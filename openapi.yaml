@@ -2459,6 +2459,16 @@ components:
           - type: string
           - type: 'null'
           title: Explanation
+        obstacles:
+          items:
+            type: string
+          type: array
+          title: Obstacles
+          description: 'The propositions the task forbids everywhere (p with !p a conjunct of a top-level
+            invariant G χ): the regions labelled with one are obstacles, as the simulation''s ''obstacles''
+            verdict takes them by default.'
+          examples:
+          - - obs
         diagnosis:
           anyOf:
           - $ref: '#/components/schemas/DiagnosisOut'

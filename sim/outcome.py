@@ -17,11 +17,13 @@
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from grammar.ast import And, Formula, Not, Prop
 from planner.search import invariants
-from sim.verify import ExecutionResult
+
+if TYPE_CHECKING:  # the plan response reads obstacles_of without the simulator's imports
+    from sim.verify import ExecutionResult
 
 __all__ = ["DEFAULT_MAX_FORCE", "MARGIN_WARNING", "obstacles_of", "outcome", "warnings"]
 
@@ -90,7 +92,8 @@ def outcome(result: ExecutionResult) -> dict[str, Any]:
         name = "completed"
         if fail.cause == "genuine" and fail.dof is not None:
             name = "funnel_s" if fail.dof.startswith("e_s") else "funnel_v"
-        found.append((fail.time, len(result.transitions), name,
+        # at the same instant as the verdict it failed, the failure itself tells more
+        found.append((fail.time, -2, name,
                       f"{fail.cause}: {fail.message}"))
     if found:
         t, _, name, cause = min(found, key=lambda f: (f[0], f[1]))
@@ -99,7 +102,9 @@ def outcome(result: ExecutionResult) -> dict[str, Any]:
     mitl = summary.get("mitl") or {}
     if mitl.get("verdict") not in (None, "satisfied", "not checked"):
         why = mitl.get("reason") or "the executed word does not satisfy it"
-        return {"verdict": "violated", "failed_verdict": "mitl", "time": None,
+        at = mitl.get("failed_at")
+        return {"verdict": "violated", "failed_verdict": "mitl",
+                "time": float(at) if isinstance(at, (int, float)) else None,
                 "cause": f"the MITL verdict is {mitl.get('verdict')} for "
                          f"{mitl.get('formula')}: {why}"}
     failed = [v for v in summary["verdicts"] if not v["holds"]]

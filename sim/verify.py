@@ -15,9 +15,10 @@ at the samples, so the 10-30 ms spikes after a switch are not missed):
 * ``wrench_limits`` (when limits are given): ``max ||f_i||`` and ``max ||tau_i||`` within the
   limits; margin = smallest ``1 - peak / limit``.
 
-The MITL verdict reads the regions reached at the switch times (Definition 1), followed by
-the plan's cycle, as a lasso word, and evaluates the formula exactly on it: ``"satisfied"``,
-``"violated"``, or ``"undetermined"`` when the run stopped early or a switch found the
+The MITL verdict (:mod:`sim.mitl_verdict`) reads the regions reached at the switch times
+(Definition 1), followed by the plan's cycle, as a lasso word, and evaluates the formula
+exactly on it: ``"satisfied"``, ``"violated"`` (naming the conjunct that fails and when), or
+``"undetermined"`` when the run stopped early or a switch found the
 system in no region.
 """
 
@@ -25,8 +26,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
-from fractions import Fraction
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -34,9 +34,10 @@ from scipy.integrate import OdeSolution
 
 from grammar.ast import Formula
 from grammar.printers import to_ascii
-from planner import LassoWord, TimedRun, Visit, Workspace, holds
+from planner import TimedRun, Visit, Workspace
 from sim.controller import PPCController
 from sim.kinematics import FloatArray, net_wrench
+from sim.mitl_verdict import mitl_verdict
 from sim.params import CoupledSystem
 from sim.results import Failure, Trace, TransitionRecord, Verdict, dumps, plain, project_version
 from sim.solver import SolverSettings
@@ -207,38 +208,45 @@ def _transition_verdicts(
     return out
 
 
-def _combine(per: list[list[Verdict]]) -> list[Verdict]:
+def _combine(per: list[list[Verdict]], records: list[TransitionRecord]) -> list[Verdict]:
+    """The run's verdicts: the worst margin over the transitions; a failed one says where it
+    failed first (its earliest failing instant and transition), then its worst."""
     out = []
     names = [v.name for v in per[0]] if per else []
     for k, name in enumerate(names):
         vs = [p[k] for p in per]
         with_margin = [v for v in vs if v.margin is not None]
         worst = min(with_margin, key=lambda v: v.margin or 0.0) if with_margin else vs[0]
-        failed = [v for v in vs if not v.holds]
-        detail = worst.detail if not failed else f"fails first at t = {failed[0].at}"
-        first = failed[0].first_failure if failed else None
+        failed = [(v, rec) for v, rec in zip(vs, records, strict=True) if not v.holds]
+        first: float | None = None
+        detail = worst.detail
+        if failed:
+            v0, r0 = min(failed, key=lambda f: (math.inf if f[0].first_failure is None
+                                                 else f[0].first_failure))
+            first = v0.first_failure if v0.first_failure is not None else v0.at
+            when = "" if first is None else f" at t = {first:.6g} s"
+            detail = (f"fails first{when} in transition {r0.source} -> {r0.target}"
+                      + (f"; worst at t = {worst.at:.6g} s" if worst.at is not None else "")
+                      + (f"; {worst.detail}" if worst.detail else ""))
         out.append(Verdict(name, not failed, worst.margin, worst.unit, worst.at, detail, first))
     return out
 
 
-def _mitl(formula: Formula | None, run: TimedRun, visits: list[Visit], reached: list[int | None],
-          ws: Workspace, cycles: int, complete: bool) -> dict[str, object]:
-    if formula is None:
-        return {"verdict": "not checked", "formula": None}
-    text = to_ascii(formula)
-    if not complete or any(r is None for r in reached):
-        why = "the run stopped early" if not complete else "a switch found no region"
-        return {"verdict": "undetermined", "formula": text, "reason": why}
-    letters: list[frozenset[str]] = [ws.region(r).labels for r in reached if r is not None]
-    times: list[Fraction] = [v.time for v in visits]
-    for v in run.cycle:
-        letters.append(v.labels)
-        times.append(v.time + cycles * run.period)
-    word = LassoWord(letters, times, loop_start=len(visits), period=run.period)
-    verdict = "satisfied" if holds(formula, word) else "violated"
-    return {"verdict": verdict, "formula": text, "reached": list(reached),
-            "word": [[sorted(a), str(b)] for a, b in zip(letters, times, strict=True)],
-            "loop_start": len(visits), "period": str(run.period)}
+def _with_failure(verdicts: list[Verdict], failure: Failure | None) -> list[Verdict]:
+    """The verdicts agreeing with the failure that stopped the run: an error that reached its
+    funnel (a ``genuine`` failure or an ``infeasible start`` on ``e_s``/``e_v``) fails that
+    funnel's verdict at the failure's time, even where the last accepted step still held."""
+    if failure is None or failure.dof is None or failure.cause == "numerical":
+        return verdicts
+    name = "funnel_s" if failure.dof.startswith("e_s") else "funnel_v"
+    out = []
+    for v in verdicts:
+        if v.name == name and v.holds:
+            v = replace(v, holds=False, first_failure=failure.time,
+                        detail=f"{failure.dof} reached its funnel at t = {failure.time:.6g} s "
+                               f"({failure.cause}; the run stopped there)")
+        out.append(v)
+    return out
 
 
 def _peaks(tr: Trace, names: list[str]) -> list[dict[str, object]]:
@@ -342,6 +350,8 @@ def build_result(
     for rec in records:
         tr = both.select(both.transition == rec.index)
         vs = _transition_verdicts(tr, rec, geo, obstacle_ids, ctrl)
+        if failure is not None and failure.transition == rec.index:
+            vs = _with_failure(vs, failure)
         per.append(vs)
         transitions.append({
             "index": rec.index, "from": rec.source, "to": rec.target, "t0": rec.t0,
@@ -349,7 +359,7 @@ def build_result(
             "rho_v0": rec.funnel.rho_v0, "solver": rec.stats(),
             "verdicts": [v.as_dict() for v in vs],
         })
-    run_verdicts = _combine(per)
+    run_verdicts = _combine(per, records)
     x0 = np.asarray(initial_state)
     r0 = geo.region_ids(x0[None, :3])[0]
     m0 = geo.definition1(x0[:3], visits[0].region)
@@ -358,7 +368,9 @@ def build_result(
     complete = failure is None and len(records) == len(visits) - 1 and all(
         r.completed for r in records)
     run_verdicts.append(Verdict("completed", complete, None, "", None,
-                                "" if failure is None else f"{failure.cause}: {failure.message}"))
+                                "" if failure is None else f"{failure.cause}: {failure.message}",
+                                None if complete else (failure.time if failure is not None
+                                                       else records[-1].t1 if records else 0.0)))
     reached: list[int | None] = []
     for k in range(len(visits)):
         p = x0[:3] if k == 0 else (records[k - 1].x_end[:3] if k - 1 < len(records) else None)
@@ -367,7 +379,7 @@ def build_result(
             continue
         rid = int(geo.region_ids(p[None, :])[0])
         reached.append(rid if rid and geo.definition1(p, rid) > 0.0 else None)
-    mitl = _mitl(formula, run, visits, reached, workspace, cycles, complete)
+    mitl = mitl_verdict(formula, run, visits, reached, workspace, cycles, complete)
     mitl_ok = mitl["verdict"] in ("satisfied", "not checked")
     names = [a.name or f"agent {i + 1}" for i, a in enumerate(system.agents)]
     check = _net_wrench_check(ctrl, system, samples)

@@ -228,6 +228,12 @@ class PlanResponse(Out):
     statistics: PlanStatisticsOut
     warnings: list[str]
     explanation: str | None = None
+    obstacles: list[str] = Field(
+        default_factory=list, description="The propositions the task forbids everywhere (p "
+        "with !p a conjunct of a top-level invariant G χ): the regions labelled with one are "
+        "obstacles, as the simulation's 'obstacles' verdict takes them by default.",
+        examples=[["obs"]],
+    )
     diagnosis: DiagnosisOut | None = Field(
         None, description="Infeasible answers: the failing part, reach times, minimal "
         "relaxations."

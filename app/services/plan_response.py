@@ -13,6 +13,7 @@ from grammar import Formula
 from grammar.ast import format_number
 from grammar.printers import to_ascii
 from planner import PlanResult, TimedRun, Visit
+from sim.outcome import obstacles_of
 
 __all__ = ["plan_to_dict", "run_to_dict"]
 
@@ -49,6 +50,7 @@ def plan_to_dict(result: PlanResult, formula: Formula, initial: int) -> dict[str
         },
         "warnings": list(result.warnings),
         "explanation": result.explanation,
+        "obstacles": sorted(obstacles_of(formula)),
     }
     if result.run is not None and result.objective is not None:
         o = result.objective

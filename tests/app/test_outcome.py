@@ -87,7 +87,11 @@ def test_obstacles_come_from_the_invariants_unless_overridden() -> None:
     out, _, _ = run(_with_labels({"8": ["hazard"]}, body(obstacles=[])))
     assert verdict(out, "obstacles")["detail"] == "no obstacle cells"
     assert out["outcome"]["failed_verdict"] == "mitl"  # G !hazard is still violated
-    assert out["outcome"]["time"] is None and "G !hazard" in out["outcome"]["cause"]
+    # when and where the formula failed (issue 19, case 6): entering region 8 at 5 s
+    assert out["outcome"]["time"] == 5.0 and "G !hazard" in out["outcome"]["cause"]
+    mitl = out["execution"]["summary"]["mitl"]
+    assert (mitl["failed"], mitl["failed_at"], mitl["failed_region"]) == ("G !hazard", 5.0, 8)
+    assert "!hazard is false at t = 5 s (region 8)" in out["outcome"]["cause"]
 
 
 def _with_labels(labels: dict[str, list[str]], request: dict[str, Any]) -> dict[str, Any]:
@@ -104,6 +108,12 @@ def test_a_violated_execution_says_so_with_the_first_failed_verdict() -> None:
     assert outcome["cause"].startswith("genuine:")
     failure = out["execution"]["failure"]
     assert outcome["time"] == failure["time"]
+    # the verdict list agrees with the outcome (issue 19, case 6): the funnel whose error
+    # stalled the solver fails there, though its last accepted step was still inside
+    failed = verdict(out, outcome["failed_verdict"])
+    assert failed["holds"] is False and failed["first_failure"] == failure["time"]
+    assert failure["dof"] in failed["detail"]
+    assert verdict(out, "completed")["first_failure"] == failure["time"]
 
 
 def test_warnings_name_the_fix_and_the_bound_is_settable() -> None:

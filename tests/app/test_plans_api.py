@@ -129,3 +129,19 @@ def test_hoa_only_for_untimed_formulas(client: TestClient) -> None:
 def test_paper_example_bodies_plan(client: TestClient) -> None:
     example = client.get("/v1/examples/paper").json()
     assert client.post("/v1/plans", json=example["plan"]).json()["objective"]["value"] == 40
+
+
+def test_the_plan_names_the_labels_its_invariants_forbid(client: TestClient) -> None:
+    """The page draws these as obstacles (issue 19, case 3): ``G !wall`` makes walls of the
+    wall cells, not of the 'obs' ones; an infeasible answer says so too."""
+    body = copy.deepcopy(PAPER_PLAN_REQUEST)
+    body["workspace"]["labels"] = {"6": ["wall"], "10": ["obs"], "14": ["green"]}
+    body["formula"] = "G !wall & G (!hazard & !lava) & F[0,50] green"
+    r = client.post("/v1/plans", json=body)
+    assert r.status_code == 200, r.text
+    assert r.json()["obstacles"] == ["hazard", "lava", "wall"]
+    body["formula"] = "F[0,5] green & G !obs"
+    out = client.post("/v1/plans", json=body).json()
+    assert out["status"] == "infeasible" and out["obstacles"] == ["obs"]
+    body["formula"] = "F[0,50] green & G (!obs | green)"
+    assert client.post("/v1/plans", json=body).json()["obstacles"] == []

@@ -10,6 +10,7 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
+import sim.mitl_verdict
 import sim.results
 import sim.verify
 from planner.search.run import TimedRun, Visit
@@ -40,6 +41,7 @@ def run_of(ws: Workspace, regions: list[int], cycle: list[int]) -> TimedRun:
 def test_doctests() -> None:
     assert doctest.testmod(sim.results).failed == 0
     assert doctest.testmod(sim.verify).failed == 0
+    assert doctest.testmod(sim.mitl_verdict).failed == 0
 
 
 def test_geometry_of_the_paper_grid() -> None:
@@ -145,6 +147,17 @@ def test_crossing_an_obstacle_fails_and_violates_the_formula() -> None:
     hold = [next(v["holds"] for v in t["verdicts"] if v["name"] == "obstacles")
             for t in res.transitions]
     assert hold == [True, True, False, False]
+    # the run's verdict says where it failed first, not its worst (issue 19, case 6)
+    firsts = [next(v["first_failure"] for v in t["verdicts"] if v["name"] == "obstacles")
+              for t in res.transitions[2:]]
+    obstacles = verdicts["obstacles"]
+    assert obstacles["first_failure"] == min(firsts) < obstacles["at"]
+    assert obstacles["detail"].startswith(f"fails first at t = {min(firsts):.6g} s in "
+                                          "transition 3 -> 6; worst at t = ")
+    # and the MITL verdict says which conjunct failed, when and where
+    mitl = res.summary["mitl"]
+    assert (mitl["failed"], mitl["failed_at"], mitl["failed_region"]) == ("G !obs", 15.0, 6)
+    assert mitl["reason"] == "G !obs fails: !obs is false at t = 15 s (region 6)"
 
 
 def test_plain_refuses_unknown_objects() -> None:

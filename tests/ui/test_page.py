@@ -81,7 +81,17 @@ def test_the_paper_example_planned_and_simulated(server: str, open_page: Any) ->
     rows = page.query_selector_all("#verdicts tbody tr")
     names = [r.query_selector("td").inner_text() for r in rows]
     assert {"funnel_s", "funnel_v", "tube", "containment", "arrival", "obstacles"} <= set(names)
-    assert all("holds" in r.get_attribute("class") for r in rows), page.inner_text("#verdicts")
+    # the outcome leads, and it is amber: the run holds, but only just (issue 19, case 1)
+    assert page.get_attribute("#outcome", "data-state") == "warnings"
+    assert "satisfied with warnings" in page.inner_text("#outcome .status-line")
+    warnings = [w.inner_text() for w in page.query_selector_all("#sim-warnings li")]
+    assert len(warnings) == 2, warnings
+    assert warnings[0].startswith("funnel_s:") and "at t = 47.46 s" in warnings[0]
+    assert "432.8 N at t = 46.03 s" in warnings[1] and "max_input_force = 100 N" in warnings[1]
+    assert all("fix:" in w for w in warnings)
+    classes = {r.get_attribute("data-verdict"): r.get_attribute("class") for r in rows}
+    assert classes["funnel_s"] == "warned"
+    assert all(c == "holds" for n, c in classes.items() if n != "funnel_s"), classes
     assert page.inner_text("#mitl-verdict") == "satisfied"
     assert page.get_attribute("#sim-status", "data-status") == "succeeded"
     assert page.query_selector("#grid polyline.exec-path") is not None
@@ -91,6 +101,20 @@ def test_the_paper_example_planned_and_simulated(server: str, open_page: Any) ->
         " return imgs.length === 5 && imgs.every(i => i.complete && i.naturalWidth > 0); }")
     assert sorted(i.get_attribute("data-plot") for i in page.query_selector_all("#plots img")) \
         == ["funnels", "inputs", "tracking", "tube", "workspace"]
+    # a click opens a plot full size, with its SVG beside it
+    page.click("#plots img[data-plot=funnels]")
+    page.wait_for_selector("#viewer:not([hidden])")
+    page.wait_for_function("() => document.getElementById('viewer-img').naturalWidth > 1000")
+    assert page.get_attribute("#viewer-img", "data-plot") == "funnels"
+    assert page.get_attribute("#viewer-svg", "download") == "funnels.svg"
+    assert page.get_attribute("#viewer-svg", "href").startswith("blob:")
+    size = page.evaluate("new Promise((ok, no) => { const i = new Image(); i.onload = () => "
+                         "ok([i.naturalWidth, i.naturalHeight]); i.onerror = no; "
+                         "i.src = document.getElementById('viewer-svg').href; })")
+    assert size[0] > 500 and size[1] > 300, size  # the SVG itself, drawn
+    p.shot("05a-plot-full-size")
+    page.click("#viewer-close")
+    assert page.is_hidden("#viewer")
     # the time slider moves the object and its three grasp points
     assert page.is_visible("#closeup")
     start = page.get_attribute("#grid circle.object", "cx")
@@ -195,9 +219,9 @@ def test_an_infeasible_task_is_explained(server: str, open_page: Any) -> None:
     page.wait_for_selector("#grid rect.cell")
     page.wait_for_function("() => document.getElementById('formula').value.includes('F[0,10]')")
     page.click("#plan-btn")
-    page.wait_for_selector("#explanation")
+    page.wait_for_selector("#diagnosis-cause")
     assert "infeasible" in page.inner_text("#plan-summary")
-    assert page.inner_text("#explanation").strip()
+    assert page.text_content("#explanation").strip()
     p.shot("09-infeasible")
     # a body that is not JSON is said so before anything is sent
     page.fill("#body", "{\"workspace\": ")

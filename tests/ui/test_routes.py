@@ -74,3 +74,18 @@ def test_docs_and_redoc_use_the_packaged_assets() -> None:
         r = c.get(path)
         assert r.status_code == 200 and r.content, path
     assert c.get("/openapi.json").json()["paths"]["/v1/plans"]["post"]["summary"] == "Plan a task"
+
+
+def test_the_page_is_served_with_a_content_security_policy() -> None:
+    c = _client()
+    for path in ("/", "/ui"):
+        csp = c.get(path).headers["content-security-policy"]
+        directives = dict(d.strip().split(" ", 1) for d in csp.split(";"))
+        assert directives["script-src"] == "'self'" and directives["style-src"] == "'self'"
+        assert directives["object-src"] == "'none'" and "unsafe" not in csp
+    # the docs start from inline scripts of their own: the page's policy is not theirs
+    for path in ("/docs", "/redoc"):
+        assert "content-security-policy" not in c.get(path).headers
+    # the page's markup has no inline script or style for the policy to refuse
+    page = c.get("/").text
+    assert "style=" not in page and re.findall(r"<script(?![^>]*\ssrc=)", page) == []

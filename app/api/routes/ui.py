@@ -18,10 +18,18 @@ STATIC = Path(__file__).resolve().parents[2] / "ui" / "static"
 
 router = APIRouter(include_in_schema=False)
 
+CSP = ("default-src 'self'; script-src 'self'; style-src 'self'; img-src 'self' blob: data:; "
+       "connect-src 'self'; object-src 'none'; base-uri 'none'; form-action 'none'; "
+       "frame-ancestors 'none'")
+"""The page's Content-Security-Policy: its own scripts and styles only (no inline script, no
+style attribute), images also from the blobs it fetches the plots into. Scoped to the page:
+/docs and /redoc start from inline scripts of their own."""
+
 
 def _page() -> FileResponse:
     return FileResponse(STATIC / "index.html", media_type="text/html",
-                        headers={"Cache-Control": "no-cache"})
+                        headers={"Cache-Control": "no-cache", "Content-Security-Policy": CSP,
+                                 "X-Content-Type-Options": "nosniff"})
 
 
 @router.get("/")

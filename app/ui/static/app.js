@@ -1,7 +1,10 @@
 // The page: load or paste a task, edit its formula, plan, simulate, and look at the answers.
 
 import { ApiError, apiKey, call, curl, followEvents, setApiKey } from "./api.js";
-import { drawExecuted, drawInstant, drawRun, drawWorkspace, escapeHtml, fmtTime, legend } from "./grid.js";
+import { drawExecuted, drawInstant, drawRun, drawWorkspace, legend } from "./grid.js";
+import { html, setHtml } from "./html.js";
+import { renderPlan } from "./plan_view.js";
+import { clearPlots, loadPlots, renderSimulation, setupViewer } from "./sim_view.js";
 
 const $ = (id) => document.getElementById(id);
 const state = {
@@ -17,9 +20,11 @@ const state = {
 function showMessage(text, { kind = "error", status = null, extra = "" } = {}) {
   const box = $("message");
   box.className = "message" + (kind === "info" ? " info" : "");
-  const code = status ? `<span class="status">(HTTP ${status})</span>` : "";
-  box.innerHTML = `<span class="text">${escapeHtml(text)}</span>${code}${extra}`;
+  const code = status ? html`<span class="status">(HTTP ${status})</span>` : "";
+  setHtml(box, html`<span class="text">${text}</span>${code}${extra}`);
   box.hidden = false;
+  // an error is read where it is shown: bring it into view (the page may be scrolled down)
+  if (kind !== "info") box.scrollIntoView({ block: "nearest" });
 }
 
 function clearMessage() {
@@ -28,7 +33,7 @@ function clearMessage() {
 
 function caretBlock(problem) {
   if (!problem || !problem.excerpt) return "";
-  return `<pre class="caret">${escapeHtml(problem.excerpt)}</pre>`;
+  return html`<pre class="caret">${problem.excerpt}</pre>`;
 }
 
 function report(err) {
@@ -103,7 +108,36 @@ function applySimSettings() {
   if (s.settings && typeof s.settings.plots === "boolean") $("sim-plots").checked = s.settings.plots;
 }
 
+/** Whatever was planned or simulated from another input: gone once the input changes. */
+function clearResults() {
+  state.plan = null;
+  state.result = null;
+  state.job = null;
+  $("plan-summary").hidden = true;
+  $("plan-summary").replaceChildren();
+  $("sim-summary").hidden = true;
+  $("sim-summary").replaceChildren();
+  clearPlots($("plots"));
+  $("player").hidden = true;
+  $("progress-box").hidden = true;
+  $("sim-status").textContent = "";
+  delete $("sim-status").dataset.status;
+  $("curl-box").hidden = true;
+  $("curl-text").textContent = "";
+  stopPlaying();
+  showCloseup(false);
+  setSimulateEnabled(true);
+}
+
+function setSimulateEnabled(on, why = "") {
+  $("simulate-btn").disabled = !on;
+  $("simulate-btn").title = why;
+  $("simulate-hint").textContent = why;
+  $("simulate-hint").hidden = !why;
+}
+
 function bodyChanged() {
+  if (state.plan || state.result || state.job) clearResults();
   bodyStatus(state.body ? "JSON ok" : "", true);
   checkFormula();
   const key = JSON.stringify(state.body && state.body.workspace);
@@ -136,6 +170,7 @@ function applyFormula() {
   }
   state.body = { ...(body || {}), formula };
   $("body").value = JSON.stringify(state.body, null, 2);
+  if (state.plan || state.result || state.job) { clearResults(); redraw(); }
   checkFormula();
 }
 
@@ -157,9 +192,11 @@ async function checkFormula() {
   try {
     const out = await call("POST", "/v1/formulas/parse", { formula });
     if (seq !== parseSeq) return;
-    node.className = "formula-status ok";
-    node.innerHTML = `✓ parses: <code>${escapeHtml(out.text.unicode)}</code> — propositions: ` +
-      escapeHtml(out.facts.propositions.join(", ") || "none");
+    const props = out.facts.propositions;
+    const known = state.preview ? new Set(state.preview.regions.flatMap((r) => r.labels)) : null;
+    const unknown = known ? props.filter((q) => !known.has(q)) : [];
+    node.className = "formula-status " + (unknown.length ? "warn" : "ok");
+    setHtml(node, html`✓ parses: <code>${out.text.unicode}</code> — propositions: ${props.join(", ") || "none"}${unknown.length ? html`<div class="unknown" id="unknown-props">No region carries ${unknown.map((q, i) => html`${i ? ", " : ""}<code>${q}</code>`)} (the workspace's labels: ${[...known].sort().join(", ") || "none"}): a typo? As written, ${unknown.length > 1 ? "they are" : "it is"} false everywhere.</div>` : ""}`);
     $("formula").classList.remove("invalid");
   } catch (err) {
     if (seq !== parseSeq) return;
@@ -167,8 +204,7 @@ async function checkFormula() {
     $("formula").classList.add("invalid");
     const p = err.problem;
     if (p && p.line) {
-      node.innerHTML = `<span class="where">Line ${p.line}, column ${p.column}:</span> ` +
-        `${escapeHtml(String(p.detail).replace(/^formula: /, ""))}${caretBlock(p)}`;
+      setHtml(node, html`<span class="where">Line ${p.line}, column ${p.column}:</span> ${String(p.detail).replace(/^formula: /, "")}${caretBlock(p)}`);
     } else {
       node.textContent = err.message;
     }
@@ -183,14 +219,20 @@ async function refreshWorkspace() {
   try {
     state.preview = await call("POST", "/v1/workspaces/preview", { workspace: ws, picture: "none" });
     redraw();
+    checkFormula(); // the labels it warns about are known now
   } catch (err) {
     report(err);
   }
 }
 
+/** What the task forbids: the simulation's own list, else the plan's (its invariants' G !p). */
 function obstacles() {
+  const run = state.result && state.result.execution.settings.obstacles;
+  if (run) return run;
   const s = state.simSettings && state.simSettings.settings;
-  return (s && s.obstacles) || ["obs"];
+  if (s && s.obstacles) return s.obstacles;
+  if (state.plan && state.plan.obstacles) return state.plan.obstacles;
+  return ["obs"];
 }
 
 function initialRegion() {
@@ -240,17 +282,14 @@ async function plan() {
     return;
   }
   clearMessage();
+  clearResults();
+  redraw();
   $("plan-btn").disabled = true;
   $("plan-summary").hidden = false;
-  $("plan-summary").innerHTML = "<p>Planning…</p>";
+  setHtml($("plan-summary"), html`<p>Planning…</p>`);
   try {
     state.plan = await call("POST", "/v1/plans", body);
-    state.result = null;
-    $("sim-summary").hidden = true;
-    $("plots").replaceChildren();
-    $("player").hidden = true;
-    showCloseup(false);
-    renderPlan(state.plan);
+    showPlan(state.plan);
     redraw();
   } catch (err) {
     $("plan-summary").hidden = true;
@@ -260,40 +299,24 @@ async function plan() {
   }
 }
 
-function renderPlan(p) {
-  const node = $("plan-summary");
-  node.hidden = false;
-  const parts = [];
-  if (p.status === "feasible") {
-    const o = p.objective;
-    parts.push(`<p class="status-line"><span class="badge good">feasible</span> ` +
-      `<span id="objective">${o.kind === "completion" ? "completion time" : "weighted cost"}: ` +
-      `<strong>${escapeHtml(fmtTime(o.value_exact, o.value))}</strong></span></p>`);
-    parts.push(`<p class="hint">${escapeHtml(o.description)}; prefix ${o.prefix_cost} s, cycle ${o.cycle_cost} s` +
-      (o.alpha !== null && o.alpha !== undefined ? `, α = ${o.alpha}` : "") + `.</p>`);
+function showPlan(p) {
+  renderPlan($("plan-summary"), p);
+  if (p.status !== "feasible") {
+    setSimulateEnabled(false, "Nothing to simulate: the plan is infeasible (apply a relaxation, or change the task).");
   } else {
-    parts.push('<p class="status-line"><span class="badge bad">infeasible</span> no run satisfies the task on this workspace</p>');
+    setSimulateEnabled(true);
   }
-  parts.push(`<p>Task: <code>${escapeHtml(p.formula)}</code> · from region ${p.initial_region} · shape ${escapeHtml(p.shape)}</p>`);
-  if (p.explanation) parts.push(`<h3>Why</h3><div class="explanation" id="explanation">${escapeHtml(p.explanation)}</div>`);
-  if (p.warnings && p.warnings.length) {
-    parts.push('<h3>Warnings</h3><ul class="warnings" id="warnings">' + p.warnings.map((w) => `<li>${escapeHtml(w)}</li>`).join("") + "</ul>");
-  }
-  if (p.run) {
-    const rows = [];
-    const add = (v, part) => rows.push(`<tr class="${part}"><td>${part}</td><td class="num">${v.region}</td>` +
-      `<td class="num">${escapeHtml(fmtTime(v.time_exact, v.time))}</td><td>${escapeHtml(v.labels.join(", "))}</td></tr>`);
-    p.run.prefix.forEach((v) => add(v, "prefix"));
-    p.run.cycle.forEach((v) => add(v, "cycle"));
-    parts.push(`<h3>Run</h3><p class="hint">The prefix, then the cycle repeated every ` +
-      `${escapeHtml(fmtTime(p.run.period_exact, p.run.period))}.</p>` +
-      `<table id="visits"><thead><tr><th>part</th><th>region</th><th>arrival</th><th>labels</th></tr></thead>` +
-      `<tbody>${rows.join("")}</tbody></table>`);
-  }
-  if (p.certificate) parts.push(`<p class="hint">Certificate: ${escapeHtml(p.certificate.verdict)} (${escapeHtml(p.certificate.checked_by)}).</p>`);
-  const s = p.statistics;
-  parts.push(`<p class="hint">${s.product_states} product states, ${s.product_edges} edges, ${s.clocks} clocks; ${s.seconds.toFixed(3)} s.</p>`);
-  node.innerHTML = parts.join("");
+}
+
+/** Apply a relaxation: its formula in place of the task's, then plan it. */
+function applyRelaxation(event) {
+  const button = event.target.closest("button.apply");
+  if (!button) return;
+  $("formula").value = button.dataset.formula;
+  clearTimeout(formulaTimer);
+  formulaTimer = null;
+  applyFormula();
+  plan();
 }
 
 // ---- simulation ------------------------------------------------------------------------
@@ -304,6 +327,8 @@ function simulationBody() {
   // the page draws the executed path and animates it: it needs the sampled traces
   const settings = { ...base, sample_rate: Number($("sim-rate").value) || 20, plots: $("sim-plots").checked,
                      include_samples: true };
+  // each plot opens full size on the page, as PNG and as SVG
+  if (settings.plots && !base.plot_formats) settings.plot_formats = ["png", "svg"];
   const body = { plan: planBody, cycles: Number($("sim-cycles").value) || 1, settings };
   if (state.simSettings && state.simSettings.max_duration_s) body.max_duration_s = state.simSettings.max_duration_s;
   return body;
@@ -320,12 +345,16 @@ async function simulate() {
   }
   clearMessage();
   stopPlaying();
+  state.result = null;
+  redraw();
   $("simulate-btn").disabled = true;
   $("progress-box").hidden = false;
   $("progress").value = 0;
   $("sim-status").textContent = "submitting…";
   $("sim-summary").hidden = true;
-  $("plots").replaceChildren();
+  $("player").hidden = true;
+  showCloseup(false);
+  clearPlots($("plots"));
   try {
     const job = await call("POST", "/v1/simulations", body);
     state.job = job;
@@ -339,9 +368,11 @@ async function simulate() {
       state.result = await call("GET", job.links.result);
       if (state.result.plan) {
         state.plan = state.result.plan;
-        renderPlan(state.plan);
+        showPlan(state.plan);
       }
-      renderSimulation(state.result, final);
+      renderSimulation($("sim-summary"), state.result, final);
+      setupPlayer(state.result.execution.samples);
+      loadPlots($("plots"), final, report);
       redraw();
     } else if (final && final.status === "failed") {
       showMessage("The simulation failed: " + (final.error || "no reason was given") + ".");
@@ -351,7 +382,7 @@ async function simulate() {
   } catch (err) {
     report(err);
   } finally {
-    $("simulate-btn").disabled = false;
+    if (!state.plan || state.plan.status === "feasible") $("simulate-btn").disabled = false;
     $("cancel-btn").hidden = true;
     state.abort = null;
   }
@@ -361,8 +392,8 @@ function showJob(job) {
   if (!job) return;
   $("progress").value = job.progress || 0;
   const pct = Math.round((job.progress || 0) * 100);
-  const extra = job.error ? ` — ${job.error}` : "";
-  $("sim-status").textContent = `${job.status}, ${pct} %${extra}`;
+  // a failure's reason is said once, in the message above, not here too
+  $("sim-status").textContent = job.status === "failed" ? "failed" : `${job.status}, ${pct} %`;
   $("sim-status").dataset.status = job.status;
 }
 
@@ -370,94 +401,6 @@ async function cancel() {
   if (!state.job) return;
   try {
     await call("POST", state.job.links.cancel);
-  } catch (err) {
-    report(err);
-  }
-}
-
-function fmtMargin(v) {
-  if (v.margin === null || v.margin === undefined) return "—";
-  const m = Number(v.margin);
-  const text = Math.abs(m) >= 0.01 || m === 0 ? m.toFixed(3) : m.toExponential(2);
-  return `${text}${v.unit && v.unit !== "1" ? " " + v.unit : ""}`;
-}
-
-const VERDICT_NAMES = {
-  initial: "starts inside its region (Definition 1)",
-  funnel_s: "pose error inside its funnel",
-  funnel_v: "velocity error inside its funnel",
-  tube: "object within l0 of the desired position",
-  containment: "B(p_O, L̂) inside the two regions of each move",
-  arrival: "arrives in each region on time",
-  obstacles: "no obstacle touched",
-  completed: "every transition completed",
-};
-
-function renderSimulation(result, job) {
-  const e = result.execution, s = e.summary;
-  const rows = s.verdicts.map((v) => `<tr class="${v.holds ? "holds" : "fails"}"><td>${escapeHtml(v.name)}</td>` +
-    `<td>${escapeHtml(VERDICT_NAMES[v.name] || "")}</td>` +
-    `<td><span class="badge ${v.holds ? "good" : "bad"}">${v.holds ? "holds" : "fails"}</span></td>` +
-    `<td class="num">${escapeHtml(fmtMargin(v))}</td><td class="num">${v.at === null ? "—" : v.at.toFixed(2) + " s"}</td>` +
-    `<td>${escapeHtml(v.detail)}</td></tr>`);
-  const mitl = s.mitl;
-  const mitlBadge = mitl.verdict === "satisfied" ? "good" : mitl.verdict === "violated" ? "bad" : "warn";
-  const parts = [
-    `<h3>Simulation</h3><p class="status-line"><span class="badge ${s.ok ? "good" : "bad"}" id="sim-ok">${s.ok ? "every verdict holds" : "a verdict fails"}</span> ` +
-      `MITL on the executed word: <span class="badge ${mitlBadge}" id="mitl-verdict">${escapeHtml(mitl.verdict)}</span></p>`,
-    `<p class="hint">${s.simulated_time} s simulated in ${s.wall_time.toFixed(1)} s` +
-      (s.real_time_factor ? ` (${s.real_time_factor.toFixed(1)}× real time)` : "") + ` · job ${escapeHtml(job.id)}</p>`,
-    `<table id="verdicts"><thead><tr><th>verdict</th><th>what</th><th></th><th>margin</th><th>worst at</th><th>detail</th></tr></thead><tbody>${rows.join("")}</tbody></table>`,
-  ];
-  if (mitl.reason) parts.push(`<p>MITL: ${escapeHtml(mitl.reason)}</p>`);
-  if (e.failure) {
-    const f = e.failure;
-    parts.push(`<h3>Failure</h3><div class="explanation" id="failure">At t = ${f.time.toFixed(3)} s, transition ${f.transition} ` +
-      `(${escapeHtml(f.cause)}${f.dof ? ", " + escapeHtml(f.dof) : ""}): ${escapeHtml(f.message)}</div>`);
-  }
-  const peaks = s.peak_inputs.map((p) => `<tr><td>${escapeHtml(p.name)}</td><td class="num">${p.force_norm.toFixed(1)} N</td>` +
-    `<td class="num">${p.torque_norm.toFixed(1)} N m</td></tr>`);
-  parts.push(`<h3>Peak inputs</h3><table><thead><tr><th>agent</th><th>force</th><th>torque</th></tr></thead><tbody>${peaks.join("")}</tbody></table>`);
-  $("sim-summary").innerHTML = parts.join("");
-  $("sim-summary").hidden = false;
-  setupPlayer(e.samples);
-  loadPlots(job);
-}
-
-async function loadPlots(job) {
-  const box = $("plots");
-  box.replaceChildren();
-  const all = job.links.plots || [];
-  const pngs = all.filter((p) => p.endsWith(".png"));
-  for (const path of pngs) {
-    const name = path.split("/").pop().replace(/\.png$/, "");
-    const fig = document.createElement("figure");
-    const img = document.createElement("img");
-    img.alt = name + " plot";
-    img.dataset.plot = name;
-    const cap = document.createElement("figcaption");
-    const svg = path.replace(/\.png$/, ".svg");
-    // an SVG exists only when the simulation asked for it (settings.plot_formats)
-    cap.innerHTML = all.includes(svg)
-      ? `${escapeHtml(name)} · <a href="#" data-svg="${escapeHtml(svg)}">SVG</a>` : escapeHtml(name);
-    fig.append(img, cap);
-    box.appendChild(fig);
-    try {
-      const blob = await call("GET", path, undefined, { blob: true });
-      img.src = URL.createObjectURL(blob);
-    } catch (err) {
-      cap.textContent = `${name}: ${err.message}`;
-    }
-  }
-}
-
-async function openSvg(event) {
-  const link = event.target.closest("a[data-svg]");
-  if (!link) return;
-  event.preventDefault();
-  try {
-    const blob = await call("GET", link.dataset.svg, undefined, { blob: true });
-    window.open(URL.createObjectURL(blob), "_blank");
   } catch (err) {
     report(err);
   }
@@ -495,6 +438,7 @@ function stopPlaying() {
   state.playing = false;
   clearInterval(state.timer);
   $("play-btn").textContent = "▶ Play";
+  $("play-btn").dataset.playing = "false";
 }
 
 function togglePlay() {
@@ -505,6 +449,7 @@ function togglePlay() {
   if (Number(slider.value) >= samples.t.length - 1) slider.value = "0";
   state.playing = true;
   $("play-btn").textContent = "❚❚ Pause";
+  $("play-btn").dataset.playing = "true";
   const stride = Math.max(1, Math.round(samples.t.length / 400));
   state.timer = setInterval(() => {
     const next = Math.min(samples.t.length - 1, Number(slider.value) + stride);
@@ -544,13 +489,7 @@ async function loadPaper() {
   clearMessage();
   try {
     const ex = await call("GET", "/v1/examples/paper");
-    state.plan = null;
-    state.result = null;
-    $("plan-summary").hidden = true;
-    $("sim-summary").hidden = true;
-    $("plots").replaceChildren();
-    $("player").hidden = true;
-    showCloseup(false);
+    clearResults();
     const sim = ex.simulation || {};
     setBody(ex.plan, { simSettings: { cycles: sim.cycles, settings: sim.settings, max_duration_s: sim.max_duration_s } });
     applySimSettings();
@@ -574,7 +513,8 @@ function start() {
   $("curl-sim-btn").addEventListener("click", () => copyCurl("simulation"));
   $("time-slider").addEventListener("input", () => { stopPlaying(); showInstant(Number($("time-slider").value)); });
   $("play-btn").addEventListener("click", togglePlay);
-  $("plots").addEventListener("click", openSvg);
+  $("plan-summary").addEventListener("click", applyRelaxation);
+  setupViewer();
   fetch("/ui/model.json").then((r) => (r.ok ? r.json() : null)).then((m) => { state.model = m; }, () => {});
   showMessage("Load the paper's example, or paste a POST /v1/plans body, then Plan and Simulate.", { kind: "info" });
   document.body.dataset.ready = "true";

@@ -2,7 +2,12 @@
 // executed path, and the object with its grasp points at one instant.
 
 const NS = "http://www.w3.org/2000/svg";
-const PALETTE = ["#7fb3e6", "#f2b880", "#a8d5a2", "#d6a6e0", "#f5de7a", "#9fd8d6", "#e7a0a8"];
+// The fixed palette, shared with sim/plots.py (workspace.png): a label named after one of
+// these colours gets it, the others take OTHERS in the order of their sorted names. A label's
+// name never becomes a colour itself (a name like "var(--a)" would pass CSS.supports).
+export const NAMED = { green: "#2ca02c", blue: "#1f77b4", red: "#d62728", orange: "#ff7f0e", purple: "#9467bd", yellow: "#e5c700" };
+export const OTHERS = ["#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
+export const OBSTACLE = "#5d6670";
 
 export function el(name, attrs = {}, parent = null, text = null) {
   const node = document.createElementNS(NS, name);
@@ -12,9 +17,15 @@ export function el(name, attrs = {}, parent = null, text = null) {
   return node;
 }
 
-function labelColour(name, index) {
-  if (window.CSS && CSS.supports && CSS.supports("color", name)) return name;
-  return PALETTE[index % PALETTE.length];
+/** Each label's colour from the fixed palette (names sorted; obstacles excluded). */
+export function labelColours(names, obstacles) {
+  const out = new Map();
+  let k = 0;
+  for (const n of [...names].sort()) {
+    if (obstacles.has(n)) { out.set(n, OBSTACLE); continue; }
+    out.set(n, Object.prototype.hasOwnProperty.call(NAMED, n) ? NAMED[n] : OTHERS[k++ % OTHERS.length]);
+  }
+  return out;
 }
 
 export function fmtTime(exact, approx) {
@@ -60,8 +71,8 @@ export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion
     el("path", { d: "M0,0 L10,5 L0,10 z", fill: colour }, m);
   }
   const names = [...new Set(regions.flatMap((r) => r.labels))].sort();
-  const colours = new Map(names.map((n, i) => [n, labelColour(n, i)]));
   const obstacleSet = new Set(obstacles);
+  const colours = labelColours(names, obstacleSet);
   const cells = el("g", { class: "cells" }, svg);
   for (const r of regions) {
     const layer = layerOf.get(r.id);
@@ -229,24 +240,36 @@ export function drawInstant(view, closeup, samples, i, grasps, l0) {
   el("text", { x: 6, y: size - 6, "font-size": 11, fill: "#555" }, closeup, `yaw ${(Number(samples.eta_O[i][2]) * 180 / Math.PI).toFixed(1)}°, close-up ${span.toFixed(1)} m wide`);
 }
 
-/** The legend of the drawing. */
-export function legend(node, view, { executed = false } = {}) {
-  const items = [];
-  for (const [name, colour] of view.colours) {
-    if (view.obstacles.has(name)) continue;
-    items.push(`<div><span class="sw" style="background:${colour};opacity:.6"></span>${escapeHtml(name)}</div>`);
-  }
-  items.push('<div><span class="sw" style="background:#5d6670"></span>obstacle (' + [...view.obstacles].map(escapeHtml).join(", ") + ")</div>");
-  items.push('<div><span class="sw" style="border:3px solid #111;height:6px;width:16px"></span>initial region</div>');
-  items.push('<div><span class="sw" style="background:#1f6fd1;height:3px"></span>run: prefix</div>');
-  items.push('<div><span class="sw" style="border-top:3px dashed #e07b00;height:0"></span>run: cycle (↻, repeated)</div>');
-  if (executed) {
-    items.push('<div><span class="sw" style="background:#c0262d;height:2px"></span>object\'s path (simulated)</div>');
-    items.push('<div><span class="sw" style="border:1px dashed #c0262d;border-radius:50%;width:10px"></span>l0 around p_d</div>');
-  }
-  node.innerHTML = items.join("");
+function swatch(row, cls, colour = null) {
+  const sw = document.createElement("span");
+  sw.className = "sw " + cls;
+  if (colour) sw.style.background = colour; // CSSOM, from the palette: not a style attribute
+  row.prepend(sw);
 }
 
-export function escapeHtml(text) {
-  return String(text).replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[c]);
+/** The legend of the drawing (built as nodes: label names are text, never markup). */
+export function legend(node, view, { executed = false } = {}) {
+  node.replaceChildren();
+  const item = (text, cls, colour = null) => {
+    const row = document.createElement("div");
+    row.textContent = text;
+    swatch(row, cls, colour);
+    node.appendChild(row);
+    return row;
+  };
+  for (const [name, colour] of view.colours) {
+    if (view.obstacles.has(name)) continue;
+    item(name, "sw-label", colour).dataset.label = name;
+  }
+  const present = [...view.obstacles].filter((n) => view.colours.has(n));
+  if (present.length) item(`obstacle (${present.join(", ")})`, "sw-obstacle").id = "legend-obstacles";
+  item("initial region", "sw-initial");
+  item("run: prefix", "sw-prefix");
+  item("run: cycle (↻, repeated)", "sw-cycle");
+  if (executed) {
+    item("object's path (simulated)", "sw-exec");
+    item("l0 around p_d", "sw-l0");
+  }
 }
+
+export { escapeHtml } from "./html.js";

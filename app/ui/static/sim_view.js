@@ -1,0 +1,159 @@
+// The simulation's answer on the page, outcome first: satisfied (green), satisfied with
+// warnings (amber, each warning in words), or violated (red: the first failure, which
+// verdict, when and where). The verdict table follows and agrees with it; then the peaks,
+// and the plots, each opening full size (PNG, or its SVG) on a click.
+
+import { call } from "./api.js";
+import { html, setHtml } from "./html.js";
+
+const VERDICT_NAMES = {
+  initial: "starts inside its region (Definition 1)",
+  funnel_s: "pose error inside its funnel",
+  funnel_v: "velocity error inside its funnel",
+  tube: "object within l0 of the desired position",
+  containment: "B(p_O, L̂) inside the two regions of each move",
+  arrival: "arrives in each region on time",
+  obstacles: "no obstacle touched",
+  wrench_limits: "inputs within the wrench limits",
+  completed: "every transition completed",
+};
+
+function fmtMargin(v) {
+  if (v.margin === null || v.margin === undefined) return "—";
+  const m = Number(v.margin);
+  const text = Math.abs(m) >= 0.01 || m === 0 ? m.toFixed(3) : m.toExponential(2);
+  return `${text}${v.unit && v.unit !== "1" ? " " + v.unit : ""}`;
+}
+
+const fmtAt = (t) => (t === null || t === undefined ? "—" : `${Number(t).toFixed(2)} s`);
+
+/** The verdict a warning is about ("funnel_s: ..." -> funnel_s; "peak input: ..." -> peak input). */
+function warnedName(text) {
+  const k = text.indexOf(":");
+  return k > 0 ? text.slice(0, k) : "";
+}
+
+/** The outcome as its three states; returns [state, markup]. */
+function outcomeView(outcome, warnings) {
+  if (outcome.verdict === "violated") {
+    const when = outcome.time === null || outcome.time === undefined ? "" : ` at t = ${Number(outcome.time).toFixed(3)} s`;
+    return ["violated", html`<div class="outcome bad" id="outcome" data-state="violated"><p class="status-line"><span class="badge bad">violated</span> first failure: <strong id="outcome-verdict">${outcome.failed_verdict}</strong>${when}</p><p id="outcome-cause">${outcome.cause || ""}</p></div>`];
+  }
+  if (outcome.verdict === "satisfied" && warnings.length) {
+    return ["warnings", html`<div class="outcome warn" id="outcome" data-state="warnings"><p class="status-line"><span class="badge warn">satisfied with warnings</span> every verdict holds, but:</p><ul class="warnings" id="sim-warnings">${warnings.map((w) => html`<li>${w}</li>`)}</ul></div>`];
+  }
+  if (outcome.verdict === "satisfied") {
+    return ["satisfied", html`<div class="outcome good" id="outcome" data-state="satisfied"><p class="status-line"><span class="badge good">satisfied</span> every verdict holds, with no warning</p></div>`];
+  }
+  return ["other", html`<div class="outcome" id="outcome" data-state="${outcome.verdict}"><p class="status-line"><span class="badge warn">${outcome.verdict}</span> ${outcome.cause || ""}</p></div>`];
+}
+
+export function renderSimulation(node, result, job) {
+  const e = result.execution, s = e.summary;
+  const outcome = result.outcome || { verdict: s.ok ? "satisfied" : "violated" };
+  const warnings = result.warnings || s.warnings || [];
+  const warned = new Set(warnings.map(warnedName));
+  const [, head] = outcomeView(outcome, warnings);
+  const rows = s.verdicts.map((v) => {
+    // the table agrees with the outcome: the verdict it names as failed is shown failing
+    const fails = !v.holds || (outcome.verdict === "violated" && outcome.failed_verdict === v.name);
+    const cls = fails ? "fails" : warned.has(v.name) ? "warned" : "holds";
+    const badge = fails ? html`<span class="badge bad">fails</span>`
+      : warned.has(v.name) ? html`<span class="badge warn">holds, barely</span>` : html`<span class="badge good">holds</span>`;
+    const first = v.first_failure !== null && v.first_failure !== undefined ? `first fails at ${Number(v.first_failure).toFixed(2)} s; ` : "";
+    return html`<tr class="${cls}" data-verdict="${v.name}"><td>${v.name}</td><td>${VERDICT_NAMES[v.name] || ""}</td><td>${badge}</td><td class="num">${fmtMargin(v)}</td><td class="num">${fmtAt(v.at)}</td><td>${first}${v.detail}</td></tr>`;
+  });
+  const mitl = s.mitl;
+  const mitlBadge = mitl.verdict === "satisfied" ? "good" : mitl.verdict === "violated" ? "bad" : "warn";
+  const parts = [
+    html`<h3>Simulation</h3>`, head,
+    html`<p>MITL on the executed word: <span class="badge ${mitlBadge}" id="mitl-verdict">${mitl.verdict}</span>${mitl.failed ? html` <span id="mitl-failed">${mitl.failed}</span>` : ""}${mitl.reason ? html` — ${mitl.reason}` : ""}</p>`,
+    html`<p class="hint">${s.simulated_time} s simulated in ${s.wall_time.toFixed(1)} s${s.real_time_factor ? ` (${s.real_time_factor.toFixed(1)}× real time)` : ""} · job ${job.id}</p>`,
+    html`<table id="verdicts"><thead><tr><th>verdict</th><th>what</th><th></th><th>margin</th><th>worst at</th><th>detail</th></tr></thead><tbody>${rows}</tbody></table>`,
+  ];
+  if (e.failure) {
+    const f = e.failure;
+    parts.push(html`<h3>Failure</h3><div class="explanation" id="failure">At t = ${f.time.toFixed(3)} s, transition ${f.transition} (${f.cause}${f.dof ? ", " + f.dof : ""}): ${f.message}</div>`);
+  }
+  const over = warnings.map((w) => /max_input_force = ([0-9.eE+-]+) N/.exec(w)).find(Boolean);
+  const limit = over ? Number(over[1]) : null;
+  const peaks = s.peak_inputs.map((p) => html`<tr class="${warned.has("peak input") && limit !== null && p.force_norm > limit ? "warned" : ""}"><td>${p.name}</td><td class="num">${p.force_norm.toFixed(1)} N</td><td class="num">${fmtAt(p.force_at)}</td><td class="num">${p.torque_norm.toFixed(1)} N m</td></tr>`);
+  parts.push(html`<h3>Peak inputs (at the solver's steps)</h3><table id="peaks"><thead><tr><th>agent</th><th>force</th><th>at</th><th>torque</th></tr></thead><tbody>${peaks}</tbody></table>`);
+  setHtml(node, html`${parts}`);
+  node.hidden = false;
+}
+
+// ---- the plots ----------------------------------------------------------------------------
+
+const blobs = new Map(); // plot path -> object URL
+
+async function blobUrl(path) {
+  if (!blobs.has(path)) blobs.set(path, URL.createObjectURL(await call("GET", path, undefined, { blob: true })));
+  return blobs.get(path);
+}
+
+export function clearPlots(box) {
+  box.replaceChildren();
+  for (const url of blobs.values()) URL.revokeObjectURL(url);
+  blobs.clear();
+  closeViewer();
+}
+
+export async function loadPlots(box, job, onError) {
+  clearPlots(box);
+  const all = job.links.plots || [];
+  for (const path of all.filter((p) => p.endsWith(".png"))) {
+    const name = path.split("/").pop().replace(/\.png$/, "");
+    const svg = path.replace(/\.png$/, ".svg");
+    const fig = document.createElement("figure");
+    const button = document.createElement("button");
+    button.type = "button";
+    button.className = "plot-open";
+    button.title = "Open full size";
+    const img = document.createElement("img");
+    img.alt = name + " plot";
+    img.dataset.plot = name;
+    button.appendChild(img);
+    const cap = document.createElement("figcaption");
+    cap.textContent = name + " · click to enlarge";
+    fig.append(button, cap);
+    box.appendChild(fig);
+    button.addEventListener("click", () => openViewer(name, path, all.includes(svg) ? svg : null, onError));
+    try {
+      img.src = await blobUrl(path);
+    } catch (err) {
+      cap.textContent = `${name}: ${err.message}`;
+    }
+  }
+}
+
+function closeViewer() {
+  const v = document.getElementById("viewer");
+  if (v) v.hidden = true;
+}
+
+async function openViewer(name, png, svg, onError) {
+  const v = document.getElementById("viewer");
+  const img = document.getElementById("viewer-img");
+  const link = document.getElementById("viewer-svg");
+  document.getElementById("viewer-title").textContent = name;
+  try {
+    img.src = await blobUrl(png);
+    img.dataset.plot = name;
+    link.hidden = !svg;
+    if (svg) {
+      link.href = await blobUrl(svg);
+      link.download = `${name}.svg`;
+    }
+    v.hidden = false;
+  } catch (err) {
+    onError(err);
+  }
+}
+
+export function setupViewer() {
+  const v = document.getElementById("viewer");
+  document.getElementById("viewer-close").addEventListener("click", closeViewer);
+  v.addEventListener("click", (event) => { if (event.target === v) closeViewer(); });
+  document.addEventListener("keydown", (event) => { if (event.key === "Escape") closeViewer(); });
+}
