@@ -11,10 +11,17 @@ safe in a server thread); :func:`render` turns it into PNG or SVG bytes, and eac
   funnel ``p_d +/- rho_s`` and the ``l0`` bounds (Fig. 5).
 * :func:`plot_tube`: the paper's claim itself, ``||p_O - p_d||`` against ``l0`` over time
   (x-y on a planar grid), with the switching times marked.
-* :func:`plot_inputs`: the inputs ``u_i`` of each agent (Fig. 6): forces (rows 1-3, N) and
-  the Euler-rate moments (rows 4-6, N m), at most four agents a row.
+* :func:`plot_inputs`: the inputs ``u_i`` of each agent (Fig. 6): forces (rows 1-3, N) with
+  ``||f_i||`` and its peak marked, and the Euler-rate moments (rows 4-6, N m), at most four
+  agents a row.
 * :func:`plot_funnels`: each error ``e_s,k``, ``e_v,k`` against ``+/- rho`` (its funnel), and
-  ``xi`` against ``+/- 1``.
+  ``xi`` against ``+/- 1``, the largest ``|xi|`` of each funnel marked.
+
+Where peaks matter (inputs, funnels, tube) the curves are drawn from the solver-resolution
+record: the trace at the solver's accepted steps (``ExecutionResult.steps``, the rows the
+verdicts and ``summary.peak_inputs`` are computed from) merged with the samples
+(``ExecutionResult.samples``), so a 10-30 ms spike after a switch is drawn, and the peak
+marked on the plot is the one the summary reports.
 
 Legends sit outside the data (above the panels or beside the map) and every panel has its
 time axis labelled. :func:`figure` builds one of :data:`FIGURES` by name; :func:`render_all`
@@ -24,6 +31,7 @@ gives all of an execution as ``{file name: bytes}``.
 from __future__ import annotations
 
 import io
+import textwrap
 from typing import Literal
 
 import matplotlib
@@ -36,6 +44,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
 from planner import Workspace
+from sim.results import Trace
 from sim.verify import ExecutionResult
 
 __all__ = [
@@ -56,7 +65,12 @@ __all__ = [
 ]
 
 ImageFormat = Literal["png", "svg"]
-_COLOURS = {"obs": "#d62728", "blue": "#1f77b4", "green": "#2ca02c"}
+NAMED = {"green": "#2ca02c", "blue": "#1f77b4", "red": "#d62728", "orange": "#ff7f0e",
+         "purple": "#9467bd", "yellow": "#e5c700"}
+"""Labels named after a colour get it; the same palette as the page (app/ui/static/grid.js)."""
+OTHERS = ("#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
+"""The other labels' colours, in the order of their sorted names (as on the page)."""
+OBSTACLE = "#5d6670"
 _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 _TIME = "t (s)"
 
@@ -71,33 +85,49 @@ def render(fig: Figure, fmt: ImageFormat = "png", dpi: int = 110) -> bytes:
     return buf.getvalue()
 
 
-def _label_colour(labels: frozenset[str]) -> str | None:
-    for name in ("obs", "green", "blue"):
-        if name in labels:
-            return _COLOURS[name]
-    if labels:
-        return "#ff7f0e"
-    return None
+def label_colours(names: set[str], obstacles: frozenset[str]) -> dict[str, str]:
+    """Each label's colour: :data:`OBSTACLE` for an obstacle, its :data:`NAMED` colour, else
+    the next of :data:`OTHERS` in sorted order (the page's ``labelColours``)."""
+    out, k = {}, 0
+    for n in sorted(names):
+        if n in obstacles:
+            out[n] = OBSTACLE
+        elif n in NAMED:
+            out[n] = NAMED[n]
+        else:
+            out[n] = OTHERS[k % len(OTHERS)]
+            k += 1
+    return out
 
 
-def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None) -> Figure:
+def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None,
+                   obstacles: frozenset[str] | None = None) -> Figure:
     """The workspace from above: cells with ids and labels, and the run if ``result`` is given.
 
-    A 3-D grid is drawn as its x-y footprint; stacked cells list all their ids.
+    Obstacles (``obstacles``; by default the result's, else ``obs``) are hatched grey, the
+    other labels take the page's palette. A 3-D grid is drawn as its x-y footprint; stacked
+    cells list all their ids.
     """
+    if obstacles is None:
+        obstacles = frozenset(result.settings.get("obstacles", ["obs"]) if result is not None
+                              else ["obs"])
     fig = Figure(figsize=(6.4, 6.0))
     ax = fig.add_subplot(1, 1, 1)
     cells: dict[tuple[int, int], list[int]] = {}
     for r in workspace.regions:
         cells.setdefault((r.index[0], r.index[1]), []).append(r.id)
+    colours = label_colours(set().union(*(r.labels for r in workspace.regions)), obstacles)
     for ids in cells.values():
         reg = workspace.region(ids[0])
         x0, y0 = float(reg.lower[0]), float(reg.lower[1])
         side = float(workspace.side)
         labels: frozenset[str] = frozenset().union(*(workspace.region(i).labels for i in ids))
-        colour = _label_colour(labels)
+        blocked = bool(labels & obstacles)
+        free = sorted(labels - obstacles)
+        colour = OBSTACLE if blocked else colours[free[0]] if free else None
         ax.add_patch(Rectangle((x0, y0), side, side, facecolor=colour or "white",
-                               alpha=0.35 if colour else 1.0, edgecolor="0.3", lw=1.0))
+                               alpha=0.8 if blocked else 0.35 if colour else 1.0,
+                               hatch="//" if blocked else None, edgecolor="0.3", lw=1.0))
         text = ",".join(str(i) for i in ids)
         if labels:
             text += "\n" + " ".join(sorted(labels))
@@ -129,7 +159,7 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None) 
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=7,
                   frameon=False)
         title = "Executed run: " + " -> ".join(str(v.region) for v in result.visits)
-    ax.set_title(title, fontsize=9)
+    ax.set_title("\n".join(textwrap.wrap(title, 78, break_on_hyphens=False)), fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -203,7 +233,9 @@ def plot_tube(result: ExecutionResult) -> Figure:
         ax.plot([t[k]], [dist[k]], "o", color="#1f77b4", ms=4,
                 label=f"max {dist[k]:.3g} m at t = {t[k]:.3g} s")
     _switches(ax, result, label=True)
-    ax.set_ylim(0.0, max(1.15 * l0, float(dist.max()) * 1.05 if len(dist) else 0.0))
+    # the axes hold every curve: the funnel's bound too, which jumps back up at each switch
+    top = max([1.15 * l0, *(1.05 * float(np.nanmax(c)) for c in (dist, bound) if len(c))])
+    ax.set_ylim(0.0, top)
     ax.set_xlabel(_TIME)
     ax.set_ylabel("m")
     _top_legend(fig, ax, 3)
@@ -213,10 +245,34 @@ def plot_tube(result: ExecutionResult) -> Figure:
     return fig
 
 
+def solver_resolution(result: ExecutionResult) -> Trace:
+    """The samples and the solver's accepted steps together, in time order: the record the
+    verdicts and the peaks are computed from (``result.steps`` and ``result.samples``)."""
+    parts = [tr for tr in (result.samples, result.steps) if len(tr)]
+    if not parts:
+        return result.samples
+    both = Trace.concat(parts)
+    order = np.argsort(both.t, kind="stable")
+    return both.select(order)
+
+
+def _mark_peak(ax: object, t: np.ndarray, y: np.ndarray, what: str, unit: str) -> None:
+    if not len(t):
+        return
+    k = int(np.argmax(y))
+    ax.plot([t[k]], [y[k]], "o", color="#d62728", ms=5, zorder=5)  # type: ignore[attr-defined]
+    ax.annotate(f"peak {what} = {y[k]:.4g} {unit}\nat t = {t[k]:.2f} s",  # type: ignore[attr-defined]
+                (t[k], y[k]), xytext=(0.98, 0.96), textcoords="axes fraction", ha="right",
+                va="top", fontsize=7, color="#b3261e",
+                bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.85},
+                arrowprops={"arrowstyle": "-", "color": "#b3261e", "lw": 0.6})
+
+
 def plot_inputs(result: ExecutionResult) -> Figure:
-    """Per agent: the force rows ``u_i(1..3)`` (N) and the moment rows ``u_i(4..6)`` (N m);
-    four agents a row at most."""
-    s = result.samples
+    """Per agent: the force rows ``u_i(1..3)`` (N) with ``||f_i||`` and its peak marked, and
+    the moment rows ``u_i(4..6)`` (N m); four agents a row at most. Drawn from
+    :func:`solver_resolution`: the peak is the one ``summary.peak_inputs`` reports."""
+    s = solver_resolution(result)
     n = result.agents
     cols = min(n, 4)
     rows = -(-n // cols)
@@ -230,6 +286,9 @@ def plot_inputs(result: ExecutionResult) -> Figure:
             top.plot(s.t, s.u[:, i, k], lw=0.8, color=f"C{k}",
                      label=f"u({k + 1}) / u({k + 4}): {'xyz'[k]} / {_AXES[3 + k]}")
             bottom.plot(s.t, s.u[:, i, 3 + k], lw=0.8, color=f"C{k}")
+        norm = np.linalg.norm(s.u[:, i, :3], axis=1)
+        top.plot(s.t, norm, lw=0.6, color="0.35", label="||f_i||")
+        _mark_peak(top, s.t, norm, "||f||", "N")
         top.set_title(f"agent {i + 1}: force", fontsize=9)
         bottom.set_title(f"agent {i + 1}: moment (Euler-rate dual)", fontsize=9)
         top.set_ylabel("N")
@@ -239,19 +298,20 @@ def plot_inputs(result: ExecutionResult) -> Figure:
             ax.tick_params(labelsize=7)
         first = first or top
     assert first is not None
-    _top_legend(fig, first, 3)
+    _top_legend(fig, first, 4)
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.5 / (5.0 * rows + 0.4)))
     return fig
 
 
 def plot_funnels(result: ExecutionResult) -> Figure:
     """``e_s,k`` and ``e_v,k`` (black) against ``+/- rho_s,k``, ``+/- rho_v,k`` (red), and the
-    normalized errors ``xi`` against ``+/- 1`` below each (at most ~2500 points per curve)."""
-    s = result.samples
-    k_step = max(1, len(s) // 2500)  # 24 panels: thin the smooth curves for rendering speed
-    s = s.select(np.arange(len(s)) % k_step == 0) if k_step > 1 else s
+    normalized errors ``xi`` against ``+/- 1`` below each, the largest ``|xi|`` of each funnel
+    marked (its ``1 - max |xi|`` is the verdict's margin). Drawn from
+    :func:`solver_resolution`, thinned to ~2500 rows that keep each bucket's largest ``|xi|``."""
+    s = _thin(solver_resolution(result), 2500)
     fig = Figure(figsize=(11.0, 8.2))
     first = None
+    worst = [int(np.argmax(np.abs(x).max(axis=0))) if len(s) else -1 for x in (s.xi_s, s.xi_v)]
     for row, (name, err, rho, unit) in enumerate((
         ("e_s", s.e_s, s.rho_s, ("m", "rad")), ("e_v", s.e_v, s.rho_v, ("m/s", "rad/s")),
     )):
@@ -267,6 +327,12 @@ def plot_funnels(result: ExecutionResult) -> Figure:
                 low.axhline(sign, color="#d62728", lw=0.7, ls="--",
                             label="+/- 1" if sign > 0 else None)
             low.plot(s.t, xi, color="#1f77b4", lw=0.8, label="xi = e / rho")
+            if k == worst[row] and len(s):
+                j = int(np.argmax(np.abs(xi)))
+                low.plot([s.t[j]], [xi[j]], "o", color="#d62728", ms=4, zorder=5)
+                low.annotate(f"max |xi| = 1 - {1.0 - abs(float(xi[j])):.2g}\nat t = "
+                             f"{s.t[j]:.2f} s", (s.t[j], xi[j]), xytext=(0.03, 0.06),
+                             textcoords="axes fraction", fontsize=6, color="#b3261e")
             low.set_ylim(-1.1, 1.1)
             low.set_title(f"xi_{name[-1]},{_AXES[k]}", fontsize=8)
             for a in (ax, low):
@@ -281,6 +347,23 @@ def plot_funnels(result: ExecutionResult) -> Figure:
                frameon=False, bbox_to_anchor=(0.5, 0.998))
     fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.97))
     return fig
+
+
+def _thin(tr: Trace, most: int) -> Trace:
+    """At most about ``most`` rows: per bucket of rows, the one with the largest ``|xi|``
+    (over both funnels), so no peak is lost to the thinning."""
+    n = len(tr)
+    if n <= most:
+        return tr
+    size = -(-n // most)
+    score = np.maximum(np.abs(tr.xi_s).max(axis=1), np.abs(tr.xi_v).max(axis=1))
+    pad = np.full(size * -(-n // size) - n, -np.inf)
+    buckets = np.concatenate([score, pad]).reshape(-1, size)
+    keep = np.argmax(buckets, axis=1) + size * np.arange(buckets.shape[0])
+    # also each DOF's own largest |xi| (the marked peak of another DOF than the bucket's)
+    extra = np.concatenate([np.argmax(np.abs(tr.xi_s), axis=0), np.argmax(np.abs(tr.xi_v), axis=0)])
+    rows = np.unique(np.concatenate([keep[keep < n], extra]))
+    return tr.select(rows)
 
 
 def workspace_image(workspace: Workspace, result: ExecutionResult | None = None,

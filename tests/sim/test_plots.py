@@ -5,6 +5,7 @@ from __future__ import annotations
 import io
 from fractions import Fraction
 
+import matplotlib.colors
 import matplotlib.image
 import numpy as np
 import pytest
@@ -75,8 +76,54 @@ def test_inputs_per_agent(result: ExecutionResult) -> None:
     assert len(fig.axes) == 6
     titles = [a.get_title() for a in fig.axes]
     assert "agent 1: force" in titles and "agent 3: moment (Euler-rate dual)" in titles
-    assert all(len(a.lines) == 3 for a in fig.axes)
+    forces = [a for a in fig.axes if a.get_title().endswith(": force")]
+    assert all(len(a.lines) == 5 for a in forces)  # u(1..3), ||f_i|| and its peak
+    assert all(len(a.lines) == 3 for a in fig.axes if a not in forces)
     not_blank(plots.inputs_image(result))
+
+
+def test_the_plots_show_the_peaks_the_summary_reports(result: ExecutionResult) -> None:
+    """Issue 19, case 2: the inputs and funnels plots read the solver-resolution record (the
+    solver's steps with the samples), mark the peak, and say the summary's figure."""
+    fig = plots.plot_inputs(result)
+    forces = [a for a in fig.axes if a.get_title().endswith(": force")]
+    for ax, peak in zip(forces, result.summary["peak_inputs"], strict=True):
+        norm = next(line for line in ax.lines if line.get_label() == "||f_i||")
+        assert float(np.max(norm.get_ydata())) == pytest.approx(peak["force_norm"], rel=1e-12)
+        (note,) = [t.get_text() for t in ax.texts]
+        assert note == (f"peak ||f|| = {peak['force_norm']:.4g} N\n"
+                        f"at t = {peak['force_at']:.2f} s")
+    # the solver's steps are drawn: more rows than the samples alone
+    assert len(forces[0].lines[0].get_xdata()) == len(result.samples) + len(result.steps)
+    funnels = plots.plot_funnels(result)
+    notes = [t.get_text() for a in funnels.axes for t in a.texts]
+    margin = {v["name"]: v["margin"] for v in result.summary["verdicts"]}
+    assert len(notes) == 2
+    for note, name in zip(notes, ("funnel_s", "funnel_v"), strict=True):
+        assert note.startswith(f"max |xi| = 1 - {margin[name]:.2g}\n"), (note, margin[name])
+
+
+def test_axes_hold_their_curves_and_titles_wrap(result: ExecutionResult) -> None:
+    fig = plots.plot_tube(result)
+    (ax,) = fig.axes
+    top = ax.get_ylim()[1]
+    curves = [line for line in ax.lines if len(line.get_ydata()) > 2]  # not the switch lines
+    assert len(curves) == 2
+    assert all(float(np.nanmax(line.get_ydata())) <= top for line in curves)
+    long = ExecutionResult(**{**result.__dict__, "visits": result.visits * 8})
+    title = plots.plot_workspace(WS, long).axes[0].get_title()
+    assert "\n" in title and all(len(line) <= 78 for line in title.splitlines())
+    assert title.replace("\n", " ").endswith("-> 1")
+
+
+def test_the_workspace_uses_the_page_palette() -> None:
+    fig = plots.plot_workspace(WS, obstacles=frozenset({"obs"}))
+    colours = {p.get_facecolor()[:3] for p in fig.axes[0].patches}
+    hexes = {matplotlib.colors.to_hex(c) for c in colours}
+    assert {"#2ca02c", "#1f77b4", plots.OBSTACLE} <= hexes
+    assert plots.label_colours({"wall", "obs", "green", "zone", "blue"}, frozenset({"wall"})) \
+        == {"blue": "#1f77b4", "green": "#2ca02c", "obs": "#ff7f0e", "wall": plots.OBSTACLE,
+            "zone": "#9467bd"}
 
 
 def test_funnels_per_dof(result: ExecutionResult) -> None:
