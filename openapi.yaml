@@ -762,9 +762,9 @@ paths:
           title: Job Id
       responses:
         '200':
-          description: 'Server-sent events: ''job'' (the job, each time its status or progress changes),
-            then ''end'' (its final state); the stream closes when the job ends (''error'' first if the
-            job store fails).'
+          description: 'Server-sent events: ''job'' (the whole job, when its status changes), ''progress''
+            ({id, status, progress} when only the progress moved), then ''end'' (the final job); the stream
+            closes when the job ends (''error'' first if the job store fails).'
           content:
             text/event-stream:
               schema:

@@ -203,6 +203,17 @@ def test_jobs_through_http(tmp_path: Path) -> None:
         blocks = [b for b in text.split("\n\n") if b]
         assert blocks[-1].startswith("event: end") and '"status":"succeeded"' in blocks[-1]
         assert len(blocks) >= 3  # progress came through on the way
+        # progress events carry the progress, not the whole job (issue 19, case 8); a status
+        # change still sends the whole job
+        names = [b.split("\n", 1)[0] for b in blocks]
+        assert "event: progress" in names and names[0] == "event: job"
+        for b in blocks:
+            data = json.loads(b.split("data: ", 1)[1])
+            if b.startswith("event: progress"):
+                assert set(data) == {"id", "status", "progress"}
+                assert data["status"] == "running" and 0 <= data["progress"] <= 1
+            else:
+                assert {"id", "links", "status", "attempts"} <= set(data)
         done = wait_job(c, job["id"])
         assert done["status"] == "succeeded" and done["progress"] == 1 and done["attempts"] == 1
         assert c.get(f"/v1/jobs/{job['id']}/result").json() == {"slept": 1.0, "echo": "hi"}

@@ -195,9 +195,10 @@ class _CountedStream(StreamingResponse):
     "/jobs/{job_id}/events", operation_id="streamJobEvents",
     summary="Follow a job's progress (server-sent events)",
     response_class=StreamingResponse,
-    responses={200: {"description": "Server-sent events: 'job' (the job, each time its status "
-                     "or progress changes), then 'end' (its final state); the stream closes "
-                     "when the job ends ('error' first if the job store fails).",
+    responses={200: {"description": "Server-sent events: 'job' (the whole job, when its "
+                     "status changes), 'progress' ({id, status, progress} when only the "
+                     "progress moved), then 'end' (the final job); the stream closes when the "
+                     "job ends ('error' first if the job store fails).",
                      "content": {"text/event-stream": {"schema": {"type": "string"}}}},
                **problem_responses(401, 404, 422, 429, 503)},
 )
@@ -215,8 +216,15 @@ async def stream_job_events(job_id: str, jobs: JobsDep, request: Request,
     slots.take(settings.max_event_streams)
 
     async def stream() -> AsyncIterator[bytes]:
+        last_status = None
         try:
             async for job in jobs.events(job_id, interval_s=settings.event_poll_s):
+                if job.status == last_status and not job.done:
+                    # only the progress moved: say that, not the whole job again
+                    yield _sse("progress", {"id": job.id, "status": job.status,
+                                            "progress": job.progress})
+                    continue
+                last_status = job.status
                 data = job_summary(job).model_dump(mode="json")
                 yield _sse("end" if job.done else "job", data)
         except JobNotFound:
