@@ -260,9 +260,12 @@ def _mark_peak(ax: object, t: np.ndarray, y: np.ndarray, what: str, unit: str) -
     if not len(t):
         return
     k = int(np.argmax(y))
+    late = bool(t[k] > 0.5 * (float(t[0]) + float(t[-1])))
     ax.plot([t[k]], [y[k]], "o", color="#d62728", ms=5, zorder=5)  # type: ignore[attr-defined]
     ax.annotate(f"peak {what} = {y[k]:.4g} {unit}\nat t = {t[k]:.2f} s",  # type: ignore[attr-defined]
-                (t[k], y[k]), xytext=(0.98, 0.96), textcoords="axes fraction", ha="right",
+                # the note on the side away from the peak, so it covers neither
+                (t[k], y[k]), xytext=(0.02, 0.96) if late else (0.98, 0.96),
+                textcoords="axes fraction", ha="left" if late else "right",
                 va="top", fontsize=7, color="#b3261e",
                 bbox={"boxstyle": "round,pad=0.2", "fc": "white", "ec": "none", "alpha": 0.85},
                 arrowprops={"arrowstyle": "-", "color": "#b3261e", "lw": 0.6})

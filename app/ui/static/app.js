@@ -57,10 +57,16 @@ function readBody() {
   return data;
 }
 
+/** JSON indented by objects, each array of numbers or strings on one line. */
+function pretty(data) {
+  return JSON.stringify(data, null, 2).replace(/\[\s*\n([^\[\]{}]*?)\n\s*\]/g,
+    (m, inner) => "[" + inner.split(/,\s*\n\s*/).map((x) => x.trim()).join(", ") + "]");
+}
+
 function setBody(body, { simSettings = null } = {}) {
   state.body = body;
   state.simSettings = simSettings;
-  $("body").value = JSON.stringify(body, null, 2);
+  $("body").value = pretty(body);
   if (document.activeElement !== $("formula")) $("formula").value = body.formula || "";
   bodyChanged();
 }
@@ -89,7 +95,7 @@ function onBodyInput() {
       state.simSettings = { cycles: data.cycles, settings: data.settings, max_duration_s: data.max_duration_s, pasted: true };
       applySimSettings();
       data = data.plan;
-      $("body").value = JSON.stringify(data, null, 2);
+      $("body").value = pretty(data);
     }
     state.body = data;
     if (document.activeElement !== $("formula")) $("formula").value = data.formula || "";
@@ -169,7 +175,7 @@ function applyFormula() {
     }
   }
   state.body = { ...(body || {}), formula };
-  $("body").value = JSON.stringify(state.body, null, 2);
+  $("body").value = pretty(state.body);
   if (state.plan || state.result || state.job) { clearResults(); redraw(); }
   checkFormula();
 }

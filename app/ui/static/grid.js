@@ -163,8 +163,11 @@ export function drawRun(view, run) {
     stacks.set(v.region, n + 1);
     const [x, y] = pt(v);
     el("circle", { cx: x, cy: y, r: 3.5, fill: part === "prefix" ? "#1f6fd1" : "#e07b00" }, g);
+    // the prefix's times to the right of the point, the cycle's (↻) to its left: a region
+    // reached in both (the cycle's end) shows both apart
     el("text", {
-      class: `run-time run-visit ${part}`, x: x + 7, y: y + 15 + 13 * n,
+      class: `run-time run-visit ${part}`, x: part === "cycle" ? x - 7 : x + 7, y: y + 15 + 13 * n,
+      "text-anchor": part === "cycle" ? "end" : "start",
       "data-region": v.region, "data-time": v.time_exact ?? v.time, "data-part": part, "data-index": i,
     }, g, (part === "cycle" ? "↻ " : "") + fmtTime(v.time_exact, v.time));
   });
@@ -222,7 +225,8 @@ export function drawInstant(view, closeup, samples, i, grasps, l0) {
   ends.forEach(([x, y], a) => el("circle", { cx: x, cy: y, r: 2.6, fill: AGENT_COLOURS[a % AGENT_COLOURS.length], class: "grasp" }, g));
   // the close-up: 1.2 m around the object
   closeup.replaceChildren();
-  const size = 220, span = Math.max(1.2, 2.5 * l0), s = size / span;
+  // wide enough that the l0 circle stays clear of the captions at the top and the bottom
+  const size = 220, span = Math.max(1.2, 3.4 * l0), s = size / span;
   const cx = (x) => size / 2 + (x - p[0]) * s, cy = (y) => size / 2 - (y - p[1]) * s;
   el("circle", { cx: cx(pd[0]), cy: cy(pd[1]), r: l0 * s, fill: "#fdf0f0", stroke: "#c0262d", "stroke-dasharray": "4 3" }, closeup);
   el("line", { x1: cx(pd[0]) - 6, y1: cy(pd[1]), x2: cx(pd[0]) + 6, y2: cy(pd[1]), stroke: "#c0262d" }, closeup);
@@ -235,9 +239,10 @@ export function drawInstant(view, closeup, samples, i, grasps, l0) {
     el("text", { x: cx(q[0]), y: cy(q[1]) - 10, "font-size": 11, "text-anchor": "middle", fill: AGENT_COLOURS[a % AGENT_COLOURS.length] }, closeup, `E${a + 1}`);
   });
   const err = Math.hypot(p[0] - pd[0], p[1] - pd[1]);
-  el("text", { x: 6, y: 14, "font-size": 11, fill: "#333" }, closeup, `t = ${samples.t[i].toFixed(2)} s, region ${samples.region[i]}`);
-  el("text", { x: 6, y: size - 20, "font-size": 11, fill: "#333" }, closeup, `‖p_O − p_d‖ = ${err.toFixed(3)} m (l0 = ${l0} m)`);
-  el("text", { x: 6, y: size - 6, "font-size": 11, fill: "#555" }, closeup, `yaw ${(Number(samples.eta_O[i][2]) * 180 / Math.PI).toFixed(1)}°, close-up ${span.toFixed(1)} m wide`);
+  const caption = { "font-size": 11, "paint-order": "stroke", stroke: "#fbfcfd", "stroke-width": 3 };
+  el("text", { ...caption, x: 6, y: 14, fill: "#333" }, closeup, `t = ${samples.t[i].toFixed(2)} s, region ${samples.region[i]}`);
+  el("text", { ...caption, x: 6, y: size - 20, fill: "#333" }, closeup, `‖p_O − p_d‖ = ${err.toFixed(3)} m (l0 = ${l0} m)`);
+  el("text", { ...caption, x: 6, y: size - 6, fill: "#555" }, closeup, `yaw ${(Number(samples.eta_O[i][2]) * 180 / Math.PI).toFixed(1)}°, close-up ${span.toFixed(1)} m wide`);
 }
 
 function swatch(row, cls, colour = null) {
