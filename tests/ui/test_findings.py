@@ -33,9 +33,6 @@ def _plan(p: Any) -> None:
 
 
 def test_hostile_label_names_run_no_script(server: str, open_page: Any) -> None:
-    with urllib.request.urlopen(server + "/", timeout=30) as r:
-        csp = r.headers["Content-Security-Policy"]
-    assert "script-src 'self'" in csp and "unsafe-inline" not in csp
     p = open_page(server)
     page = p.page
     body = {"workspace": {"cells": [3, 3], "l_hat": "1.5", "l0": "0.5",
@@ -44,6 +41,9 @@ def test_hostile_label_names_run_no_script(server: str, open_page: Any) -> None:
     _load(p, body)
     _plan(p)
     page.wait_for_selector("#objective")
+    # had a name become markup, its image would have failed to load by now and run its script
+    page.wait_for_function("() => [...document.images].every(i => i.complete)")
+    page.wait_for_timeout(200)
     assert page.evaluate("window.__pwned") is None
     # no markup came out of the names: no image anywhere, no style attribute in the drawing
     assert page.evaluate("[...document.querySelectorAll('img')].map(i => i.id)") \
@@ -63,6 +63,10 @@ def test_hostile_label_names_run_no_script(server: str, open_page: Any) -> None:
     assert HOSTILE in page.inner_text("#visits")
     p.shot("12-hostile-labels")
     assert p.errors == [], p.errors
+    # and were one to slip through, the page's policy would not run it
+    with urllib.request.urlopen(server + "/", timeout=30) as r:
+        csp = r.headers["Content-Security-Policy"]
+    assert "script-src 'self'" in csp and "unsafe-inline" not in csp
 
 
 def test_obstacles_are_what_the_task_forbids_and_typos_are_warned(server: str,
