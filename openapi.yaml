@@ -2223,6 +2223,12 @@ components:
           title: Simulation
           description: 'A body for POST /v1/simulations: plan the task, then execute it with the paper''s
             gains and load shares.'
+        printed_run:
+          additionalProperties: true
+          type: object
+          title: Printed Run
+          description: 'A body for POST /v1/simulations: the run the paper prints (50 s, 1-2-3-4-5-12-13-14-11-12-5),
+            executed as given, beside the optimal plan (40 s).'
         notes:
           items:
             type: string
@@ -2233,6 +2239,7 @@ components:
       required:
       - plan
       - simulation
+      - printed_run
       - notes
       title: PaperExample
       description: Request bodies that reproduce the paper's simulation study.

@@ -129,6 +129,14 @@ def test_hoa_only_for_untimed_formulas(client: TestClient) -> None:
 def test_paper_example_bodies_plan(client: TestClient) -> None:
     example = client.get("/v1/examples/paper").json()
     assert client.post("/v1/plans", json=example["plan"]).json()["objective"]["value"] == 40
+    # the paper's printed run beside it: a valid simulation body of the run it prints
+    from app.models.simulations import SimulationRequest
+    from sim.paper import PAPER_PLANS
+
+    printed = SimulationRequest.model_validate(example["printed_run"])
+    assert printed.run is not None and printed.plan is None
+    assert tuple(v.region for v in printed.run.prefix) == PAPER_PLANS["paper"]
+    assert printed.run.prefix[-1].time == 50 and printed.formula == example["plan"]["formula"]
 
 
 def test_the_plan_names_the_labels_its_invariants_forbid(client: TestClient) -> None:

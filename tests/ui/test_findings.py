@@ -168,3 +168,49 @@ def test_an_infeasible_plan_shows_its_diagnosis_and_applies_a_relaxation(
     assert "feasible" in page.inner_text("#plan-summary .status-line")
     assert page.is_enabled("#simulate-btn")
     assert p.errors == [], p.errors
+
+
+def test_the_printed_run_and_a_3d_workspace_layer_by_layer(server: str,
+                                                           open_page: Any) -> None:
+    """Issue 19, case 8 and 'more examples': the paper's printed 50 s run beside the optimal
+    one, drawn and simulated as given; the body's arrays on one line; a 3-D grid one z layer
+    at a time."""
+    p = open_page(server)
+    page = p.page
+    page.click("#load-printed")
+    page.wait_for_selector("#grid .run-visit")
+    prefix = [int(n.get_attribute("data-region"))
+              for n in page.query_selector_all("#grid .run-visit[data-part=prefix]")]
+    assert prefix == [1, 2, 3, 4, 5, 12, 13, 14, 11, 12, 5]
+    assert page.query_selector_all("#grid .run-visit.prefix")[-1].text_content() == "50 s"
+    assert '"cells": [4, 4],' in page.input_value("#body")
+    page.click("#curl-sim-btn")
+    page.wait_for_selector("#curl-box:not([hidden])")
+    sent = json.loads(page.inner_text("#curl-text").split("--data-binary '", 1)[1]
+                      .rsplit("'", 1)[0])
+    assert "plan" not in sent and [v["region"] for v in sent["run"]["prefix"]] == prefix
+    assert sent["formula"] == "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
+    # planning it finds the optimal run instead, and the given one is gone
+    _plan(p)
+    assert "40 s" in page.inner_text("#objective")
+    # a 3-D workspace: all layers side by side, or one at a time
+    body = {"workspace": {"cells": [2, 2, 3], "l_hat": "0.1", "l0": "0.5",
+                          "labels": {"12": ["green"]}},
+            "initial": {"region": 1}, "formula": "F[0,60] green"}
+    _load(p, body)
+    page.wait_for_selector("#layer-box:not([hidden])")
+    assert [o.get_attribute("value") for o in page.query_selector_all("#layer option")] \
+        == ["all", "0", "1", "2"]
+    assert len(page.query_selector_all("#grid rect.cell")) == 12
+    _plan(p)
+    page.wait_for_selector("#objective")
+    page.select_option("#layer", "2")
+    cells = sorted(int(c.get_attribute("data-region"))
+                   for c in page.query_selector_all("#grid rect.cell"))
+    assert cells == [9, 10, 11, 12]
+    shown = {int(n.get_attribute("data-region"))
+             for n in page.query_selector_all("#grid .run-visit")}
+    assert shown and shown <= set(cells)
+    assert "z layer 2" in page.text_content("#grid")
+    p.shot("15-3d-layer")
+    assert p.errors == [], p.errors

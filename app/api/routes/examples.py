@@ -26,6 +26,22 @@ NOTES = [
 ]
 
 
+PRINTED = (1, 2, 3, 4, 5, 12, 13, 14, 11, 12, 5)
+"""The run the paper prints (green at 35 s, blue at 50 s), one region every 5 s (the same as
+:data:`sim.paper.PAPER_PLANS` ``["paper"]``, written out to keep the simulator's imports out
+of this route)."""
+
+PRINTED_RUN_REQUEST: dict[str, Any] = {
+    "run": {"prefix": [{"region": r, "time": 5 * k} for k, r in enumerate(PRINTED)],
+            "cycle": [{"region": 12, "time": 55}, {"region": 5, "time": 60}], "period": 10},
+    "workspace": PAPER_PLAN_REQUEST["workspace"],
+    "initial": PAPER_PLAN_REQUEST["initial"],
+    "formula": PAPER_PLAN_REQUEST["formula"],
+    "cycles": 1,
+    "settings": {"sample_rate": 20, "seed": 0},
+}
+
+
 class PaperExample(Out):
     """Request bodies that reproduce the paper's simulation study."""
 
@@ -33,6 +49,10 @@ class PaperExample(Out):
     simulation: dict[str, Any] = Field(
         ..., description="A body for POST /v1/simulations: plan the task, then execute it with "
         "the paper's gains and load shares."
+    )
+    printed_run: dict[str, Any] = Field(
+        ..., description="A body for POST /v1/simulations: the run the paper prints (50 s, "
+        "1-2-3-4-5-12-13-14-11-12-5), executed as given, beside the optimal plan (40 s)."
     )
     notes: list[str]
 
@@ -42,4 +62,5 @@ class PaperExample(Out):
             responses=problem_responses(401))
 def paper_example() -> PaperExample:
     """The paper's example (Verginis and Dimarogonas, ACC 2017) as ready request bodies."""
-    return PaperExample(plan=PAPER_PLAN_REQUEST, simulation=PAPER_SIMULATION_REQUEST, notes=NOTES)
+    return PaperExample(plan=PAPER_PLAN_REQUEST, simulation=PAPER_SIMULATION_REQUEST,
+                        printed_run=PRINTED_RUN_REQUEST, notes=NOTES)

@@ -12,6 +12,7 @@ const state = {
   simSettings: null, // settings of a pasted POST /v1/simulations body
   workspaceKey: "", preview: null, view: null,
   plan: null, job: null, result: null, model: null,
+  fixedRun: null, // a run simulated as given (the paper's printed run), not planned
   abort: null, timer: null, playing: false,
 };
 
@@ -117,6 +118,7 @@ function applySimSettings() {
 /** Whatever was planned or simulated from another input: gone once the input changes. */
 function clearResults() {
   state.plan = null;
+  state.fixedRun = null;
   state.result = null;
   state.job = null;
   $("plan-summary").hidden = true;
@@ -143,7 +145,7 @@ function setSimulateEnabled(on, why = "") {
 }
 
 function bodyChanged() {
-  if (state.plan || state.result || state.job) clearResults();
+  if (state.plan || state.result || state.job || state.fixedRun) clearResults();
   bodyStatus(state.body ? "JSON ok" : "", true);
   checkFormula();
   const key = JSON.stringify(state.body && state.body.workspace);
@@ -176,7 +178,7 @@ function applyFormula() {
   }
   state.body = { ...(body || {}), formula };
   $("body").value = pretty(state.body);
-  if (state.plan || state.result || state.job) { clearResults(); redraw(); }
+  if (state.plan || state.result || state.job || state.fixedRun) { clearResults(); redraw(); }
   checkFormula();
 }
 
@@ -253,14 +255,47 @@ function initialRegion() {
   return 1;
 }
 
+/** The given run with each visit's centre and labels from the workspace (as a plan has them). */
+function givenRun() {
+  const run = state.fixedRun;
+  if (!run || !state.preview) return null;
+  const regions = new Map(state.preview.regions.map((r) => [r.id, r]));
+  const visit = (v) => {
+    const r = regions.get(v.region);
+    return { ...v, center: r ? r.center : [0, 0, 0], labels: r ? r.labels : [] };
+  };
+  return { ...run, prefix: run.prefix.map(visit), cycle: run.cycle.map(visit) };
+}
+
+/** The z layers of a 3-D workspace in the layer chooser (hidden for a planar one). */
+function layerChoices(preview) {
+  const box = $("layer-box"), select = $("layer");
+  if (preview.planar) { box.hidden = true; return; }
+  const layers = [...new Set(preview.regions.map((r) => r.index[2]))].sort((a, b) => a - b);
+  const want = ["all", ...layers.map(String)];
+  if ([...select.options].map((o) => o.value).join() !== want.join()) {
+    const keep = select.value;
+    select.replaceChildren(...want.map((v) => {
+      const o = document.createElement("option");
+      o.value = v;
+      o.textContent = v === "all" ? "all, side by side" : `layer ${v}`;
+      return o;
+    }));
+    select.value = want.includes(keep) ? keep : layers.length > 3 ? String(layers[0]) : "all";
+  }
+  box.hidden = false;
+}
+
 function redraw() {
   if (!state.preview) return;
   $("grid-hint").hidden = true;
   const init = (state.body && state.body.initial) || {};
+  layerChoices(state.preview);
+  const layer = $("layer").value === "all" || $("layer").value === "" ? null : Number($("layer").value);
   state.view = drawWorkspace($("grid"), state.preview, {
-    obstacles: obstacles(), initialRegion: initialRegion(), initialPosition: init.position || null,
+    obstacles: obstacles(), initialRegion: initialRegion(), initialPosition: init.position || null, layer,
   });
-  drawRun(state.view, state.plan && state.plan.run);
+  drawRun(state.view, state.plan ? state.plan.run : givenRun());
   const samples = state.result && state.result.execution.samples;
   drawExecuted(state.view, samples);
   legend($("legend"), state.view, { executed: Boolean(samples) });
@@ -335,7 +370,11 @@ function simulationBody() {
                      include_samples: true };
   // each plot opens full size on the page, as PNG and as SVG
   if (settings.plots && !base.plot_formats) settings.plot_formats = ["png", "svg"];
-  const body = { plan: planBody, cycles: Number($("sim-cycles").value) || 1, settings };
+  const cycles = Number($("sim-cycles").value) || 1;
+  const body = state.fixedRun
+    ? { run: state.fixedRun, workspace: planBody.workspace, initial: planBody.initial, formula: planBody.formula, cycles, settings }
+    : { plan: planBody, cycles, settings };
+  if (body.run && body.initial === undefined) delete body.initial;
   if (state.simSettings && state.simSettings.max_duration_s) body.max_duration_s = state.simSettings.max_duration_s;
   return body;
 }
@@ -505,11 +544,31 @@ async function loadPaper() {
   }
 }
 
+async function loadPrinted() {
+  clearMessage();
+  try {
+    const ex = await call("GET", "/v1/examples/paper");
+    const sim = ex.printed_run;
+    clearResults();
+    const { run, cycles, settings, ...task } = sim;
+    setBody({ ...task, transitions: ex.plan.transitions }, { simSettings: { cycles, settings } });
+    applySimSettings();
+    state.fixedRun = run;
+    redraw();
+    showMessage("The paper's printed run (green at 35 s, blue at 50 s), drawn as given: Simulate executes " +
+      "it as it is; Plan finds the optimal run instead (40 s).", { kind: "info" });
+  } catch (err) {
+    report(err);
+  }
+}
+
 function start() {
   $("api-key").value = apiKey();
   $("key-form").addEventListener("submit", (event) => event.preventDefault());
   $("api-key").addEventListener("input", () => setApiKey($("api-key").value.trim()));
   $("load-paper").addEventListener("click", loadPaper);
+  $("load-printed").addEventListener("click", loadPrinted);
+  $("layer").addEventListener("change", redraw);
   $("body").addEventListener("input", onBodyInput);
   $("formula").addEventListener("input", onFormulaInput);
   $("plan-btn").addEventListener("click", plan);

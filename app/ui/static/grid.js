@@ -38,10 +38,12 @@ export function fmtTime(exact, approx) {
  * Draw the regions of a /v1/workspaces/preview answer. Returns the view: the mapping from
  * metres to pixels, used by the other drawing functions.
  */
-export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion = null, initialPosition = null } = {}) {
+export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion = null, initialPosition = null, layer = null } = {}) {
   svg.replaceChildren();
-  const regions = preview.regions;
-  const layers = preview.planar ? [0] : [...new Set(regions.map((r) => r.index[2]))].sort((a, b) => a - b);
+  // a 3-D grid: its z layers side by side, or the one layer asked for
+  const all = preview.planar ? [0] : [...new Set(preview.regions.map((r) => r.index[2]))].sort((a, b) => a - b);
+  const layers = layer === null || preview.planar || !all.includes(layer) ? all : [layer];
+  const regions = preview.planar ? preview.regions : preview.regions.filter((r) => layers.includes(r.index[2]));
   const x0 = Math.min(...regions.map((r) => r.lower[0]));
   const x1 = Math.max(...regions.map((r) => r.upper[0]));
   const y0 = Math.min(...regions.map((r) => r.lower[1]));
@@ -57,9 +59,11 @@ export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion
     svg, preview, k, pad, height, layerOf, regions: new Map(regions.map((r) => [r.id, r])),
     px(x, layer = 0) { return pad + layer * (w * k + gap) + (x - x0) * k; },
     py(y) { return pad + (y1 - y) * k; },
+    /** Pixels of the point p (m) in region's layer; null when that layer is not shown. */
     at(p, region) {
-      const layer = region ? layerOf.get(region) || 0 : 0;
-      return [this.px(p[0], layer), this.py(p[1])];
+      if (region && !layerOf.has(region)) return preview.planar || layers.length === all.length ? [this.px(p[0], 0), this.py(p[1])] : null;
+      const k = region ? layerOf.get(region) || 0 : 0;
+      return [this.px(p[0], k), this.py(p[1])];
     },
   };
   const defs = el("defs", {}, svg);
@@ -114,8 +118,8 @@ export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion
   el("text", { class: "axis", x: 4, y: pad - 8 }, axes, "y (m)");
   if (initialPosition) {
     const reg = initialRegion;
-    const [cx, cy] = view.at(initialPosition.map(Number), reg);
-    el("circle", { cx, cy, r: 4, fill: "#111", class: "initial-position" }, svg);
+    const xy = view.at(initialPosition.map(Number), reg);
+    if (xy) el("circle", { cx: xy[0], cy: xy[1], r: 4, fill: "#111", class: "initial-position" }, svg);
   }
   view.layers = { run: el("g", { class: "run" }, svg), exec: el("g", { class: "exec" }, svg), marker: el("g", { class: "marker" }, svg) };
   view.colours = colours;
@@ -139,6 +143,7 @@ export function drawRun(view, run) {
   if (!run) return;
   const pt = (v) => view.at(v.center, v.region);
   const line = (a, b, cls, marker, shift) => {
+    if (!pt(a) || !pt(b)) return; // a move to or from a layer not shown
     let [xa, ya] = pt(a), [xb, yb] = pt(b);
     const dx = xb - xa, dy = yb - ya, len = Math.hypot(dx, dy) || 1;
     const nx = (-dy / len) * shift, ny = (dx / len) * shift;
@@ -159,6 +164,7 @@ export function drawRun(view, run) {
   const stacks = new Map();
   const visits = [...run.prefix.map((v) => [v, "prefix"]), ...run.cycle.map((v) => [v, "cycle"])];
   visits.forEach(([v, part], i) => {
+    if (!pt(v)) return;
     const n = stacks.get(v.region) || 0;
     stacks.set(v.region, n + 1);
     const [x, y] = pt(v);
@@ -178,13 +184,14 @@ export function drawExecuted(view, samples) {
   const g = view.layers.exec;
   g.replaceChildren();
   if (!samples || !samples.p_O.length) return;
-  const pts = [];
+  // one polyline per stretch drawn (a 3-D path leaves the layer shown, then comes back)
+  const runs = [[]];
   samples.p_O.forEach((p, i) => {
-    if (p[0] === null || p[1] === null) return;
-    const [x, y] = view.at(p, samples.region[i] || null);
-    pts.push(`${x.toFixed(1)},${y.toFixed(1)}`);
+    const xy = p[0] === null || p[1] === null ? null : view.at(p, samples.region[i] || null);
+    if (!xy) { if (runs[runs.length - 1].length) runs.push([]); return; }
+    runs[runs.length - 1].push(`${xy[0].toFixed(1)},${xy[1].toFixed(1)}`);
   });
-  el("polyline", { class: "exec-path", points: pts.join(" ") }, g);
+  for (const pts of runs) if (pts.length > 1) el("polyline", { class: "exec-path", points: pts.join(" ") }, g);
 }
 
 function rotate(eta, r) {
@@ -216,6 +223,7 @@ export function drawInstant(view, closeup, samples, i, grasps, l0) {
   const p = samples.p_O[i], pd = samples.p_d[i], reg = samples.region[i] || null;
   if (!p || p[0] === null) return;
   const pts = graspPoints(samples, i, grasps);
+  if (!view.at(pd, reg)) { closeup.replaceChildren(); return; }
   const [dx, dy] = view.at(pd, reg);
   el("circle", { cx: dx, cy: dy, r: l0 * view.k, fill: "none", stroke: "#c0262d", "stroke-dasharray": "3 3", "stroke-width": 1 }, g);
   const [ox, oy] = view.at(p, reg);
