@@ -177,6 +177,10 @@ def test_the_printed_run_and_a_3d_workspace_layer_by_layer(server: str,
     at a time."""
     p = open_page(server)
     page = p.page
+    # at 800 px the header keeps to one line
+    page.set_viewport_size({"width": 800, "height": 900})
+    assert page.evaluate("document.querySelector('header').getBoundingClientRect().height") < 60
+    page.set_viewport_size({"width": 1400, "height": 1000})
     page.click("#load-printed")
     page.wait_for_selector("#grid .run-visit")
     prefix = [int(n.get_attribute("data-region"))
