@@ -31,8 +31,11 @@ def test_the_page_is_served_at_the_root_and_at_ui() -> None:
 
 def test_the_page_loads_nothing_from_another_host() -> None:
     c = _client()
-    texts = [c.get(p).text for p in ("/", "/ui/static/app.js", "/ui/static/api.js",
-                                     "/ui/static/grid.js", "/ui/static/style.css")]
+    from app.api.routes.ui import STATIC
+
+    files = sorted(f.name for f in STATIC.iterdir() if f.suffix in (".js", ".css"))
+    assert {"app.js", "html.js", "sim_view.js", "style.css"} <= set(files)
+    texts = [c.get(p).text for p in ("/", *(f"/ui/static/{f}" for f in files))]
     for text in texts:
         urls = re.findall(r"""(?:src|href)=["'](https?:)?//""", text)
         assert urls == [], urls

@@ -1,50 +1,14 @@
 // The page: load or paste a task, edit its formula, plan, simulate, and look at the answers.
 
-import { ApiError, apiKey, call, curl, followEvents, setApiKey } from "./api.js";
-import { drawExecuted, drawInstant, drawRun, drawWorkspace, legend } from "./grid.js";
+import { apiKey, call, curl, followEvents, setApiKey } from "./api.js";
+import { drawExecuted, drawRun, drawWorkspace, legend } from "./grid.js";
 import { html, setHtml } from "./html.js";
+import { caretBlock, clearMessage, report, showMessage } from "./messages.js";
+import { setupPlayer, showCloseup, showInstant, stopPlaying, togglePlay } from "./player.js";
+import { $, state } from "./state.js";
+import { givenRun, initialRegion, layerChoices, obstacles } from "./view.js";
 import { renderPlan } from "./plan_view.js";
 import { clearPlots, loadPlots, renderSimulation, setupViewer } from "./sim_view.js";
-
-const $ = (id) => document.getElementById(id);
-const state = {
-  body: null, // the POST /v1/plans body being edited
-  simSettings: null, // settings of a pasted POST /v1/simulations body
-  workspaceKey: "", preview: null, view: null,
-  plan: null, job: null, result: null, model: null,
-  fixedRun: null, // a run simulated as given (the paper's printed run), not planned
-  abort: null, timer: null, playing: false,
-};
-
-// ---- messages -------------------------------------------------------------------------
-
-function showMessage(text, { kind = "error", status = null, extra = "" } = {}) {
-  const box = $("message");
-  box.className = "message" + (kind === "info" ? " info" : "");
-  const code = status ? html`<span class="status">(HTTP ${status})</span>` : "";
-  setHtml(box, html`<span class="text">${text}</span>${code}${extra}`);
-  box.hidden = false;
-  // an error is read where it is shown: bring it into view (the page may be scrolled down)
-  if (kind !== "info") box.scrollIntoView({ block: "nearest" });
-}
-
-function clearMessage() {
-  $("message").hidden = true;
-}
-
-function caretBlock(problem) {
-  if (!problem || !problem.excerpt) return "";
-  return html`<pre class="caret">${problem.excerpt}</pre>`;
-}
-
-function report(err) {
-  if (err instanceof ApiError) {
-    showMessage(err.message, { status: err.status || null, extra: caretBlock(err.problem) });
-  } else {
-    showMessage("Something went wrong in the page: " + err.message);
-    console.error(err);
-  }
-}
 
 // ---- the body and the formula --------------------------------------------------------------
 
@@ -233,59 +197,6 @@ async function refreshWorkspace() {
   }
 }
 
-/** What the task forbids: the simulation's own list, else the plan's (its invariants' G !p). */
-function obstacles() {
-  const run = state.result && state.result.execution.settings.obstacles;
-  if (run) return run;
-  const s = state.simSettings && state.simSettings.settings;
-  if (s && s.obstacles) return s.obstacles;
-  if (state.plan && state.plan.obstacles) return state.plan.obstacles;
-  return ["obs"];
-}
-
-function initialRegion() {
-  if (state.plan) return state.plan.initial_region;
-  const init = (state.body && state.body.initial) || {};
-  if (init.region) return init.region;
-  if (init.position && state.preview) {
-    const [x, y] = init.position.map(Number);
-    const r = state.preview.regions.find((q) => q.lower[0] <= x && x < q.upper[0] && q.lower[1] <= y && y < q.upper[1]);
-    return r ? r.id : 1;
-  }
-  return 1;
-}
-
-/** The given run with each visit's centre and labels from the workspace (as a plan has them). */
-function givenRun() {
-  const run = state.fixedRun;
-  if (!run || !state.preview) return null;
-  const regions = new Map(state.preview.regions.map((r) => [r.id, r]));
-  const visit = (v) => {
-    const r = regions.get(v.region);
-    return { ...v, center: r ? r.center : [0, 0, 0], labels: r ? r.labels : [] };
-  };
-  return { ...run, prefix: run.prefix.map(visit), cycle: run.cycle.map(visit) };
-}
-
-/** The z layers of a 3-D workspace in the layer chooser (hidden for a planar one). */
-function layerChoices(preview) {
-  const box = $("layer-box"), select = $("layer");
-  if (preview.planar) { box.hidden = true; return; }
-  const layers = [...new Set(preview.regions.map((r) => r.index[2]))].sort((a, b) => a - b);
-  const want = ["all", ...layers.map(String)];
-  if ([...select.options].map((o) => o.value).join() !== want.join()) {
-    const keep = select.value;
-    select.replaceChildren(...want.map((v) => {
-      const o = document.createElement("option");
-      o.value = v;
-      o.textContent = v === "all" ? "all, side by side" : `layer ${v}`;
-      return o;
-    }));
-    select.value = want.includes(keep) ? keep : layers.length > 3 ? String(layers[0]) : "all";
-  }
-  box.hidden = false;
-}
-
 function redraw() {
   if (!state.preview) return;
   $("grid-hint").hidden = true;
@@ -449,59 +360,6 @@ async function cancel() {
   } catch (err) {
     report(err);
   }
-}
-
-// ---- the time slider -------------------------------------------------------------------
-
-function setupPlayer(samples) {
-  if (!samples || !samples.t.length) {
-    $("player").hidden = true;
-    showCloseup(false);
-    return;
-  }
-  const slider = $("time-slider");
-  slider.max = String(samples.t.length - 1);
-  slider.value = "0";
-  $("player").hidden = false;
-  showCloseup(true);
-}
-
-function showCloseup(on) {
-  $("closeup").toggleAttribute("hidden", !on); // an SVG element has no .hidden property
-}
-
-function showInstant(i) {
-  const samples = state.result && state.result.execution.samples;
-  if (!samples || !state.view) return;
-  const grasps = (state.model && state.model.grasps) || [[0, 0, 0]];
-  const l0 = Number(state.result.execution.settings.workspace.l0);
-  drawInstant(state.view, $("closeup"), samples, i, grasps, l0);
-  $("time-label").textContent = `t = ${samples.t[i].toFixed(2)} s`;
-}
-
-function stopPlaying() {
-  state.playing = false;
-  clearInterval(state.timer);
-  $("play-btn").textContent = "▶ Play";
-  $("play-btn").dataset.playing = "false";
-}
-
-function togglePlay() {
-  const samples = state.result && state.result.execution.samples;
-  if (!samples) return;
-  if (state.playing) { stopPlaying(); return; }
-  const slider = $("time-slider");
-  if (Number(slider.value) >= samples.t.length - 1) slider.value = "0";
-  state.playing = true;
-  $("play-btn").textContent = "❚❚ Pause";
-  $("play-btn").dataset.playing = "true";
-  const stride = Math.max(1, Math.round(samples.t.length / 400));
-  state.timer = setInterval(() => {
-    const next = Math.min(samples.t.length - 1, Number(slider.value) + stride);
-    slider.value = String(next);
-    showInstant(next);
-    if (next >= samples.t.length - 1) stopPlaying();
-  }, 40);
 }
 
 // ---- copy as curl ----------------------------------------------------------------------

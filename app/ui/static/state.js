@@ -1,0 +1,12 @@
+// What the page holds between events, shared by its modules, and a shorthand for its nodes.
+
+export const $ = (id) => document.getElementById(id);
+
+export const state = {
+  body: null, // the POST /v1/plans body being edited
+  simSettings: null, // settings of a pasted POST /v1/simulations body
+  workspaceKey: "", preview: null, view: null,
+  plan: null, job: null, result: null, model: null,
+  fixedRun: null, // a run simulated as given (the paper's printed run), not planned
+  abort: null, timer: null, playing: false,
+};
