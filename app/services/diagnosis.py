@@ -70,4 +70,5 @@ def add_diagnosis(out: dict[str, Any], wts: WTS, formula: Formula, result: PlanR
     out["diagnosis"] = diagnosis_to_dict(d, initial)
     summary = d.summary()
     if summary:
-        out["explanation"] = f"{out['explanation']}. {summary[0].upper()}{summary[1:]}"
+        # the useful part first (what fails, what would do), the search's account after it
+        out["explanation"] = f"{summary[0].upper()}{summary[1:]}. {out['explanation']}"

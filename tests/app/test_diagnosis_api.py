@@ -39,6 +39,9 @@ def test_green_at_25_s_relaxation_on_the_wire(client: TestClient) -> None:
     assert body["status"] == "infeasible" and body["run"] is None
     assert "explored" in body["explanation"]
     assert "green is first reachable at 25 s (region 14)" in body["explanation"]
+    # the explanation leads with that, not with the search's internals (issue 19, case 5)
+    assert body["explanation"].startswith("'F[0,20] green' is infeasible")
+    assert body["explanation"].index("first reachable") < body["explanation"].index("explored")
     d = body["diagnosis"]
     assert d["cause"] == "deadline" and d["invariants"] == ["G !obs"]
     assert d["reach"] == [{"proposition": "green", "time": 25.0, "time_exact": "25",

@@ -144,6 +144,14 @@ def test_an_infeasible_plan_shows_its_diagnosis_and_applies_a_relaxation(
                           "labels": {"14": ["green"], "6": ["obs"]}},
             "initial": {"region": 1}, "formula": "F[0,10] green & G !obs"}
     _load(p, body)
+    # simulated before planning: the job fails, and its reason is said once, not three times
+    page.click("#simulate-btn")
+    page.wait_for_selector("#sim-status[data-status=failed]", timeout=300_000)
+    page.wait_for_selector("#message:not(.info)")
+    reason = page.inner_text("#message")
+    assert "the task is infeasible" in reason
+    explanation = reason.split("the task is infeasible: ", 1)[1][:60]
+    assert page.inner_text("body").count(explanation) == 1
     _plan(p)
     assert "infeasible" in page.inner_text("#plan-summary .status-line")
     assert page.is_disabled("#simulate-btn")
