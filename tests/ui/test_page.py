@@ -126,7 +126,10 @@ def test_the_paper_example_planned_and_simulated(server: str, open_page: Any) ->
     assert page.get_attribute("#grid circle.object", "cx") != start
     assert len(page.query_selector_all("#grid circle.grasp")) == 3
     p.shot("05-simulated")
+    width = page.query_selector("#play-btn").bounding_box()["width"]
     page.click("#play-btn")
+    # Play becomes Pause without moving the slider beside it
+    assert page.query_selector("#play-btn").bounding_box()["width"] == width
     page.wait_for_function(
         f"() => Number(document.getElementById('time-slider').value) > {last // 2}")
     page.click("#play-btn")
