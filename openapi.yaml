@@ -762,9 +762,9 @@ paths:
           title: Job Id
       responses:
         '200':
-          description: 'Server-sent events: ''job'' (the job, each time its status or progress changes),
-            then ''end'' (its final state); the stream closes when the job ends (''error'' first if the
-            job store fails).'
+          description: 'Server-sent events: ''job'' (the whole job, when its status changes), ''progress''
+            ({id, status, progress} when only the progress moved), then ''end'' (the final job); the stream
+            closes when the job ends (''error'' first if the job store fails).'
           content:
             text/event-stream:
               schema:
@@ -2223,6 +2223,12 @@ components:
           title: Simulation
           description: 'A body for POST /v1/simulations: plan the task, then execute it with the paper''s
             gains and load shares.'
+        printed_run:
+          additionalProperties: true
+          type: object
+          title: Printed Run
+          description: 'A body for POST /v1/simulations: the run the paper prints (50 s, 1-2-3-4-5-12-13-14-11-12-5),
+            executed as given, beside the optimal plan (40 s).'
         notes:
           items:
             type: string
@@ -2233,6 +2239,7 @@ components:
       required:
       - plan
       - simulation
+      - printed_run
       - notes
       title: PaperExample
       description: Request bodies that reproduce the paper's simulation study.
@@ -2459,6 +2466,16 @@ components:
           - type: string
           - type: 'null'
           title: Explanation
+        obstacles:
+          items:
+            type: string
+          type: array
+          title: Obstacles
+          description: 'The propositions the task forbids everywhere (p with !p a conjunct of a top-level
+            invariant G χ): the regions labelled with one are obstacles, as the simulation''s ''obstacles''
+            verdict takes them by default.'
+          examples:
+          - - obs
         diagnosis:
           anyOf:
           - $ref: '#/components/schemas/DiagnosisOut'

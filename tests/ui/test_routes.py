@@ -31,8 +31,11 @@ def test_the_page_is_served_at_the_root_and_at_ui() -> None:
 
 def test_the_page_loads_nothing_from_another_host() -> None:
     c = _client()
-    texts = [c.get(p).text for p in ("/", "/ui/static/app.js", "/ui/static/api.js",
-                                     "/ui/static/grid.js", "/ui/static/style.css")]
+    from app.api.routes.ui import STATIC
+
+    files = sorted(f.name for f in STATIC.iterdir() if f.suffix in (".js", ".css"))
+    assert {"app.js", "html.js", "sim_view.js", "style.css"} <= set(files)
+    texts = [c.get(p).text for p in ("/", *(f"/ui/static/{f}" for f in files))]
     for text in texts:
         urls = re.findall(r"""(?:src|href)=["'](https?:)?//""", text)
         assert urls == [], urls
@@ -74,3 +77,18 @@ def test_docs_and_redoc_use_the_packaged_assets() -> None:
         r = c.get(path)
         assert r.status_code == 200 and r.content, path
     assert c.get("/openapi.json").json()["paths"]["/v1/plans"]["post"]["summary"] == "Plan a task"
+
+
+def test_the_page_is_served_with_a_content_security_policy() -> None:
+    c = _client()
+    for path in ("/", "/ui"):
+        csp = c.get(path).headers["content-security-policy"]
+        directives = dict(d.strip().split(" ", 1) for d in csp.split(";"))
+        assert directives["script-src"] == "'self'" and directives["style-src"] == "'self'"
+        assert directives["object-src"] == "'none'" and "unsafe" not in csp
+    # the docs start from inline scripts of their own: the page's policy is not theirs
+    for path in ("/docs", "/redoc"):
+        assert "content-security-policy" not in c.get(path).headers
+    # the page's markup has no inline script or style for the policy to refuse
+    page = c.get("/").text
+    assert "style=" not in page and re.findall(r"<script(?![^>]*\ssrc=)", page) == []

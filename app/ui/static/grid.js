@@ -2,7 +2,12 @@
 // executed path, and the object with its grasp points at one instant.
 
 const NS = "http://www.w3.org/2000/svg";
-const PALETTE = ["#7fb3e6", "#f2b880", "#a8d5a2", "#d6a6e0", "#f5de7a", "#9fd8d6", "#e7a0a8"];
+// The fixed palette, shared with sim/plots.py (workspace.png): a label named after one of
+// these colours gets it, the others take OTHERS in the order of their sorted names. A label's
+// name never becomes a colour itself (a name like "var(--a)" would pass CSS.supports).
+export const NAMED = { green: "#2ca02c", blue: "#1f77b4", red: "#d62728", orange: "#ff7f0e", purple: "#9467bd", yellow: "#e5c700" };
+export const OTHERS = ["#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22"];
+export const OBSTACLE = "#5d6670";
 
 export function el(name, attrs = {}, parent = null, text = null) {
   const node = document.createElementNS(NS, name);
@@ -12,9 +17,15 @@ export function el(name, attrs = {}, parent = null, text = null) {
   return node;
 }
 
-function labelColour(name, index) {
-  if (window.CSS && CSS.supports && CSS.supports("color", name)) return name;
-  return PALETTE[index % PALETTE.length];
+/** Each label's colour from the fixed palette (names sorted; obstacles excluded). */
+export function labelColours(names, obstacles) {
+  const out = new Map();
+  let k = 0;
+  for (const n of [...names].sort()) {
+    if (obstacles.has(n)) { out.set(n, OBSTACLE); continue; }
+    out.set(n, Object.prototype.hasOwnProperty.call(NAMED, n) ? NAMED[n] : OTHERS[k++ % OTHERS.length]);
+  }
+  return out;
 }
 
 export function fmtTime(exact, approx) {
@@ -27,10 +38,12 @@ export function fmtTime(exact, approx) {
  * Draw the regions of a /v1/workspaces/preview answer. Returns the view: the mapping from
  * metres to pixels, used by the other drawing functions.
  */
-export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion = null, initialPosition = null } = {}) {
+export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion = null, initialPosition = null, layer = null } = {}) {
   svg.replaceChildren();
-  const regions = preview.regions;
-  const layers = preview.planar ? [0] : [...new Set(regions.map((r) => r.index[2]))].sort((a, b) => a - b);
+  // a 3-D grid: its z layers side by side, or the one layer asked for
+  const all = preview.planar ? [0] : [...new Set(preview.regions.map((r) => r.index[2]))].sort((a, b) => a - b);
+  const layers = layer === null || preview.planar || !all.includes(layer) ? all : [layer];
+  const regions = preview.planar ? preview.regions : preview.regions.filter((r) => layers.includes(r.index[2]));
   const x0 = Math.min(...regions.map((r) => r.lower[0]));
   const x1 = Math.max(...regions.map((r) => r.upper[0]));
   const y0 = Math.min(...regions.map((r) => r.lower[1]));
@@ -46,9 +59,11 @@ export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion
     svg, preview, k, pad, height, layerOf, regions: new Map(regions.map((r) => [r.id, r])),
     px(x, layer = 0) { return pad + layer * (w * k + gap) + (x - x0) * k; },
     py(y) { return pad + (y1 - y) * k; },
+    /** Pixels of the point p (m) in region's layer; null when that layer is not shown. */
     at(p, region) {
-      const layer = region ? layerOf.get(region) || 0 : 0;
-      return [this.px(p[0], layer), this.py(p[1])];
+      if (region && !layerOf.has(region)) return preview.planar || layers.length === all.length ? [this.px(p[0], 0), this.py(p[1])] : null;
+      const k = region ? layerOf.get(region) || 0 : 0;
+      return [this.px(p[0], k), this.py(p[1])];
     },
   };
   const defs = el("defs", {}, svg);
@@ -60,8 +75,8 @@ export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion
     el("path", { d: "M0,0 L10,5 L0,10 z", fill: colour }, m);
   }
   const names = [...new Set(regions.flatMap((r) => r.labels))].sort();
-  const colours = new Map(names.map((n, i) => [n, labelColour(n, i)]));
   const obstacleSet = new Set(obstacles);
+  const colours = labelColours(names, obstacleSet);
   const cells = el("g", { class: "cells" }, svg);
   for (const r of regions) {
     const layer = layerOf.get(r.id);
@@ -103,8 +118,8 @@ export function drawWorkspace(svg, preview, { obstacles = ["obs"], initialRegion
   el("text", { class: "axis", x: 4, y: pad - 8 }, axes, "y (m)");
   if (initialPosition) {
     const reg = initialRegion;
-    const [cx, cy] = view.at(initialPosition.map(Number), reg);
-    el("circle", { cx, cy, r: 4, fill: "#111", class: "initial-position" }, svg);
+    const xy = view.at(initialPosition.map(Number), reg);
+    if (xy) el("circle", { cx: xy[0], cy: xy[1], r: 4, fill: "#111", class: "initial-position" }, svg);
   }
   view.layers = { run: el("g", { class: "run" }, svg), exec: el("g", { class: "exec" }, svg), marker: el("g", { class: "marker" }, svg) };
   view.colours = colours;
@@ -128,6 +143,7 @@ export function drawRun(view, run) {
   if (!run) return;
   const pt = (v) => view.at(v.center, v.region);
   const line = (a, b, cls, marker, shift) => {
+    if (!pt(a) || !pt(b)) return; // a move to or from a layer not shown
     let [xa, ya] = pt(a), [xb, yb] = pt(b);
     const dx = xb - xa, dy = yb - ya, len = Math.hypot(dx, dy) || 1;
     const nx = (-dy / len) * shift, ny = (dx / len) * shift;
@@ -148,12 +164,16 @@ export function drawRun(view, run) {
   const stacks = new Map();
   const visits = [...run.prefix.map((v) => [v, "prefix"]), ...run.cycle.map((v) => [v, "cycle"])];
   visits.forEach(([v, part], i) => {
+    if (!pt(v)) return;
     const n = stacks.get(v.region) || 0;
     stacks.set(v.region, n + 1);
     const [x, y] = pt(v);
     el("circle", { cx: x, cy: y, r: 3.5, fill: part === "prefix" ? "#1f6fd1" : "#e07b00" }, g);
+    // the prefix's times to the right of the point, the cycle's (↻) to its left: a region
+    // reached in both (the cycle's end) shows both apart
     el("text", {
-      class: `run-time run-visit ${part}`, x: x + 7, y: y + 15 + 13 * n,
+      class: `run-time run-visit ${part}`, x: part === "cycle" ? x - 7 : x + 7, y: y + 15 + 13 * n,
+      "text-anchor": part === "cycle" ? "end" : "start",
       "data-region": v.region, "data-time": v.time_exact ?? v.time, "data-part": part, "data-index": i,
     }, g, (part === "cycle" ? "↻ " : "") + fmtTime(v.time_exact, v.time));
   });
@@ -164,13 +184,14 @@ export function drawExecuted(view, samples) {
   const g = view.layers.exec;
   g.replaceChildren();
   if (!samples || !samples.p_O.length) return;
-  const pts = [];
+  // one polyline per stretch drawn (a 3-D path leaves the layer shown, then comes back)
+  const runs = [[]];
   samples.p_O.forEach((p, i) => {
-    if (p[0] === null || p[1] === null) return;
-    const [x, y] = view.at(p, samples.region[i] || null);
-    pts.push(`${x.toFixed(1)},${y.toFixed(1)}`);
+    const xy = p[0] === null || p[1] === null ? null : view.at(p, samples.region[i] || null);
+    if (!xy) { if (runs[runs.length - 1].length) runs.push([]); return; }
+    runs[runs.length - 1].push(`${xy[0].toFixed(1)},${xy[1].toFixed(1)}`);
   });
-  el("polyline", { class: "exec-path", points: pts.join(" ") }, g);
+  for (const pts of runs) if (pts.length > 1) el("polyline", { class: "exec-path", points: pts.join(" ") }, g);
 }
 
 function rotate(eta, r) {
@@ -202,6 +223,7 @@ export function drawInstant(view, closeup, samples, i, grasps, l0) {
   const p = samples.p_O[i], pd = samples.p_d[i], reg = samples.region[i] || null;
   if (!p || p[0] === null) return;
   const pts = graspPoints(samples, i, grasps);
+  if (!view.at(pd, reg)) { closeup.replaceChildren(); return; }
   const [dx, dy] = view.at(pd, reg);
   el("circle", { cx: dx, cy: dy, r: l0 * view.k, fill: "none", stroke: "#c0262d", "stroke-dasharray": "3 3", "stroke-width": 1 }, g);
   const [ox, oy] = view.at(p, reg);
@@ -211,7 +233,8 @@ export function drawInstant(view, closeup, samples, i, grasps, l0) {
   ends.forEach(([x, y], a) => el("circle", { cx: x, cy: y, r: 2.6, fill: AGENT_COLOURS[a % AGENT_COLOURS.length], class: "grasp" }, g));
   // the close-up: 1.2 m around the object
   closeup.replaceChildren();
-  const size = 220, span = Math.max(1.2, 2.5 * l0), s = size / span;
+  // wide enough that the l0 circle stays clear of the captions at the top and the bottom
+  const size = 220, span = Math.max(1.2, 3.4 * l0), s = size / span;
   const cx = (x) => size / 2 + (x - p[0]) * s, cy = (y) => size / 2 - (y - p[1]) * s;
   el("circle", { cx: cx(pd[0]), cy: cy(pd[1]), r: l0 * s, fill: "#fdf0f0", stroke: "#c0262d", "stroke-dasharray": "4 3" }, closeup);
   el("line", { x1: cx(pd[0]) - 6, y1: cy(pd[1]), x2: cx(pd[0]) + 6, y2: cy(pd[1]), stroke: "#c0262d" }, closeup);
@@ -224,29 +247,42 @@ export function drawInstant(view, closeup, samples, i, grasps, l0) {
     el("text", { x: cx(q[0]), y: cy(q[1]) - 10, "font-size": 11, "text-anchor": "middle", fill: AGENT_COLOURS[a % AGENT_COLOURS.length] }, closeup, `E${a + 1}`);
   });
   const err = Math.hypot(p[0] - pd[0], p[1] - pd[1]);
-  el("text", { x: 6, y: 14, "font-size": 11, fill: "#333" }, closeup, `t = ${samples.t[i].toFixed(2)} s, region ${samples.region[i]}`);
-  el("text", { x: 6, y: size - 20, "font-size": 11, fill: "#333" }, closeup, `‖p_O − p_d‖ = ${err.toFixed(3)} m (l0 = ${l0} m)`);
-  el("text", { x: 6, y: size - 6, "font-size": 11, fill: "#555" }, closeup, `yaw ${(Number(samples.eta_O[i][2]) * 180 / Math.PI).toFixed(1)}°, close-up ${span.toFixed(1)} m wide`);
+  const caption = { "font-size": 11, "paint-order": "stroke", stroke: "#fbfcfd", "stroke-width": 3 };
+  el("text", { ...caption, x: 6, y: 14, fill: "#333" }, closeup, `t = ${samples.t[i].toFixed(2)} s, region ${samples.region[i]}`);
+  el("text", { ...caption, x: 6, y: size - 20, fill: "#333" }, closeup, `‖p_O − p_d‖ = ${err.toFixed(3)} m (l0 = ${l0} m)`);
+  el("text", { ...caption, x: 6, y: size - 6, fill: "#555" }, closeup, `yaw ${(Number(samples.eta_O[i][2]) * 180 / Math.PI).toFixed(1)}°, close-up ${span.toFixed(1)} m wide`);
 }
 
-/** The legend of the drawing. */
+function swatch(row, cls, colour = null) {
+  const sw = document.createElement("span");
+  sw.className = "sw " + cls;
+  if (colour) sw.style.background = colour; // CSSOM, from the palette: not a style attribute
+  row.prepend(sw);
+}
+
+/** The legend of the drawing (built as nodes: label names are text, never markup). */
 export function legend(node, view, { executed = false } = {}) {
-  const items = [];
+  node.replaceChildren();
+  const item = (text, cls, colour = null) => {
+    const row = document.createElement("div");
+    row.textContent = text;
+    swatch(row, cls, colour);
+    node.appendChild(row);
+    return row;
+  };
   for (const [name, colour] of view.colours) {
     if (view.obstacles.has(name)) continue;
-    items.push(`<div><span class="sw" style="background:${colour};opacity:.6"></span>${escapeHtml(name)}</div>`);
+    item(name, "sw-label", colour).dataset.label = name;
   }
-  items.push('<div><span class="sw" style="background:#5d6670"></span>obstacle (' + [...view.obstacles].map(escapeHtml).join(", ") + ")</div>");
-  items.push('<div><span class="sw" style="border:3px solid #111;height:6px;width:16px"></span>initial region</div>');
-  items.push('<div><span class="sw" style="background:#1f6fd1;height:3px"></span>run: prefix</div>');
-  items.push('<div><span class="sw" style="border-top:3px dashed #e07b00;height:0"></span>run: cycle (↻, repeated)</div>');
+  const present = [...view.obstacles].filter((n) => view.colours.has(n));
+  if (present.length) item(`obstacle (${present.join(", ")})`, "sw-obstacle").id = "legend-obstacles";
+  item("initial region", "sw-initial");
+  item("run: prefix", "sw-prefix");
+  item("run: cycle (↻, repeated)", "sw-cycle");
   if (executed) {
-    items.push('<div><span class="sw" style="background:#c0262d;height:2px"></span>object\'s path (simulated)</div>');
-    items.push('<div><span class="sw" style="border:1px dashed #c0262d;border-radius:50%;width:10px"></span>l0 around p_d</div>');
+    item("object's path (simulated)", "sw-exec");
+    item("l0 around p_d", "sw-l0");
   }
-  node.innerHTML = items.join("");
 }
 
-export function escapeHtml(text) {
-  return String(text).replace(/[&<>"']/g, (c) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" })[c]);
-}
+export { escapeHtml } from "./html.js";
