@@ -25,7 +25,7 @@ from app.api.routes import (
     verify,
     workspaces,
 )
-from app.core.asgi import HeadAsGet, lone_surrogate
+from app.core.asgi import HeadAsGet, lone_surrogate, not_utf8
 from app.core.config import get_settings
 from app.core.metrics import MetricsMiddleware
 from app.jobs import start_jobs
@@ -80,6 +80,15 @@ class BodyLimit:
             chunks.append(body)
             more = message.get("more_body", False)
         data = b"".join(chunks)
+        bad = not_utf8(data)
+        if bad is not None:
+            await problems.problem_response(
+                None, 422, "validation",
+                f"body: the byte at offset {bad} is not UTF-8 text (a raw lone surrogate, or "
+                "another encoding); send the body as UTF-8",
+                errors=[{"loc": ["body"], "msg": "not UTF-8", "type": "json_invalid"}],
+            )(scope, receive, send)
+            return
         at = lone_surrogate(data)
         if at is not None:
             await problems.problem_response(

@@ -32,6 +32,7 @@ TITLES: dict[str, str] = {
     "initial-pose": "The initial pose is not in its region",
     "word-invalid": "The timed word is not valid",
     "budget-exceeded": "A computation budget was exceeded",
+    "automaton-too-large": "The explicit automaton would be over its budget",
     "planner-error": "The planner could not answer",
     "unauthorized": "A valid API key is required",
     "not-found": "No such resource",

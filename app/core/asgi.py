@@ -4,6 +4,8 @@
 13
 >>> lone_surrogate(rb'{"formula": "\\ud83d\\ude00 \\\\ud800"}') is None
 True
+>>> not_utf8(b'{"formula": "' + bytes([0xED, 0xA0, 0x80]) + b'"}'), not_utf8(b'{"f": 1}')
+(13, None)
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-__all__ = ["HeadAsGet", "lone_surrogate"]
+__all__ = ["HeadAsGet", "lone_surrogate", "not_utf8"]
 
 # Every backslash escape of a JSON string, left to right (so "\\\\ud800" is an escaped
 # backslash followed by plain text, not an escape).
@@ -43,6 +45,17 @@ def lone_surrogate(body: bytes) -> int | None:
             return m.start()
         pending, end_of_pending = m.start(), m.end()
     return pending
+
+
+def not_utf8(body: bytes) -> int | None:
+    """The offset of the first byte of ``body`` that is not (part of) strict UTF-8, or
+    ``None``. A lone surrogate sent as raw bytes (``ED A0 80``) is such a byte: Python's JSON
+    decoder would let it through (``surrogatepass``) into a string no answer can encode."""
+    try:
+        body.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        return exc.start
+    return None
 
 
 class HeadAsGet:

@@ -56,6 +56,11 @@ class Settings(BaseSettings):
 
     max_tba_locations: int = Field(20_000, ge=1, description="Budget: explicit TBA locations.")
     max_tba_clocks: int = Field(32, ge=1, description="Budget: clocks of one TBA.")
+    max_tba_edges: int = Field(100_000, ge=1, description="Budget: explicit TBA edges.")
+    automaton_time_budget_s: float = Field(
+        30.0, gt=0, description="Budget: seconds per automaton export (in the planning pool; "
+        "the export is stopped beyond it, and when its client leaves)."
+    )
     plan_max_states: int = Field(2_000_000, ge=1, description="Budget: product states per plan.")
     plan_time_budget_s: float = Field(60.0, gt=0, description="Budget: seconds per plan.")
     planning_workers: int = Field(2, ge=1, description="Processes that compute plans.")
