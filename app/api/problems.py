@@ -44,6 +44,7 @@ TITLES: dict[str, str] = {
     "idempotency-conflict": "The Idempotency-Key was used with another body",
     "job-state": "The job is not in a state that allows this",
     "simulation-too-long": "The simulation is too long",
+    "result-too-large": "The result would be too large",
     "jobs-unavailable": "The job store is unavailable",
     "too-many-streams": "Too many event streams are open",
     "request-timeout": "The request was too slow",

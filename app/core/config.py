@@ -54,6 +54,16 @@ class Settings(BaseSettings):
         3_600.0, gt=0, description="Longest simulated time of one simulation (s)."
     )
 
+    max_result_bytes: int = Field(
+        256 << 20, ge=1, description="Budget: estimated size of a simulation's samples "
+        "(sample_rate x duration x channels, as JSON), checked at submission (422 "
+        "result-too-large)."
+    )
+    max_inline_sample_values: int = Field(
+        500_000, ge=0, description="Samples with more numbers than this are left out of the "
+        "result (it stays small) and served only by GET /v1/jobs/{id}/samples (NDJSON)."
+    )
+
     max_tba_locations: int = Field(20_000, ge=1, description="Budget: explicit TBA locations.")
     max_tba_clocks: int = Field(32, ge=1, description="Budget: clocks of one TBA.")
     max_tba_edges: int = Field(100_000, ge=1, description="Budget: explicit TBA edges.")

@@ -21,7 +21,7 @@ Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 STATUSES: tuple[Status, ...] = ("queued", "running", "succeeded", "failed", "cancelled")
 TERMINAL: frozenset[str] = frozenset({"succeeded", "failed", "cancelled"})
 
-MEDIA_TYPES = {"png": "image/png", "svg": "image/svg+xml"}
+MEDIA_TYPES = {"png": "image/png", "svg": "image/svg+xml", "ndjson": "application/x-ndjson"}
 
 
 @dataclass
@@ -157,6 +157,11 @@ class JobBackend(ABC):
     @abstractmethod
     def result(self, job_id: str) -> Any:
         """The result of a succeeded job; :class:`JobStateError` otherwise."""
+
+    def result_text(self, job_id: str) -> str:
+        """The result of a succeeded job as the JSON text it is stored as (served as is: the
+        server never decodes a result); :class:`JobStateError` otherwise."""
+        return json.dumps(self.result(job_id), allow_nan=False, separators=(",", ":"))
 
     @abstractmethod
     def artifact(self, job_id: str, name: str) -> bytes:

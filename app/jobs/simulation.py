@@ -207,6 +207,19 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
         raise JobFailed(f"{type(exc).__name__}: {exc}") from None
     execution = result.as_dict(include_samples=bool(settings.get("include_samples", False)))
     notes = warnings(result, float(settings.get("max_input_force", DEFAULT_MAX_FORCE)))
+    artifacts: Artifacts = {}
+    if execution.get("samples") is not None:
+        from app.jobs.samples import ndjson, values
+
+        data = execution["samples"]
+        assert isinstance(data, dict)
+        artifacts["samples.ndjson"] = ndjson(data)
+        inline = int(limits.get("max_inline_sample_values", 500_000))
+        if values(data) > inline:
+            execution["samples"] = None
+            notes = [*notes, f"samples: {len(data['t'])} rows ({values(data)} numbers, over "
+                     f"the {inline} kept in the result): read them as NDJSON from "
+                     "GET /v1/jobs/{id}/samples"]
     summary = execution["summary"]
     assert isinstance(summary, dict)
     summary["warnings"] = notes
@@ -218,7 +231,7 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
         "execution": execution,
     }
     formats = list(dict.fromkeys(settings.get("plot_formats") or ["png"]))
-    return out, _plots(result, make_plots, formats, progress, 1.0 - share)
+    return out, {**artifacts, **_plots(result, make_plots, formats, progress, 1.0 - share)}
 
 
 _WARM_UP = {

@@ -317,6 +317,16 @@ class SqliteStore(JobBackend):
         return json.loads(row["result"])
 
     @guarded
+    def result_text(self, job_id: str) -> str:
+        db = self._conn()
+        job = self._get(db, job_id)
+        row = db.execute("SELECT result FROM results WHERE job_id = ?", (job_id,)).fetchone()
+        if job.status != "succeeded" or row is None:
+            raise JobStateError(job, no_result(job))
+        text: str = row["result"]
+        return text
+
+    @guarded
     def artifact(self, job_id: str, name: str) -> bytes:
         db = self._conn()
         self._get(db, job_id)

@@ -33,6 +33,8 @@ class JobLinks(Out):
     events: str
     cancel: str
     plots: list[str] = Field(default_factory=list, description="The job's plots (PNG and SVG).")
+    samples: str | None = Field(None, description="The simulation's samples as NDJSON (when "
+                                "it was run with include_samples).")
 
 
 class JobOutcome(Out):
@@ -116,6 +118,7 @@ def _links(job: Job) -> JobLinks:
         self=base, result=f"{base}/result", events=f"{base}/events", cancel=f"{base}/cancel",
         plots=[f"{base}/plots/{name}" for name in job.artifacts
                if name.endswith((".png", ".svg"))],
+        samples=f"{base}/samples" if "samples.ndjson" in job.artifacts else None,
     )
 
 

@@ -19,7 +19,7 @@ WORKSPACE = {"cells": [2, 1], "l_hat": "0.1", "l0": "0.5", "labels": {"2": ["p"]
 
 def _run(request: dict[str, Any]) -> dict[str, Any]:
     out, artifacts = simulate({"request": request, "limits": LIMITS}, lambda fraction: None)
-    assert artifacts == {}
+    assert set(artifacts) <= {"samples.ndjson"}  # the samples as NDJSON, when included
     return out  # type: ignore[no-any-return]
 
 

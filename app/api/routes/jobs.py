@@ -119,11 +119,32 @@ def get_job(job_id: str, jobs: JobsDep) -> JobOut:
                **problem_responses(401, 404, 409, 422, 503)},
 )
 def get_job_result(job_id: str, jobs: JobsDep) -> Any:
-    """The result of a job that succeeded (409 while it runs, or when it failed)."""
+    """The result of a job that succeeded (409 while it runs, or when it failed).
+
+    Served as stored, never decoded by the server. Samples larger than
+    ``max_inline_sample_values`` are not in it (``execution.samples`` is null and a warning
+    says so): read them from ``GET /v1/jobs/{job_id}/samples``.
+    """
     with job_problems():
-        result = jobs.result(job_id)
-    return Response(json.dumps(result, allow_nan=False, separators=(",", ":")),
-                    media_type="application/json")
+        text = jobs.result_text(job_id)
+    return Response(text, media_type="application/json")
+
+
+@router.get(
+    "/jobs/{job_id}/samples", operation_id="getJobSamples", response_class=Response,
+    summary="Get a simulation's samples (NDJSON)",
+    responses={200: {"description": "One JSON object per line and per sample, with the "
+                     "columns of the result's execution.samples (t, p_O, eta_O, p_d, eta_d, "
+                     "e_s, rho_s, xi_s, e_v, rho_v, xi_v, u, region, transition) as that "
+                     "row's values.",
+                     "content": {"application/x-ndjson": {"schema": {"type": "string"}}}},
+               **problem_responses(401, 404, 422, 503)},
+)
+def get_job_samples(job_id: str, jobs: JobsDep) -> Response:
+    """The sampled traces of a simulation run with ``include_samples`` (404 without)."""
+    with job_problems():
+        data = jobs.artifact(job_id, "samples.ndjson")
+    return Response(data, media_type=MEDIA_TYPES["ndjson"])
 
 
 @router.post(

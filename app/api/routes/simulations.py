@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from fractions import Fraction
 from typing import Any
 
 from fastapi import APIRouter, Response
@@ -51,6 +52,8 @@ def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> Non
 
     if body.plan is not None:
         plan = body.plan.model_dump()
+        _check_cycles(plan.get("transitions") or {}, body.cycles, limit)
+        _check_samples(body, limit, 0, limits)
         if len(body.plan.formula) <= QUICK_FORMULA_CHARS:
             formula = parse_task(body.plan.formula, limits)
             check_lattice(formula, plan.get("transitions"), limits["max_lattice_ticks"])
@@ -65,6 +68,8 @@ def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> Non
     reason = too_long(run_duration(run, body.cycles), body.cycles, limit)
     if reason is not None:
         raise ProblemError(422, "simulation-too-long", reason, limit=limit)
+    _check_samples(body, float(run_duration(run, body.cycles)),
+                   len(run["prefix"]) + body.cycles * len(run["cycle"]), limits)
     data = body.workspace.model_dump()
     if quick(data) and len(run["prefix"]) + len(run["cycle"]) <= QUICK_VISITS:
         position = body.initial.position if body.initial is not None else None
@@ -72,6 +77,48 @@ def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> Non
         _timed_run(ws, run)
     if body.formula is not None and len(body.formula) <= QUICK_FORMULA_CHARS:
         parse_task(body.formula, limits)
+
+
+def _check_cycles(transitions: dict[str, Any], cycles: int, limit: float) -> None:
+    """A planned run's cycle takes at least its shortest transition: ``cycles`` copies of it
+    over the limit of simulated time would fail in the job, so they are refused now."""
+    from app.services.convert import number
+
+    given = [transitions.get("duration"), transitions.get("stay"),
+             *(d["duration"] for d in transitions.get("durations") or ())]
+    try:
+        shortest = min(number(d, "transitions.duration") for d in given if d is not None)
+    except (ValueError, WorkspaceError):
+        return  # no duration, or a bad one: the job names the problem
+    if shortest > 0 and (cycles - 1) * shortest > Fraction(limit):
+        raise ProblemError(
+            422, "simulation-too-long",
+            f"cycles: {cycles} copies of the cycle take at least {cycles - 1} x {shortest} s "
+            f"(the shortest transition) after the first, over the limit of {limit:g} s of "
+            "simulated time", limit=limit)
+
+
+def _check_samples(body: SimulationRequest, duration_s: float, transitions: int,
+                   limits: dict[str, Any]) -> None:
+    """Refuse samples whose estimated size (rate x duration x agents x channels) is over
+    ``max_result_bytes``; for a task still to plan, ``duration_s`` is its limit."""
+    from app.jobs.samples import estimate_bytes
+
+    settings = body.settings
+    if not settings.include_samples:
+        return
+    agents = 3 if settings.agents is None else len(settings.agents)
+    size = estimate_bytes(settings.sample_rate, duration_s, agents, transitions)
+    bound = limits["max_result_bytes"]
+    if size > bound:
+        hint = (" (a task still to plan is estimated at its limit of simulated time: set "
+                "max_duration_s to bound it)" if body.plan is not None else "")
+        raise ProblemError(
+            422, "result-too-large",
+            f"settings.include_samples: the samples would take up to {size} bytes "
+            f"({settings.sample_rate:g} Hz x {duration_s:g} s x {agents} agents), over the "
+            f"limit of {bound} bytes{hint}; lower sample_rate or leave the samples out",
+            estimate=size, limit=bound, bound="max_result_bytes")
 
 
 @router.post(
@@ -101,7 +148,9 @@ def create_simulation(
             f"max_duration_s: {body.max_duration_s:g} s is over the server's limit of {cap:g} s "
             "of simulated time", limit=cap)
     limit = cap if body.max_duration_s is None else body.max_duration_s
-    limits = {**limits_of(settings), "max_simulation_seconds": limit}
+    limits = {**limits_of(settings), "max_simulation_seconds": limit,
+              "max_result_bytes": settings.max_result_bytes,
+              "max_inline_sample_values": settings.max_inline_sample_values}
     _check(body, limit, limits)
     request = body.model_dump(mode="json")
     return submit(jobs, response, "simulation", {"request": request, "limits": limits},
