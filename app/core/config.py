@@ -89,6 +89,11 @@ class Settings(BaseSettings):
     queue_bound: int = Field(1_000, ge=1, description="Most jobs waiting at once (then 429).")
     job_workers: int = Field(2, ge=0, description="Worker processes the server itself starts.")
     job_time_limit_s: float = Field(1_800.0, gt=0, description="A job running longer is killed.")
+    job_memory_mb: int = Field(
+        2048, ge=0, description="Memory a job may add to its worker process (MB; address "
+        "space and resident size); a job past it fails with reason 'memory' and is not "
+        "retried. 0: no cap."
+    )
     job_max_attempts: int = Field(3, ge=1, description="Attempts before a job is failed.")
     retention_s: float = Field(7 * 24 * 3600.0, gt=0, description="How long results are kept.")
     job_lease_s: float = Field(

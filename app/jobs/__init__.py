@@ -69,7 +69,8 @@ def start_jobs(settings: Any) -> JobBackend:
         from app.jobs.embedded import SqliteJobs
 
         assert isinstance(backend, SqliteJobs)
-        backend.start_pool(settings.job_workers, preload=settings.job_preload)
+        backend.start_pool(settings.job_workers, preload=settings.job_preload,
+                           memory_mb=settings.job_memory_mb)
     return backend
 
 
@@ -87,7 +88,8 @@ def run_workers(settings: Any, n: int) -> None:
 
     store = open_backend(settings)
     assert isinstance(store, SqliteJobs)
-    supervisor = Supervisor(store, n, preload=settings.job_preload)
+    supervisor = Supervisor(store, n, preload=settings.job_preload,
+                            memory_mb=settings.job_memory_mb)
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())

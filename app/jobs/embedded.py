@@ -31,10 +31,13 @@ class SqliteJobs(LeasedStore):
                          time_limit_s=time_limit_s, retention_s=retention_s, lease_s=lease_s,
                          min_free_bytes=min_free_bytes)
 
-    def start_pool(self, workers: int, *, tick_s: float = 0.25, preload: bool = True) -> None:
-        """Start ``workers`` worker processes under a supervisor thread."""
+    def start_pool(self, workers: int, *, tick_s: float = 0.25, preload: bool = True,
+                   memory_mb: int = 0) -> None:
+        """Start ``workers`` worker processes under a supervisor thread (each capped at
+        ``memory_mb``, 0: no cap)."""
         if workers > 0 and self._supervisor is None:
-            self._supervisor = Supervisor(self, workers, tick_s=tick_s, preload=preload)
+            self._supervisor = Supervisor(self, workers, tick_s=tick_s, preload=preload,
+                                          memory_mb=memory_mb)
             self._supervisor.start()
 
     def close(self) -> None:

@@ -12,7 +12,8 @@ Kinds:
   the inputs are a ``SimulationRequest`` body plus the server's limits.
 * ``test``: sleep ``seconds`` in ``steps`` steps reporting progress, then fail with
   ``fail`` as the reason when given, else return ``{"slept": seconds, "echo": echo}`` and,
-  with ``plots``, a tiny ``test.png`` and ``test.svg``. Only accepted when the setting
+  with ``plots``, a tiny ``test.png`` and ``test.svg``; ``allocate_mb`` first takes (and holds
+  while it sleeps) that much memory, to test the memory cap. Only accepted when the setting
   ``enable_test_jobs`` is on (``MITL_ENABLE_TEST_JOBS=1``): it exists for the test suite
   and ``bench/jobs.py`` and has no use in production.
 """
@@ -74,6 +75,7 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     seconds = float(inputs.get("seconds", 0.0))
     steps = max(1, int(inputs.get("steps", 10)))
     progress(0.0)
+    held = [bytearray(1 << 20) for _ in range(int(inputs.get("allocate_mb") or 0))]
     for k in range(1, steps + 1):
         if seconds > 0:
             time.sleep(seconds / steps)
@@ -81,6 +83,7 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     if inputs.get("fail"):
         raise JobFailed(str(inputs["fail"]))
     artifacts: Artifacts = {"test.png": _PNG, "test.svg": _SVG} if inputs.get("plots") else {}
+    held.clear()
     return {"slept": seconds, "echo": inputs.get("echo")}, artifacts
 
 

@@ -28,6 +28,7 @@ from multiprocessing.process import BaseProcess
 from typing import Any, TypeVar
 
 from app.core.children import die_with_parent
+from app.jobs.memory import cap_growth, memory_reason, rss_bytes
 from app.jobs.sqlite_leases import LeasedStore, worker_id
 from app.jobs.store_health import Backoff, is_store_error
 
@@ -83,6 +84,9 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
     die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
     if options.get("preload"):
         preload()
+    cap_mb = int(options.get("memory_mb") or 0)
+    if cap_mb:
+        cap_growth(cap_mb)
     me = worker_id()
     patient = _Patient(f"worker {me}", lambda: os.getppid() == parent)
     store = patient.call(lambda: LeasedStore(path, lease_s=options["lease_s"],
@@ -102,7 +106,7 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
             if job is not None:
                 try:
                     flag = store.heartbeat(job, me)
-                except sqlite3.Error:
+                except (sqlite3.Error, MemoryError):  # a job at the memory cap: next beat
                     continue
                 with lock:
                     if state["job"] == job:
@@ -155,6 +159,11 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
 
             def settle(job_id: str = job_id, cancelled: bool = cancelled) -> Any:
                 return cancelled and store.end(job_id, me, "cancelled", None)
+        except MemoryError:
+            reason = memory_reason(cap_mb)
+
+            def settle(job_id: str = job_id, reason: str = reason) -> Any:
+                return store.end(job_id, me, "failed", reason)
         except Exception as exc:
             reason = failure_reason(exc)
 
@@ -177,7 +186,8 @@ class Supervisor:
     """Keeps ``n`` worker processes running against one store, and enforces time limits."""
 
     def __init__(self, store: LeasedStore, n: int, *, tick_s: float = 0.25,
-                 cancel_grace_s: float = 2.0, preload: bool = True) -> None:
+                 cancel_grace_s: float = 2.0, preload: bool = True,
+                 memory_mb: int = 0) -> None:
         self.store, self.n, self.tick_s, self.cancel_grace_s = store, n, tick_s, cancel_grace_s
         self._ctx = multiprocessing.get_context("spawn")
         self._procs: list[BaseProcess | None] = [None] * n
@@ -187,7 +197,8 @@ class Supervisor:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._options = {"lease_s": store.lease_s, "retention_s": store.retention_s,
-                         "preload": preload}
+                         "preload": preload, "memory_mb": memory_mb}
+        self.memory_mb = memory_mb
         self._lock = threading.Lock()
 
     @property
@@ -288,7 +299,16 @@ class Supervisor:
             now = time.time()
             for row in self.store.running_of(list(mine)):
                 slot = mine[row["worker"]]
-                if now - row["started_at"] > row["time_limit_s"]:
+                proc = self._procs[slot]
+                used = None if proc is None or proc.pid is None else rss_bytes(proc.pid)
+                if self.memory_mb and used is not None and used > self.memory_mb << 20:
+                    self._kill(slot)
+                    self.store.end(row["id"], row["worker"], "failed",
+                                   memory_reason(self.memory_mb, used))
+                    log.warning("job %s killed: over the memory cap of %d MB", row["id"],
+                                self.memory_mb)
+                    self._spawn(slot)
+                elif now - row["started_at"] > row["time_limit_s"]:
                     self._kill(slot)
                     self.store.end(row["id"], row["worker"], "failed", "timeout")
                     log.warning("job %s killed: over its time limit of %g s", row["id"],

@@ -106,6 +106,8 @@ class TestJobRequest(Strict):
     fail: str | None = Field(None, max_length=1000, description="Fail with this reason.")
     plots: bool = Field(False, description="Produce test.png and test.svg.")
     echo: str | None = Field(None, max_length=10_000)
+    allocate_mb: int = Field(0, ge=0, le=100_000, description="Hold this much memory (MB) "
+                             "while sleeping (tests the memory cap).")
 
 
 def _time(t: float | None) -> datetime | None:
