@@ -340,8 +340,13 @@ def perform(kind: str, inputs: dict[str, Any], options: dict[str, Any]) -> dict[
     from rq import get_current_job
     from rq.timeouts import JobTimeoutException
 
+    from app.core.config import get_settings
+    from app.jobs.memory import cap_growth, memory_reason
     from app.jobs.runners import failure_reason, run_job
 
+    cap_mb = get_settings().job_memory_mb  # the work horse is this job's own process
+    if cap_mb:
+        cap_growth(cap_mb)
     rq = get_current_job()
     assert rq is not None
     conn = rq.connection
@@ -361,6 +366,8 @@ def perform(kind: str, inputs: dict[str, Any], options: dict[str, Any]) -> dict[
         result, artifacts = run_job(kind, inputs, progress)
     except JobTimeoutException:
         return {"ok": False, "error": "timeout"}
+    except MemoryError:
+        return {"ok": False, "error": memory_reason(cap_mb)}
     except Exception as exc:
         return {"ok": False, "error": failure_reason(exc)}
     ttl = int(options.get("retention_s", 7 * 86400))
