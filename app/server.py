@@ -8,8 +8,13 @@ the settings:
 * ``header_timeout_s``: the request line and headers must arrive within this many seconds
   of the connection opening (or, on a kept-alive connection, of the next request's first
   byte); else the server answers 408 and closes the connection;
-* ``max_connections``: a connection beyond this many open ones is answered 503 (with
-  ``Retry-After``) and closed at once.
+* ``max_connections`` and ``max_connections_per_client``: a connection beyond this many
+  open ones overall, or from its client address, is put in the *reserved lane*: it is
+  answered for ``/healthz`` and ``/readyz`` only (anything else: 503 ``busy`` with
+  ``Retry-After``, connection closed), and its headers must arrive within
+  :data:`LANE_HEADER_TIMEOUT_S`. At most ``max_connections`` connections are in the lane;
+  beyond, a connection is answered 503 and closed at once. So one address cannot fill the
+  server, and probes are answered whoever holds the connections.
 
 Idle keep-alive connections are closed after ``keep_alive_s`` (uvicorn's
 ``timeout_keep_alive``); request bodies have their own deadline (``body_timeout_s``, in
@@ -29,6 +34,15 @@ from uvicorn.protocols.http.h11_impl import H11Protocol
 from app.core.config import get_settings
 
 __all__ = ["GuardedH11Protocol", "uvicorn_options"]
+
+LANE_HEADER_TIMEOUT_S = 1.0
+"""How soon a connection of the reserved lane must send its request line and headers."""
+LANE_PATHS = frozenset({"/healthz", "/readyz"})
+"""What the reserved lane answers."""
+
+_normal: dict[str, int] = {}
+"""Open connections outside the lane, per client address (this process's event loop)."""
+_open = {"normal": 0, "lane": 0}
 
 
 def _raw_problem(status: int, reason: str, kind: str, title: str, detail: str,
@@ -51,17 +65,34 @@ class GuardedH11Protocol(H11Protocol):
         settings = get_settings()
         self.header_timeout_s = settings.header_timeout_s
         self.max_connections = settings.max_connections
+        self.per_client = settings.max_connections_per_client
         self._header_timer: asyncio.TimerHandle | None = None
+        self._kind: str | None = None  # "normal" or "lane" once counted
+        self._client = ""
 
     def connection_made(self, transport: asyncio.Transport) -> None:  # type: ignore[override]
         super().connection_made(transport)
-        if len(self.connections) > self.max_connections:
+        peer = transport.get_extra_info("peername")
+        self._client = str(peer[0]) if isinstance(peer, tuple) and peer else ""
+        mine = _normal.get(self._client, 0)
+        if mine < self.per_client and _open["normal"] < self.max_connections:
+            self._kind = "normal"
+            _normal[self._client] = mine + 1
+        elif _open["lane"] < self.max_connections:
+            self._kind = "lane"
+            why = (f"this client holds {mine} connections already (the limit per client)"
+                   if mine >= self.per_client else
+                   f"the server holds {self.max_connections} connections already (its limit)")
+            self.app = _lane_only(self.app, why)
+            self.header_timeout_s = min(self.header_timeout_s, LANE_HEADER_TIMEOUT_S)
+        else:
             transport.write(_raw_problem(
                 503, "Service Unavailable", "busy", "Every worker is busy",
-                f"the server holds {self.max_connections} connections already (its limit)",
-                retry_after=1))
+                f"the server holds {2 * self.max_connections} connections already (its limit "
+                "and its reserved lane)", retry_after=1))
             transport.close()
             return
+        _open[self._kind] += 1
         self._arm()
 
     def _arm(self) -> None:
@@ -82,6 +113,15 @@ class GuardedH11Protocol(H11Protocol):
 
     def connection_lost(self, exc: Exception | None) -> None:
         self._disarm()
+        if self._kind is not None:
+            _open[self._kind] -= 1
+            if self._kind == "normal":
+                left = _normal.get(self._client, 1) - 1
+                if left > 0:
+                    _normal[self._client] = left
+                else:
+                    _normal.pop(self._client, None)
+            self._kind = None
         super().connection_lost(exc)
 
     def _too_slow(self) -> None:
@@ -96,12 +136,31 @@ class GuardedH11Protocol(H11Protocol):
         self.transport.close()
 
 
+def _lane_only(app: Any, why: str) -> Any:
+    """``app`` for :data:`LANE_PATHS`; 503 ``busy`` (closing the connection) for the rest."""
+
+    async def lane(scope: Any, receive: Any, send: Any) -> None:
+        if scope["type"] != "http" or scope.get("path") in LANE_PATHS:
+            await app(scope, receive, send)
+            return
+        body = json.dumps({"type": "urn:mitl-planner:problem:busy",
+                           "title": "Every worker is busy", "status": 503,
+                           "detail": f"{why}; only /healthz and /readyz are answered on it",
+                           "instance": scope.get("path")}).encode()
+        await send({"type": "http.response.start", "status": 503, "headers": [
+            (b"content-type", b"application/problem+json"), (b"retry-after", b"1"),
+            (b"connection", b"close"), (b"content-length", str(len(body)).encode())]})
+        await send({"type": "http.response.body", "body": body})
+
+    return lane
+
+
 def uvicorn_options() -> dict[str, Any]:
     """The uvicorn settings of ``python -m app serve`` (besides host and port)."""
     settings = get_settings()
     return {
         "http": GuardedH11Protocol,
         "timeout_keep_alive": settings.keep_alive_s,
-        "limit_concurrency": settings.max_connections + 10,
+        "limit_concurrency": 2 * settings.max_connections + 10,  # the lane included
         "h11_max_incomplete_event_size": 16 * 1024,  # request line + headers (h11 default)
     }

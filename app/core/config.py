@@ -120,6 +120,10 @@ class Settings(BaseSettings):
     max_connections: int = Field(
         1_000, ge=1, description="Open connections at once; a new one beyond is answered 503 "
         "and closed.")
+    max_connections_per_client: int = Field(
+        100, ge=1, description="Open connections per client address; beyond (or beyond "
+        "max_connections), a connection is only answered for /healthz and /readyz (the "
+        "reserved lane, at most max_connections more).")
     max_event_streams: int = Field(
         100, ge=1, description="Open job event streams (SSE) per server; beyond, 429.")
     event_poll_s: float = Field(

@@ -51,6 +51,17 @@ def test_slow_bodies_are_cut_off_with_408(tmp_path: Path) -> None:
         healthz_ms(port, timeout=10)
 
 
+def _answer(sock: socket.socket, path: str) -> bytes:
+    sock.sendall(f"GET {path} HTTP/1.1\r\nhost: x\r\n\r\n".encode())
+    data = b""
+    while b"\r\n\r\n" not in data:
+        chunk = sock.recv(4096)
+        if not chunk:
+            break
+        data += chunk
+    return data
+
+
 def test_connections_beyond_the_cap_are_answered_503_and_closed(tmp_path: Path) -> None:
     port = free_port()
     server = serve(tmp_path / "data", port, tmp_path / "logs", max_connections=20,
@@ -59,16 +70,69 @@ def test_connections_beyond_the_cap_are_answered_503_and_closed(tmp_path: Path) 
         held = [socket.create_connection(("127.0.0.1", port), timeout=10) for _ in range(20)]
         try:
             time.sleep(0.5)
-            extra = socket.create_connection(("127.0.0.1", port), timeout=10)
-            with extra:
-                answer = extra.recv(4096)
+            # Beyond the cap, the reserved lane: health only, anything else 503 and closed.
+            with socket.create_connection(("127.0.0.1", port), timeout=10) as lane:
+                assert _answer(lane, "/healthz").startswith(b"HTTP/1.1 200")
+            with socket.create_connection(("127.0.0.1", port), timeout=10) as lane:
+                answer = _answer(lane, "/v1/examples/paper")
                 assert answer.startswith(b"HTTP/1.1 503"), answer
                 assert b"retry-after: 1" in answer.lower()
-                assert extra.recv(4096) == b""  # and closed
+            lanes = [socket.create_connection(("127.0.0.1", port), timeout=10)
+                     for _ in range(20)]
+            try:  # the lane full too: 503 at once, closed
+                time.sleep(0.5)
+                extra = socket.create_connection(("127.0.0.1", port), timeout=10)
+                with extra:
+                    answer = extra.recv(4096)
+                    assert answer.startswith(b"HTTP/1.1 503"), answer
+                    assert b"retry-after: 1" in answer.lower()
+                    assert extra.recv(4096) == b""  # and closed
+            finally:
+                for s in lanes:
+                    s.close()
         finally:
             for s in held:
                 s.close()
         wait_for("the server answers again", lambda: healthz_ms(port, timeout=10))
+
+
+def test_one_client_cannot_fill_the_server_and_health_is_answered(tmp_path: Path) -> None:
+    """Issue 20, case 5: 1,000 idle sockets from one address made /healthz answer 503."""
+    port = free_port()
+    server = serve(tmp_path / "data", port, tmp_path / "logs", max_connections=50,
+                   max_connections_per_client=10, header_timeout_s=60, job_workers=0)
+    with running(port, server):
+        held = [socket.create_connection(("127.0.0.1", port), timeout=10) for _ in range(60)]
+        try:
+            # 10 are the client's; the rest are in the lane, whose headers are due within 1 s
+            # (408, closed): the client holds no more than its share.
+            closed: set[int] = set()
+
+            def cut_off() -> bool:
+                for k, s in enumerate(held[10:]):
+                    if k in closed:
+                        continue
+                    s.settimeout(0.01)
+                    try:
+                        while s.recv(4096):
+                            pass
+                        closed.add(k)  # read to its end: closed by the server
+                    except TimeoutError:
+                        pass
+                    except OSError:
+                        closed.add(k)
+                return len(closed) == 50
+
+            wait_for("the lane's idle sockets are cut off", cut_off, timeout=30, every=0.5)
+            for _ in range(10):
+                healthz_ms(port, timeout=10)
+            status, _, body = get(port, "/v1/examples/paper")
+            assert status == 503 and "limit per client" in body["detail"], (status, body)
+        finally:
+            for s in held:
+                s.close()
+        status, _, _ = get(port, "/v1/examples/paper")
+        assert status == 200
 
 
 def _open_stream(port: int, job_id: str) -> tuple[http.client.HTTPConnection, Any]:
