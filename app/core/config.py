@@ -77,6 +77,10 @@ class Settings(BaseSettings):
     planning_wait_s: float = Field(
         5.0, ge=0, description="How long a plan request waits for a busy slot before 503."
     )
+    planning_per_client: int = Field(
+        0, ge=0, description="Planning slots one client address may hold at once (its "
+        "further requests wait like those of a busy pool); 0: one less than "
+        "planning_workers, at least 1.")
     planning_queue: int = Field(
         32, ge=0, description="Plan requests that may wait for a slot at once (then 503)."
     )
