@@ -6,6 +6,9 @@ with keep-alive connections) and reports requests per second and p50/p99
 latency; the ratio of the plan route's throughput to the trivial route's is the
 cost of planning over the HTTP stack alone. Repeats R times and reports medians.
 
+Then ``/healthz`` is probed 100 times, one at a time, while 64 clients keep posting the
+paper's plan (the goal: p50 under 100 ms).
+
 Run: ``python bench/api.py [--requests N] [--clients C] [--repeats R]``; writes
 ``bench/results/api.json``.
 """
@@ -75,6 +78,58 @@ def load(url: str, method: str, path: str, body: bytes | None, total: int,
     }
 
 
+def health_under_plans(url: str, plans: int, probes: int) -> dict[str, float]:
+    """/healthz latency (``probes`` requests, one at a time, a new connection each) while
+    ``plans`` clients keep posting the paper's plan (each on its own connection)."""
+    target = urlparse(url)
+    host, port = target.hostname or "127.0.0.1", target.port
+    body = json.dumps(PAPER_PLAN_REQUEST).encode()
+    stop = threading.Event()
+    statuses: dict[int, int] = {}
+    lock = threading.Lock()
+
+    def planner() -> None:
+        conn = http.client.HTTPConnection(host, port, timeout=120)
+        while not stop.is_set():
+            try:
+                conn.request("POST", "/v1/plans", body=body,
+                             headers={"content-type": "application/json"})
+                resp = conn.getresponse()
+                resp.read()
+                status = resp.status
+            except OSError:
+                conn.close()
+                conn = http.client.HTTPConnection(host, port, timeout=120)
+                status = 0
+            with lock:
+                statuses[status] = statuses.get(status, 0) + 1
+        conn.close()
+
+    threads = [threading.Thread(target=planner, daemon=True) for _ in range(plans)]
+    for t in threads:
+        t.start()
+    time.sleep(1.0)  # every planner has a request in flight
+    latencies = []
+    for _ in range(probes):
+        t0 = time.perf_counter()
+        conn = http.client.HTTPConnection(host, port, timeout=60)
+        conn.request("GET", "/healthz")
+        resp = conn.getresponse()
+        resp.read()
+        conn.close()
+        latencies.append(time.perf_counter() - t0)
+        time.sleep(0.02)
+    stop.set()
+    for t in threads:
+        t.join(130)
+    latencies.sort()
+    return {"plans": plans, "probes": probes,
+            "p50_ms": 1e3 * latencies[len(latencies) // 2],
+            "p99_ms": 1e3 * latencies[min(len(latencies) - 1, int(0.99 * len(latencies)))],
+            "plans_200": statuses.get(200, 0), "plans_503": statuses.get(503, 0),
+            "plans_other": sum(v for k, v in statuses.items() if k not in (200, 503))}
+
+
 def run(url: str, total: int, clients: int, repeats: int) -> dict[str, Any]:
     plan_body = json.dumps(PAPER_PLAN_REQUEST).encode()
     routes = {
@@ -95,6 +150,12 @@ def run(url: str, total: int, clients: int, repeats: int) -> dict[str, Any]:
     trivial, planning = out["GET /healthz"]["rps"], out["POST /v1/plans (paper)"]["rps"]
     print(f"throughput ratio trivial / plan: {trivial / planning:.1f}")
     out["ratio_trivial_over_plan"] = trivial / planning
+    loaded = [health_under_plans(url, 64, 100) for _ in range(repeats)]
+    row = {k: statistics.median(r[k] for r in loaded) for k in loaded[0]}
+    out["GET /healthz with 64 concurrent plans"] = row
+    print(f"GET /healthz with 64 concurrent plans: p50 {row['p50_ms']:.1f} ms, p99 "
+          f"{row['p99_ms']:.1f} ms (goal: p50 under 100 ms); plans answered 200 "
+          f"{row['plans_200']:.0f}, 503 {row['plans_503']:.0f}")
     return out
 
 
