@@ -50,6 +50,7 @@ from app.jobs.base import (
 )
 from app.jobs.store_health import (
     FULL_RETRY_S,
+    OTHER_RETRY_S,
     FileIdentity,
     free_bytes,
     guarded,
@@ -131,17 +132,46 @@ class SqliteStore(JobBackend):
         self.time_limit_s, self.retention_s, self.lease_s = time_limit_s, retention_s, lease_s
         self._local = threading.local()
         self._schema = False
+        self._corrupt: str | None = None
         try:
-            self._conn()
+            self._integrity()
+            if self._corrupt is None:
+                self._conn()
         except sqlite3.Error as exc:  # read-only, full...: unavailable (503) until it works
             if not is_store_error(exc):
                 raise
             log.warning("the job store %s cannot be used now: %s", self.path, exc)
         self._identity = FileIdentity(self.path)
 
+    def _integrity(self) -> None:
+        """At start, before the schema is touched: a store that fails SQLite's
+        ``quick_check`` (or is not a database) is corrupt; it is left as it is (nothing is
+        created over it) and every use answers 503 naming the problem, /readyz included."""
+        if not self.path.exists():
+            return
+        try:
+            db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+            try:
+                rows = db.execute("PRAGMA quick_check(5)").fetchall()
+            finally:
+                db.close()
+            problems = [str(r[0]) for r in rows if r[0] != "ok"]
+        except sqlite3.DatabaseError as exc:
+            if isinstance(exc, sqlite3.OperationalError) and "locked" in str(exc):
+                return  # another process holds it: it opened it, so it was not corrupt then
+            problems = [str(exc)]
+        if problems:
+            self._corrupt = (
+                f"the job store {self.path} is corrupt (integrity check: "
+                f"{'; '.join(problems)[:300]}); it was left as it is: stop the server, move "
+                "it away (or restore a backup) and start again")
+            log.error("%s", self._corrupt)
+
     # -- connections ------------------------------------------------------------------------
 
     def _conn(self) -> sqlite3.Connection:
+        if self._corrupt is not None:
+            raise BackendUnavailable(self._corrupt, retry_after=OTHER_RETRY_S)
         db: sqlite3.Connection | None = getattr(self._local, "db", None)
         if db is None:
             db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None,

@@ -28,6 +28,7 @@ from multiprocessing.process import BaseProcess
 from typing import Any, TypeVar
 
 from app.core.children import die_with_parent
+from app.jobs.base import BackendUnavailable
 from app.jobs.memory import cap_growth, memory_reason, rss_bytes
 from app.jobs.sqlite_leases import LeasedStore, worker_id
 from app.jobs.store_health import Backoff, is_store_error
@@ -126,6 +127,9 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
         except sqlite3.Error as exc:
             patient.failed(exc)
             continue
+        except BackendUnavailable:  # a corrupt store: wait for the operator
+            time.sleep(patient.backoff.next())
+            continue
         patient.succeeded()
         if claimed is None:
             continue
@@ -222,7 +226,7 @@ class Supervisor:
         """Recover jobs left by a crash, start the workers and (by default) the monitor."""
         try:
             n = self.store.recover()
-        except sqlite3.Error as exc:  # the store fails now: the monitor recovers them later
+        except (sqlite3.Error, BackendUnavailable) as exc:  # the monitor recovers them later
             log.warning("could not recover jobs left running: %s", exc)
             n = 0
         if n:
@@ -251,6 +255,10 @@ class Supervisor:
                     last_purge = now
                     self.store.purge()
                 patient.succeeded()
+            except BackendUnavailable as exc:  # a corrupt store: /readyz says so
+                if not patient.backoff.failing:
+                    log.warning("job supervisor: %s", exc)
+                wait = max(self.tick_s, patient.backoff.next())
             except sqlite3.Error as exc:
                 if not is_store_error(exc):
                     log.exception("job supervisor tick failed")
