@@ -105,9 +105,21 @@ class LeasedStore(SqliteStore):
         return "ok" if row["cancel_requested_at"] is None else "cancel"
 
     def finish(self, job_id: str, worker: str, result: Any, artifacts: dict[str, bytes]) -> bool:
-        """Store the result and mark the job succeeded (only while ``worker`` owns it)."""
+        """Store the result and mark the job succeeded (only while ``worker`` owns it).
+
+        A result that the store's disk could never hold (twice its size, journal and file,
+        over the file system's size less ``min_free_bytes``) fails the job with a reason
+        starting ``disk:`` instead of waiting for room for good."""
         now = time.time()
         text = json.dumps(result, allow_nan=False, separators=(",", ":"))
+        size = len(text) + sum(len(data) for data in artifacts.values())
+        st = os.statvfs(self.path.parent)
+        room = st.f_blocks * st.f_frsize - self.min_free_bytes
+        if 2 * size > room:
+            return self.end(job_id, worker, "failed",
+                            f"disk: the result takes {size} bytes, more than the job store's "
+                            f"disk can ever hold ({room // 2} bytes, with its journal); ask "
+                            "for fewer samples or plots")
         with self._tx() as db:
             row = db.execute(
                 "UPDATE jobs SET status = 'succeeded', progress = 1, finished_at = ?, "

@@ -33,9 +33,9 @@ import sqlite3
 import threading
 import time
 import uuid
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeVar
 
 from app.jobs.base import (
     BackendUnavailable,
@@ -51,13 +51,18 @@ from app.jobs.base import (
 from app.jobs.store_health import (
     FULL_RETRY_S,
     OTHER_RETRY_S,
+    RESERVE_BYTES,
     FileIdentity,
     free_bytes,
     guarded,
+    integrity_problem,
     is_store_error,
+    keep_reserve,
 )
 
-__all__ = ["SCHEMA", "SqliteStore"]
+__all__ = ["RESERVE_BYTES", "SCHEMA", "SqliteStore"]
+
+_T = TypeVar("_T")
 
 log = logging.getLogger("app.jobs")
 
@@ -137,34 +142,43 @@ class SqliteStore(JobBackend):
             self._integrity()
             if self._corrupt is None:
                 self._conn()
+                self._keep_reserve()
         except sqlite3.Error as exc:  # read-only, full...: unavailable (503) until it works
             if not is_store_error(exc):
                 raise
             log.warning("the job store %s cannot be used now: %s", self.path, exc)
         self._identity = FileIdentity(self.path)
 
-    def _integrity(self) -> None:
-        """At start, before the schema is touched: a store that fails SQLite's
-        ``quick_check`` (or is not a database) is corrupt; it is left as it is (nothing is
-        created over it) and every use answers 503 naming the problem, /readyz included."""
-        if not self.path.exists():
-            return
+    @property
+    def reserve(self) -> Path:
+        """A file of ``RESERVE_BYTES`` kept next to the store: given back to the file system
+        when a full disk refuses a delete or a cancel, so that the API can always free space
+        (and mark jobs ended); made again once there is room."""
+        return self.path.parent / (self.path.name + ".reserve")
+
+    def _keep_reserve(self) -> None:
+        keep_reserve(self.reserve, self.min_free_bytes)
+
+    def _freeing(self, op: Callable[[], _T]) -> _T:
+        """``op()`` (a write that frees space or ends a job); when the disk is full, once more
+        after giving the reserve file back."""
         try:
-            db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-            try:
-                rows = db.execute("PRAGMA quick_check(5)").fetchall()
-            finally:
-                db.close()
-            problems = [str(r[0]) for r in rows if r[0] != "ok"]
-        except sqlite3.DatabaseError as exc:
-            if isinstance(exc, sqlite3.OperationalError) and "locked" in str(exc):
-                return  # another process holds it: it opened it, so it was not corrupt then
-            problems = [str(exc)]
-        if problems:
-            self._corrupt = (
-                f"the job store {self.path} is corrupt (integrity check: "
-                f"{'; '.join(problems)[:300]}); it was left as it is: stop the server, move "
-                "it away (or restore a backup) and start again")
+            return op()
+        except sqlite3.OperationalError as exc:
+            if "full" not in str(exc) or not self.reserve.exists():
+                raise
+            log.warning("the job store's disk is full: the reserve file is given back so that "
+                        "deletes and cancels go on")
+            self.drop_connection()
+            with contextlib.suppress(OSError):
+                self.reserve.unlink()
+            return op()
+
+    def _integrity(self) -> None:
+        """At start, before the schema is touched: a store that fails the integrity check is
+        left as it is (nothing is created over it) and every use answers 503 naming it."""
+        self._corrupt = integrity_problem(self.path)
+        if self._corrupt is not None:
             log.error("%s", self._corrupt)
 
     # -- connections ------------------------------------------------------------------------
@@ -228,6 +242,7 @@ class SqliteStore(JobBackend):
         with self._tx() as db:
             db.execute("INSERT OR REPLACE INTO health (name, at) VALUES ('ready', ?)",
                        (time.time(),))
+        self._keep_reserve()
 
     # -- rows -------------------------------------------------------------------------------
 
@@ -308,6 +323,11 @@ class SqliteStore(JobBackend):
     @guarded
     def cancel(self, job_id: str) -> Job:
         self._identity.check()
+        out = self._freeing(lambda: self._cancel(job_id))
+        self.changed(job_id)
+        return out
+
+    def _cancel(self, job_id: str) -> Job:
         now = time.time()
         with self._tx() as db:
             job = self._get(db, job_id)
@@ -323,18 +343,20 @@ class SqliteStore(JobBackend):
                                "WHERE id = ?", (now, now, job_id))
             elif job.status in ("succeeded", "failed"):
                 raise JobStateError(job, f"job {job_id} has {job.status} already")
-            out = self._get(db, job_id)
-        self.changed(job_id)
-        return out
+            return self._get(db, job_id)
 
     @guarded
     def delete(self, job_id: str) -> None:
         self._identity.check()
-        with self._tx() as db:
-            job = self._get(db, job_id)
-            if job.status == "running":
-                raise JobStateError(job, f"job {job_id} is running: cancel it first")
-            db.execute("DELETE FROM jobs WHERE id = ?", (job_id,))
+
+        def op() -> None:
+            with self._tx() as db:
+                job = self._get(db, job_id)
+                if job.status == "running":
+                    raise JobStateError(job, f"job {job_id} is running: cancel it first")
+                db.execute("DELETE FROM jobs WHERE id = ?", (job_id,))
+
+        self._freeing(op)
         self.changed(job_id)
 
     @guarded

@@ -17,6 +17,7 @@ Workers that meet these errors back off (:class:`Backoff`) instead of crash-loop
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import sqlite3
@@ -26,7 +27,12 @@ from typing import Any, TypeVar
 
 from app.jobs.base import BackendUnavailable
 
-__all__ = ["Backoff", "FileIdentity", "free_bytes", "guarded", "unavailable"]
+__all__ = ["RESERVE_BYTES", "Backoff", "FileIdentity", "free_bytes", "guarded",
+           "integrity_problem", "keep_reserve", "unavailable"]
+
+RESERVE_BYTES = 512 << 10
+"""Size of the store's reserve file: room for the journal of a few deletes and cancels on a
+full disk."""
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -123,3 +129,43 @@ class Backoff:
     def failing(self) -> bool:
         """Whether the last attempt failed."""
         return self._next != self.first_s
+
+
+def integrity_problem(path: Path) -> str | None:
+    """Why the SQLite file at ``path`` is corrupt (``PRAGMA quick_check``, or not a database
+    at all), or ``None`` (also when it does not exist yet, or another process holds it)."""
+    if not path.exists():
+        return None
+    try:
+        db = sqlite3.connect(path, timeout=30.0, isolation_level=None)
+        try:
+            rows = db.execute("PRAGMA quick_check(5)").fetchall()
+        finally:
+            db.close()
+        problems = [str(r[0]) for r in rows if r[0] != "ok"]
+    except sqlite3.DatabaseError as exc:
+        if isinstance(exc, sqlite3.OperationalError) and "locked" in str(exc):
+            return None  # busy, not corrupt
+        problems = [str(exc)]
+    if not problems:
+        return None
+    return (f"the job store {path} is corrupt (integrity check: {'; '.join(problems)[:300]}); "
+            "it was left as it is: stop the server, move it away (or restore a backup) and "
+            "start again")
+
+
+def keep_reserve(reserve: Path, min_free: int) -> None:
+    """Make the reserve file (:data:`RESERVE_BYTES`) when it is missing and the disk has room
+    for it and ``min_free`` bytes more (best effort)."""
+    if reserve.exists():
+        return
+    try:
+        if free_bytes(reserve.parent) < 2 * RESERVE_BYTES + min_free:
+            return
+        with open(reserve, "wb") as f:
+            f.write(b"\0" * RESERVE_BYTES)
+            f.flush()
+            os.fsync(f.fileno())
+    except OSError:
+        with contextlib.suppress(OSError):
+            reserve.unlink()
