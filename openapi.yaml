@@ -114,7 +114,14 @@ paths:
       tags:
       - automata
       summary: Export a formula's timed Büchi automaton
-      description: Translate a formula to its timed Büchi automaton and export it.
+      description: 'Translate a formula to its timed Büchi automaton and export it.
+
+
+        An automaton whose estimated size is over ``max_tba_locations`` is refused (422
+
+        ``automaton-too-large``) before it is built; an export over ``max_tba_edges`` or
+
+        ``automaton_time_budget_s`` answers 422 ``budget-exceeded``.'
       operationId: exportAutomaton
       requestBody:
         content:
@@ -152,6 +159,15 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /v1/workspaces/preview:
     post:
       tags:
@@ -618,7 +634,14 @@ paths:
       tags:
       - jobs
       summary: Get a job's result
-      description: The result of a job that succeeded (409 while it runs, or when it failed).
+      description: 'The result of a job that succeeded (409 while it runs, or when it failed).
+
+
+        Served as stored, never decoded by the server. Samples larger than
+
+        ``max_inline_sample_values`` are not in it (``execution.samples`` is null and a warning
+
+        says so): read them from ``GET /v1/jobs/{job_id}/samples``.'
       operationId: getJobResult
       parameters:
       - name: job_id
@@ -655,6 +678,61 @@ paths:
                 $ref: '#/components/schemas/Problem'
         '409':
           description: Conflict
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{job_id}/samples:
+    get:
+      tags:
+      - jobs
+      summary: Get a simulation's samples (NDJSON)
+      description: The sampled traces of a simulation run with ``include_samples`` (404 without).
+      operationId: getJobSamples
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      responses:
+        '200':
+          description: One JSON object per line and per sample, with the columns of the result's execution.samples
+            (t, p_O, eta_O, p_d, eta_d, e_s, rho_s, xi_s, e_v, rho_v, xi_v, u, region, transition) as
+            that row's values.
+          content:
+            application/x-ndjson:
+              schema:
+                type: string
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
           content:
             application/problem+json:
               schema:
@@ -1720,6 +1798,12 @@ components:
           type: array
           title: Plots
           description: The job's plots (PNG and SVG).
+        samples:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Samples
+          description: The simulation's samples as NDJSON (when it was run with include_samples).
       additionalProperties: false
       type: object
       required:
@@ -3732,16 +3816,24 @@ components:
         l_hat:
           anyOf:
           - type: integer
+            minimum: 0.0
           - type: number
+            minimum: 0.0
           - type: string
+            pattern: ^\s*\+?[0-9.]
+            description: Decimal text, >= 0.
           title: L Hat
           description: 'L̂ (m): bound on the distance from the object''s centre to any point of the object-agents
             system.'
         l0:
           anyOf:
           - type: integer
+            exclusiveMinimum: 0.0
           - type: number
+            exclusiveMinimum: 0.0
           - type: string
+            pattern: ^\s*\+?[0-9.]
+            description: Decimal text, > 0.
           title: L0
           description: 'l0 (m): margin, > 0; cell side D = 2 l_hat + 2 l0.'
         origin:

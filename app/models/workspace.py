@@ -4,12 +4,12 @@ from __future__ import annotations
 
 from typing import Annotated, Literal, TypeVar
 
-from pydantic import AfterValidator, Field, StringConstraints
+from pydantic import AfterValidator, Field, StringConstraints, WithJsonSchema
 from pydantic_core import PydanticCustomError
 
 from app.core.config import get_settings
 from app.models.base import Strict, strict_with_examples
-from planner import NumberBounds, NumberBoundsError, check_number
+from planner import NumberBounds, NumberBoundsError, check_number, exact
 
 _N = TypeVar("_N", int, float, str)
 _SETTING = {"max_digits": "max_number_digits", "max_exponent": "max_number_exponent"}
@@ -37,6 +37,39 @@ Number = Annotated[
           "max_number_digits digits and an exponent within max_number_exponent)."),
 ]
 """A number: exact when written as a decimal string, read from its shortest decimal otherwise."""
+
+def _sign(minimum: str) -> AfterValidator:
+    """A check that a (bounded) wire number is > 0 (``minimum`` "exclusive") or >= 0."""
+
+    def check(value: _N) -> _N:
+        try:
+            x = exact(value, "the number", allow_float=True)
+        except ValueError:
+            return value  # not a number: the converter names the problem
+        if (x <= 0) if minimum == "exclusive" else (x < 0):
+            raise PydanticCustomError(
+                "number_sign", "must be {op} 0, got {value}",
+                {"op": ">" if minimum == "exclusive" else ">=", "value": str(value)})
+        return value
+
+    return AfterValidator(check)
+
+
+def _signed_schema(minimum: str, description: str) -> WithJsonSchema:
+    key, op = ("exclusiveMinimum", ">") if minimum == "exclusive" else ("minimum", ">=")
+    return WithJsonSchema({
+        "anyOf": [{"type": "integer", key: 0}, {"type": "number", key: 0},
+                  {"type": "string", "pattern": r"^\s*\+?[0-9.]",
+                   "description": f"Decimal text, {op} 0."}],
+        "description": description})
+
+
+Positive = Annotated[int | float | str, AfterValidator(bounded), _sign("exclusive"),
+                     _signed_schema("exclusive", "A number > 0 (decimal text is exact).")]
+"""A :data:`Number` that must be > 0 (and says so in the schema: ``exclusiveMinimum``)."""
+NonNegative = Annotated[int | float | str, AfterValidator(bounded), _sign("inclusive"),
+                        _signed_schema("inclusive", "A number >= 0 (decimal text is exact).")]
+"""A :data:`Number` that must be >= 0 (``minimum`` in the schema)."""
 
 NumberText = Annotated[str, AfterValidator(bounded)]
 """A number written as text only (the exact spelling of a value)."""
@@ -71,9 +104,9 @@ class WorkspaceIn(Strict):
         ..., min_length=2, max_length=3,
         description="Cells along x, y (planar: x-y squares, height held) or x, y, z (3-D).",
     )
-    l_hat: Number = Field(..., description="L̂ (m): bound on the distance from the object's "
+    l_hat: NonNegative = Field(..., description="L̂ (m): bound on the distance from the object's "
                           "centre to any point of the object-agents system.")
-    l0: Number = Field(..., description="l0 (m): margin, > 0; cell side D = 2 l_hat + 2 l0.")
+    l0: Positive = Field(..., description="l0 (m): margin, > 0; cell side D = 2 l_hat + 2 l0.")
     origin: list[Number] = Field(
         default_factory=lambda: list[Number]([0, 0, 0]), min_length=3, max_length=3,
         description="Lower corner of the grid (m).",
