@@ -77,6 +77,34 @@ ATTACKS: list[dict[str, Any]] = [
                                                       "upper": [10, 10]}] * 1000}}}},
     {"name": "simulation: the paper's (submission)", "method": "POST", "path": "/v1/simulations",
      "body": {"plan": PAPER}},
+    # issue 20 (round 3)
+    {"name": "automata: 8 response terms, dot", "method": "POST", "path": "/v1/automata",
+     "body": {"formula": " & ".join(f"G (p{i} -> F[0,{i + 2}] q{i})" for i in range(8)),
+              "format": "dot"}},
+    {"name": "automata: 12 F[0,k] p_k, uppaal", "method": "POST", "path": "/v1/automata",
+     "body": {"formula": " & ".join(f"F[0,{k + 1}] p{k}" for k in range(12)),
+              "format": "uppaal"}},
+    {"name": "simulation: 16 agents, 1000 Hz, samples", "method": "POST",
+     "path": "/v1/simulations",
+     "body": {"plan": PAPER, "settings": {
+         "sample_rate": 1000, "include_samples": True,
+         "agents": [{"grasp": {"offset": [round(-0.2 + 0.4 * k / 15, 4), 0, 0]}}
+                    for k in range(16)]}}},
+    {"name": "simulation: cycles 100000", "method": "POST", "path": "/v1/simulations",
+     "body": {"plan": PAPER, "cycles": 100_000}},
+    {"name": "plans: raw lone surrogate bytes", "method": "POST", "path": "/v1/plans",
+     "raw": b'{"formula": "F \xed\xa0\x80"}'},
+    {"name": "automata: raw lone surrogate bytes", "method": "POST", "path": "/v1/automata",
+     "raw": b'{"formula": "F \xed\xa0\x80"}'},
+    {"name": "plans: l0 0.0", "method": "POST", "path": "/v1/plans",
+     "body": {**PAPER, "workspace": {**PAPER["workspace"], "l0": 0.0}}},
+    {"name": "plans: 3 responses F[0,300] on [20,20] (hopeless)", "method": "POST",
+     "path": "/v1/plans",
+     "body": {"workspace": {"cells": [20, 20], "l_hat": "1", "l0": "1",
+                            "labels": {"1": ["p1"], "210": ["p2"], "400": ["p3"]}},
+              "transitions": {"duration": "1"}, "initial": {"region": 1},
+              "formula": "G (p1 -> F[0,300] p2) & G (p2 -> F[0,300] p3) & "
+                         "G (p3 -> F[0,300] p1) & G F p1"}},
 ]
 
 
