@@ -96,3 +96,26 @@ def test_samples_are_a_resource_of_their_own(url: str) -> None:
                             "e_v", "rho_v", "xi_v", "u", "region", "transition"}
     assert len(rows[0]["u"]) == 3 and len(rows[0]["u"][0]) == 6
     assert [r["t"] for r in rows] == sorted(r["t"] for r in rows)
+
+
+def test_a_result_is_served_as_stored_never_decoded(tmp_path: Any,
+                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """The route sends the stored text: a result whose decoding would fail (or cost 41 s for
+    146 MB) is served byte for byte, and the backend's decoding ``result`` is never called."""
+    from tests.app.conftest import job_app
+
+    with job_app(tmp_path, job_workers=0) as client:
+        jobs = client.app.state.jobs
+        job = client.post("/v1/test-jobs", json={"seconds": 0}).json()
+        stored = '{"slept":0.0,"echo":"' + "x" * 100_000 + '"}'
+        with jobs._tx() as db:  # as a worker stores it
+            db.execute("UPDATE jobs SET status = 'succeeded' WHERE id = ?", (job["id"],))
+            db.execute("INSERT INTO results (job_id, result) VALUES (?, ?)", (job["id"], stored))
+
+        def decoded(job_id: str) -> Any:
+            raise AssertionError("the server decoded a stored result")
+
+        monkeypatch.setattr(jobs, "result", decoded)
+        r = client.get(f"/v1/jobs/{job['id']}/result")
+        assert r.status_code == 200 and r.content == stored.encode()
+        assert r.headers["content-type"].startswith("application/json")
