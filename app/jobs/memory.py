@@ -6,9 +6,9 @@ requeued (the same inputs would grow the same way):
 * in the worker, once it is set up, :func:`cap_growth` limits its address space
   (``RLIMIT_AS``) to what it has then plus the cap: an allocation beyond raises
   :class:`MemoryError` inside the job, which fails it (:func:`memory_reason`);
-* the supervisor reads each busy worker's resident size (:func:`rss_bytes`) every tick and
-  kills one over the cap (memory the address-space limit does not see, or a platform
-  without it).
+* the supervisor reads each worker's resident size (:func:`rss_bytes`) every tick and kills
+  a busy one that holds more than the cap over what it held when last seen idle (memory the
+  address-space limit does not see, or a platform without it).
 """
 
 from __future__ import annotations

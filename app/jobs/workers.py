@@ -203,6 +203,7 @@ class Supervisor:
         self._options = {"lease_s": store.lease_s, "retention_s": store.retention_s,
                          "preload": preload, "memory_mb": memory_mb}
         self.memory_mb = memory_mb
+        self._idle_rss = [0] * n  # a worker's resident size when last seen idle (bytes)
         self._lock = threading.Lock()
 
     @property
@@ -217,6 +218,8 @@ class Supervisor:
         proc.start()
         self._procs[slot] = proc
         self._started[slot] = time.monotonic()
+        if self.memory_mb:
+            self._idle_rss[slot] = 0
 
     def _mine(self) -> dict[str, int]:
         return {worker_id(p.pid): k for k, p in enumerate(self._procs)
@@ -305,11 +308,17 @@ class Supervisor:
                     self._replace(slot, proc)
             mine = self._mine()
             now = time.time()
-            for row in self.store.running_of(list(mine)):
+            rows = self.store.running_of(list(mine))
+            busy = {mine[row["worker"]] for row in rows}
+            for slot, proc in enumerate(self._procs):  # what each worker holds when idle
+                if self.memory_mb and slot not in busy and proc is not None and proc.pid:
+                    self._idle_rss[slot] = rss_bytes(proc.pid) or self._idle_rss[slot]
+            for row in rows:
                 slot = mine[row["worker"]]
                 proc = self._procs[slot]
                 used = None if proc is None or proc.pid is None else rss_bytes(proc.pid)
-                if self.memory_mb and used is not None and used > self.memory_mb << 20:
+                if (self.memory_mb and used is not None
+                        and used - self._idle_rss[slot] > self.memory_mb << 20):
                     self._kill(slot)
                     self.store.end(row["id"], row["worker"], "failed",
                                    memory_reason(self.memory_mb, used))
