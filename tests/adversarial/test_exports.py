@@ -21,15 +21,17 @@ from tests.adversarial._live import Outcome, replay, server
 from tests.adversarial.test_inputs import PAPER_PLAN
 
 RESPONSES_8 = " & ".join(f"G (p{i} -> F[0,{i + 2}] q{i})" for i in range(8))
+RESPONSES_7 = " & ".join(f"G (p{i} -> F[0,{i + 2}] q{i})" for i in range(7))
 RESPONSES_6 = " & ".join(f"G (p{i} -> F[0,{i + 2}] q{i})" for i in range(6))
 EVENTUALLY_12 = " & ".join(f"F[0,{k + 1}] p{k}" for k in range(12))
 
 
 @pytest.fixture(scope="module")
 def url(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
+    """Exports get 10 s here, and up to 100,000 estimated locations."""
     with server(tmp_path_factory.mktemp("exports"), planning_workers=1, planning_wait_s=0,
-                automaton_time_budget_s=1) as base:
-        for _ in range(10):  # the first call also starts the worker: that may overrun 1 s
+                automaton_time_budget_s=10, max_tba_locations=100_000) as base:
+        for _ in range(10):  # the first call also starts the worker
             if replay(base, "POST", "/v1/automata", {"formula": "F p"}).status == 200:
                 break
         yield base
@@ -55,7 +57,7 @@ def test_an_automaton_too_large_is_refused_before_it_is_built(url: str) -> None:
     out = replay(url, "POST", "/v1/automata", {"formula": RESPONSES_8, "format": "dot"},
                  timeout=30)
     p = _problem(out, 422, "automaton-too-large")
-    assert p["bound"] == "max_tba_locations" and p["limit"] == 20_000
+    assert p["bound"] == "max_tba_locations" and p["limit"] == 100_000
     assert p["estimate"] == 2 ** 17 and "131072 locations" in p["detail"]
 
 
@@ -67,12 +69,12 @@ def test_an_export_with_too_many_edges_stops_at_the_edge_budget(patient: str) ->
 
 
 def test_an_export_stops_at_its_time_budget(url: str) -> None:
-    # Six response terms pass the estimate (8,192 locations at most; 65 in fact) and take
-    # tens of seconds to build: the one-second budget of this server stops them.
-    out = replay(url, "POST", "/v1/automata", {"formula": RESPONSES_6, "format": "dot"},
-                 timeout=60)
+    # Seven response terms pass this server's estimate (32,768 locations at most; 129 in
+    # fact) and take minutes to build (six take 36 s): the 10 s budget stops them.
+    out = replay(url, "POST", "/v1/automata", {"formula": RESPONSES_7, "format": "dot"},
+                 timeout=90)
     p = _problem(out, 422, "budget-exceeded")
-    assert p["budget"] == "max_seconds" and p["limit"] == 1
+    assert p["budget"] == "max_seconds" and p["limit"] == 10
     ok = replay(url, "POST", "/v1/automata", {"formula": "G (p -> F[0,2] q)"}, timeout=60)
     assert ok.status == 200 and ok.problem["facts"]["locations"] == 3
 
