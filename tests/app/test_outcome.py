@@ -136,7 +136,8 @@ def test_plots_report_progress_svg_on_request_samples_on_request() -> None:
     assert all(b >= a for a, b in itertools.pairwise(seen))
     out, plots, seen = run(body(plots=True, plot_formats=["png", "svg"],
                                 include_samples=True))
-    assert len(plots) == 10 and b"<svg" in plots["tube.svg"]
+    assert len(plots) == 11 and b"<svg" in plots["tube.svg"]
+    assert plots["samples.ndjson"].count(b"\n") == len(out["execution"]["samples"]["t"])
     assert len([f for f in seen if f > 0.8]) == 10
     assert out["execution"]["samples"]["t"][0] == 0.0
 
