@@ -54,14 +54,33 @@ class Settings(BaseSettings):
         3_600.0, gt=0, description="Longest simulated time of one simulation (s)."
     )
 
+    max_result_bytes: int = Field(
+        256 << 20, ge=1, description="Budget: estimated size of a simulation's samples "
+        "(sample_rate x duration x channels, as JSON), checked at submission (422 "
+        "result-too-large)."
+    )
+    max_inline_sample_values: int = Field(
+        500_000, ge=0, description="Samples with more numbers than this are left out of the "
+        "result (it stays small) and served only by GET /v1/jobs/{id}/samples (NDJSON)."
+    )
+
     max_tba_locations: int = Field(20_000, ge=1, description="Budget: explicit TBA locations.")
     max_tba_clocks: int = Field(32, ge=1, description="Budget: clocks of one TBA.")
+    max_tba_edges: int = Field(100_000, ge=1, description="Budget: explicit TBA edges.")
+    automaton_time_budget_s: float = Field(
+        30.0, gt=0, description="Budget: seconds per automaton export (in the planning pool; "
+        "the export is stopped beyond it, and when its client leaves)."
+    )
     plan_max_states: int = Field(2_000_000, ge=1, description="Budget: product states per plan.")
     plan_time_budget_s: float = Field(60.0, gt=0, description="Budget: seconds per plan.")
     planning_workers: int = Field(2, ge=1, description="Processes that compute plans.")
     planning_wait_s: float = Field(
         5.0, ge=0, description="How long a plan request waits for a busy slot before 503."
     )
+    planning_per_client: int = Field(
+        0, ge=0, description="Planning slots one client address may hold at once (its "
+        "further requests wait like those of a busy pool); 0: one less than "
+        "planning_workers, at least 1.")
     planning_queue: int = Field(
         32, ge=0, description="Plan requests that may wait for a slot at once (then 503)."
     )
@@ -74,6 +93,11 @@ class Settings(BaseSettings):
     queue_bound: int = Field(1_000, ge=1, description="Most jobs waiting at once (then 429).")
     job_workers: int = Field(2, ge=0, description="Worker processes the server itself starts.")
     job_time_limit_s: float = Field(1_800.0, gt=0, description="A job running longer is killed.")
+    job_memory_mb: int = Field(
+        2048, ge=0, description="Memory a job may add to its worker process (MB; address "
+        "space and resident size); a job past it fails with reason 'memory' and is not "
+        "retried. 0: no cap."
+    )
     job_max_attempts: int = Field(3, ge=1, description="Attempts before a job is failed.")
     retention_s: float = Field(7 * 24 * 3600.0, gt=0, description="How long results are kept.")
     job_lease_s: float = Field(
@@ -100,6 +124,10 @@ class Settings(BaseSettings):
     max_connections: int = Field(
         1_000, ge=1, description="Open connections at once; a new one beyond is answered 503 "
         "and closed.")
+    max_connections_per_client: int = Field(
+        100, ge=1, description="Open connections per client address; beyond (or beyond "
+        "max_connections), a connection is only answered for /healthz and /readyz (the "
+        "reserved lane, at most max_connections more).")
     max_event_streams: int = Field(
         100, ge=1, description="Open job event streams (SSE) per server; beyond, 429.")
     event_poll_s: float = Field(

@@ -28,6 +28,8 @@ from multiprocessing.process import BaseProcess
 from typing import Any, TypeVar
 
 from app.core.children import die_with_parent
+from app.jobs.base import BackendUnavailable
+from app.jobs.memory import cap_growth, memory_reason, rss_bytes
 from app.jobs.sqlite_leases import LeasedStore, worker_id
 from app.jobs.store_health import Backoff, is_store_error
 
@@ -83,6 +85,9 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
     die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
     if options.get("preload"):
         preload()
+    cap_mb = int(options.get("memory_mb") or 0)
+    if cap_mb:
+        cap_growth(cap_mb)
     me = worker_id()
     patient = _Patient(f"worker {me}", lambda: os.getppid() == parent)
     store = patient.call(lambda: LeasedStore(path, lease_s=options["lease_s"],
@@ -102,7 +107,7 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
             if job is not None:
                 try:
                     flag = store.heartbeat(job, me)
-                except sqlite3.Error:
+                except (sqlite3.Error, MemoryError):  # a job at the memory cap: next beat
                     continue
                 with lock:
                     if state["job"] == job:
@@ -121,6 +126,9 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
             claimed = store.claim(me)
         except sqlite3.Error as exc:
             patient.failed(exc)
+            continue
+        except BackendUnavailable:  # a corrupt store: wait for the operator
+            time.sleep(patient.backoff.next())
             continue
         patient.succeeded()
         if claimed is None:
@@ -155,6 +163,11 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
 
             def settle(job_id: str = job_id, cancelled: bool = cancelled) -> Any:
                 return cancelled and store.end(job_id, me, "cancelled", None)
+        except MemoryError:
+            reason = memory_reason(cap_mb)
+
+            def settle(job_id: str = job_id, reason: str = reason) -> Any:
+                return store.end(job_id, me, "failed", reason)
         except Exception as exc:
             reason = failure_reason(exc)
 
@@ -177,7 +190,8 @@ class Supervisor:
     """Keeps ``n`` worker processes running against one store, and enforces time limits."""
 
     def __init__(self, store: LeasedStore, n: int, *, tick_s: float = 0.25,
-                 cancel_grace_s: float = 2.0, preload: bool = True) -> None:
+                 cancel_grace_s: float = 2.0, preload: bool = True,
+                 memory_mb: int = 0) -> None:
         self.store, self.n, self.tick_s, self.cancel_grace_s = store, n, tick_s, cancel_grace_s
         self._ctx = multiprocessing.get_context("spawn")
         self._procs: list[BaseProcess | None] = [None] * n
@@ -187,7 +201,9 @@ class Supervisor:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._options = {"lease_s": store.lease_s, "retention_s": store.retention_s,
-                         "preload": preload}
+                         "preload": preload, "memory_mb": memory_mb}
+        self.memory_mb = memory_mb
+        self._idle_rss = [0] * n  # a worker's resident size when last seen idle (bytes)
         self._lock = threading.Lock()
 
     @property
@@ -202,6 +218,8 @@ class Supervisor:
         proc.start()
         self._procs[slot] = proc
         self._started[slot] = time.monotonic()
+        if self.memory_mb:
+            self._idle_rss[slot] = 0
 
     def _mine(self) -> dict[str, int]:
         return {worker_id(p.pid): k for k, p in enumerate(self._procs)
@@ -211,7 +229,7 @@ class Supervisor:
         """Recover jobs left by a crash, start the workers and (by default) the monitor."""
         try:
             n = self.store.recover()
-        except sqlite3.Error as exc:  # the store fails now: the monitor recovers them later
+        except (sqlite3.Error, BackendUnavailable) as exc:  # the monitor recovers them later
             log.warning("could not recover jobs left running: %s", exc)
             n = 0
         if n:
@@ -240,6 +258,10 @@ class Supervisor:
                     last_purge = now
                     self.store.purge()
                 patient.succeeded()
+            except BackendUnavailable as exc:  # a corrupt store: /readyz says so
+                if not patient.backoff.failing:
+                    log.warning("job supervisor: %s", exc)
+                wait = max(self.tick_s, patient.backoff.next())
             except sqlite3.Error as exc:
                 if not is_store_error(exc):
                     log.exception("job supervisor tick failed")
@@ -286,9 +308,24 @@ class Supervisor:
                     self._replace(slot, proc)
             mine = self._mine()
             now = time.time()
-            for row in self.store.running_of(list(mine)):
+            rows = self.store.running_of(list(mine))
+            busy = {mine[row["worker"]] for row in rows}
+            for slot, proc in enumerate(self._procs):  # what each worker holds when idle
+                if self.memory_mb and slot not in busy and proc is not None and proc.pid:
+                    self._idle_rss[slot] = rss_bytes(proc.pid) or self._idle_rss[slot]
+            for row in rows:
                 slot = mine[row["worker"]]
-                if now - row["started_at"] > row["time_limit_s"]:
+                proc = self._procs[slot]
+                used = None if proc is None or proc.pid is None else rss_bytes(proc.pid)
+                if (self.memory_mb and used is not None
+                        and used - self._idle_rss[slot] > self.memory_mb << 20):
+                    self._kill(slot)
+                    self.store.end(row["id"], row["worker"], "failed",
+                                   memory_reason(self.memory_mb, used))
+                    log.warning("job %s killed: over the memory cap of %d MB", row["id"],
+                                self.memory_mb)
+                    self._spawn(slot)
+                elif now - row["started_at"] > row["time_limit_s"]:
                     self._kill(slot)
                     self.store.end(row["id"], row["worker"], "failed", "timeout")
                     log.warning("job %s killed: over its time limit of %g s", row["id"],

@@ -33,6 +33,8 @@ class JobLinks(Out):
     events: str
     cancel: str
     plots: list[str] = Field(default_factory=list, description="The job's plots (PNG and SVG).")
+    samples: str | None = Field(None, description="The simulation's samples as NDJSON (when "
+                                "it was run with include_samples).")
 
 
 class JobOutcome(Out):
@@ -104,6 +106,8 @@ class TestJobRequest(Strict):
     fail: str | None = Field(None, max_length=1000, description="Fail with this reason.")
     plots: bool = Field(False, description="Produce test.png and test.svg.")
     echo: str | None = Field(None, max_length=10_000)
+    allocate_mb: int = Field(0, ge=0, le=100_000, description="Hold this much memory (MB) "
+                             "while sleeping (tests the memory cap).")
 
 
 def _time(t: float | None) -> datetime | None:
@@ -116,6 +120,7 @@ def _links(job: Job) -> JobLinks:
         self=base, result=f"{base}/result", events=f"{base}/events", cancel=f"{base}/cancel",
         plots=[f"{base}/plots/{name}" for name in job.artifacts
                if name.endswith((".png", ".svg"))],
+        samples=f"{base}/samples" if "samples.ndjson" in job.artifacts else None,
     )
 
 
