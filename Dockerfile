@@ -11,7 +11,8 @@ COPY grammar ./grammar
 COPY planner ./planner
 COPY sim ./sim
 COPY app ./app
-RUN /opt/venv/bin/pip install ".[distributed]"
+RUN /opt/venv/bin/pip install ".[distributed]" \
+    && /opt/venv/bin/python -c "import grammar; grammar.parse('p')"  # caches the LALR tables
 
 # ---- runtime: slim, non-root
 # The server listens on ALL interfaces of the container (MITL_HOST=0.0.0.0), and with no

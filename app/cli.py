@@ -19,6 +19,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import NoReturn
 
 from grammar import FormulaError, parse
 from grammar.facts import facts
@@ -26,6 +27,29 @@ from grammar.normal_forms import nnf
 from grammar.printers import STYLES, to_ascii, to_string
 
 PAPER_FORMULA = "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)"
+
+EXIT_OK = 0
+"""plan: feasible; verify and simulate: satisfied; parse: parsed."""
+EXIT_VIOLATED = 1
+"""verify: the word violates the formula; simulate: the execution violates a verdict."""
+EXIT_INFEASIBLE = 2
+"""plan and simulate: the task is infeasible (no run satisfies it)."""
+EXIT_BAD_INPUT = 3
+"""Bad input, nothing computed: an unreadable file, bad JSON, a body that breaks the API's
+rules, a formula or workspace that is refused, or a command line argparse rejects."""
+EXIT_UNDECIDED = 4
+"""No verdict: a budget or limit ran out, the simulation could not run, or a finite word
+leaves the formula undetermined."""
+
+EXIT_CODES = f"""exit status (plan, verify, simulate, parse):
+  {EXIT_OK}  success: feasible (plan), satisfied (verify, simulate), parsed (parse)
+  {EXIT_VIOLATED}  violated: the word (verify) or the execution (simulate) fails the task
+  {EXIT_INFEASIBLE}  infeasible: no run satisfies the task (plan, simulate)
+  {EXIT_BAD_INPUT}  bad input: unreadable file, bad JSON or body, refused formula or workspace,
+     bad command line
+  {EXIT_UNDECIDED}  undecided: a budget or limit ran out, the simulation could not run, or a
+     finite word leaves the formula undetermined (verify)
+"""
 
 EPILOG = f"""examples:
   python -m app serve                       # the HTTP service on 127.0.0.1:8000
@@ -40,11 +64,21 @@ EPILOG = f"""examples:
   python -m app parse "{PAPER_FORMULA}"
   python -m app parse --json '$\\lozenge_{{[0,50]}} \\mathsf{{green}}$'
   echo 'p U[1,2) q' | python -m app parse -
-"""
+
+""" + EXIT_CODES
+
+
+class _ArgumentParser(argparse.ArgumentParser):
+    """argparse, but a bad command line exits with :data:`EXIT_BAD_INPUT` (argparse's own
+    status, 2, is :data:`EXIT_INFEASIBLE` here)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message}\n")
 
 
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(
+    ap = _ArgumentParser(
         prog="python -m app",
         description="MITL planning service: command-line entry point.",
         epilog=EPILOG,
@@ -82,8 +116,7 @@ def _parser() -> argparse.ArgumentParser:
     sm = sub.add_parser(
         "simulate",
         help="simulate in this process: a JSON body as for POST /v1/simulations (no job); "
-        "exit status 0 when the execution satisfies every verdict, 1 when it is violated, "
-        "2 when it could not run",
+        "exit status as below",
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sm.add_argument("request", help="a JSON file (- for stdin), or 'paper' for the paper's example")
@@ -104,7 +137,7 @@ def _cmd_parse(args: argparse.Namespace) -> int:
         f = parse(text, max_length=args.max_length, max_depth=args.max_depth)
     except FormulaError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     info = facts(f)
     out: dict[str, str] = {style: to_string(f, style) for style in STYLES}
     out["nnf"] = to_ascii(nnf(f))
@@ -134,43 +167,56 @@ def _cmd_parse(args: argparse.Namespace) -> int:
     return 0
 
 
+class _BadInput(Exception):
+    """The request cannot be read: the message says which file and why."""
+
+
+def _read_json(request: str) -> object:
+    try:
+        if request == "-":
+            text = sys.stdin.read()
+        else:
+            with open(request, encoding="utf-8") as fh:
+                text = fh.read()
+        return json.loads(text)
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise _BadInput(f"{request}: {exc}") from None
+
+
 def _cmd_body(args: argparse.Namespace) -> int:
-    """``plan`` and ``verify``: validate the body as the API does, answer as the API does."""
-    from pydantic import ValidationError
+    """``plan`` and ``verify``: check the body as the API does, answer as the API does.
 
-    from app.api.routes.plans import limits_of
-    from app.core.config import get_settings
-    from app.models.plans import PAPER_PLAN_REQUEST, PlanRequest, VerifyRequest
-    from app.services.convert import run_plan, verify_word
-    from planner.errors import PlannerError
+    Only the domain packages are imported (the body is checked by :mod:`app.bodies`, in plain
+    Python, with the rules of the API's models): no web stack, no pydantic.
+    """
+    from app.bodies import PAPER_PLAN_REQUEST, BodyError, limits, plan_body, verify_body
+    from planner.errors import BudgetExceededError, PlannerError
 
-    if args.request == "paper" and args.command == "plan":
-        raw: object = PAPER_PLAN_REQUEST
-    else:
-        try:
-            if args.request == "-":
-                text = sys.stdin.read()
-            else:
-                with open(args.request, encoding="utf-8") as fh:
-                    text = fh.read()
-            raw = json.loads(text)
-        except (OSError, json.JSONDecodeError) as exc:
-            print(f"error: {args.request}: {exc}", file=sys.stderr)
-            return 2
-    model = PlanRequest if args.command == "plan" else VerifyRequest
     try:
-        body = model.model_validate(raw).model_dump()
-    except ValidationError as exc:
+        raw = PAPER_PLAN_REQUEST if args.request == "paper" and args.command == "plan" else (
+            _read_json(args.request))
+        lim = limits()
+        body = plan_body(raw, lim) if args.command == "plan" else verify_body(raw, lim)
+    except _BadInput as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except BodyError as exc:
         print(f"error: the request is malformed:\n{exc}", file=sys.stderr)
-        return 2
-    limits = limits_of(get_settings())
+        return EXIT_BAD_INPUT
+    from app.services.convert import run_plan, verify_word
+
     try:
-        out = run_plan(body, limits) if args.command == "plan" else verify_word(body, limits)
+        out = run_plan(body, lim) if args.command == "plan" else verify_word(body, lim)
+    except BudgetExceededError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_UNDECIDED
     except (FormulaError, PlannerError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     print(json.dumps(out, indent=2, ensure_ascii=False))
-    return 0
+    if args.command == "plan":
+        return EXIT_OK if out["status"] == "feasible" else EXIT_INFEASIBLE
+    return {"satisfied": EXIT_OK, "violated": EXIT_VIOLATED}.get(out["verdict"], EXIT_UNDECIDED)
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
@@ -182,29 +228,21 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from app.api.routes.plans import limits_of
     from app.core.config import get_settings
     from app.jobs.runner_types import JobFailed
-    from app.jobs.simulation import simulate
+    from app.jobs.simulation import Infeasible, simulate
     from app.models.simulations import PAPER_SIMULATION_REQUEST, SimulationRequest
-    from planner.errors import PlannerError
+    from planner.errors import BudgetExceededError, PlannerError
 
     request = getattr(args, "request", "paper")
-    if request == "paper":
-        raw: object = PAPER_SIMULATION_REQUEST
-    else:
-        try:
-            if request == "-":
-                text = sys.stdin.read()
-            else:
-                with open(request, encoding="utf-8") as fh:
-                    text = fh.read()
-            raw = json.loads(text)
-        except (OSError, json.JSONDecodeError) as exc:
-            print(f"error: {request}: {exc}", file=sys.stderr)
-            return 2
+    try:
+        raw: object = PAPER_SIMULATION_REQUEST if request == "paper" else _read_json(request)
+    except _BadInput as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         body = SimulationRequest.model_validate(raw).model_dump()
     except ValidationError as exc:
         print(f"error: the request is malformed:\n{exc}", file=sys.stderr)
-        return 2
+        return EXIT_BAD_INPUT
     settings = get_settings()
     limits = {**limits_of(settings), "max_simulation_seconds": settings.max_simulation_seconds}
     shown = [-1]
@@ -217,9 +255,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     try:
         result, plots = simulate({"request": body, "limits": limits}, progress)
-    except (JobFailed, FormulaError, PlannerError) as exc:
+    except Infeasible as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return EXIT_INFEASIBLE
+    except (JobFailed, BudgetExceededError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_UNDECIDED
+    except (FormulaError, PlannerError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     summary = result["execution"]["summary"]
     report = {
         "ok": result["execution"]["ok"],
@@ -242,8 +286,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         report["written"] = sorted(["result.json", *plots])
         report["folder"] = str(folder)
     print(json.dumps(report, indent=2, ensure_ascii=False))
-    # Exit status: 0 satisfied, 1 violated (an execution that ran and failed), 2 not run.
-    return 0 if result["outcome"]["verdict"] == "satisfied" else 1
+    return EXIT_OK if result["outcome"]["verdict"] == "satisfied" else EXIT_VIOLATED
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:

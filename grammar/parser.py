@@ -20,14 +20,19 @@ True
 
 from __future__ import annotations
 
+import hashlib
+import os
 import re
+import sys
 from contextvars import ContextVar
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cache
 from importlib import resources
+from pathlib import Path
 from typing import Any
 
+import lark
 from lark import Lark, Token, Transformer
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
 
@@ -291,12 +296,49 @@ class _Builder(Transformer[Token, Any]):
             raise _error(IntervalError, exc.message, *_position(opening)) from None
 
 
-@cache
-def _parser() -> Lark:
+def _cache_folders() -> list[Path]:
+    """Where the compiled parser may be kept: beside the bytecode of this package, else in
+    the user's cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``)."""
+    home = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return [Path(__file__).resolve().parent / "__pycache__", Path(home) / "mitl-planner"]
+
+
+def cache_file(text: str, folders: list[Path]) -> str | bool:
+    """The file the LALR tables of grammar ``text`` are cached in, or False (no cache).
+
+    The name carries a digest of the grammar, of lark's version and of Python's, and lark
+    checks its own digest of them on loading: a cache from another grammar or version is
+    never used (it is rebuilt), and a torn or unreadable one is rebuilt too. The first
+    folder that holds the file, or that can be created and written, is used.
+    """
+    key = hashlib.sha256(
+        f"{text}\0{lark.__version__}\0{sys.version_info[:2]}".encode()).hexdigest()[:20]
+    name = f"mitl-{key}.lark-cache"
+    for folder in folders:
+        if (folder / name).is_file():
+            return str(folder / name)
+        try:
+            folder.mkdir(mode=0o700, parents=True, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(folder, os.W_OK):
+            return str(folder / name)
+    return False
+
+
+def build_parser(folders: list[Path] | None = None) -> Lark:
+    """The LALR parser of ``mitl.lark``, loaded from its cache when one is current (building
+    the tables takes about 0.2 s; loading them a few ms), built and cached otherwise."""
     text = resources.files("grammar").joinpath("mitl.lark").read_text(encoding="utf-8")
     return Lark(
-        text, parser="lalr", lexer="contextual", transformer=_Builder(), maybe_placeholders=False
+        text, parser="lalr", lexer="contextual", transformer=_Builder(), maybe_placeholders=False,
+        cache=cache_file(text, _cache_folders() if folders is None else folders),
     )
+
+
+@cache
+def _parser() -> Lark:
+    return build_parser()
 
 
 _COMMAND = re.compile(r"\\[A-Za-z]+")

@@ -147,6 +147,10 @@ PLOT_SHARE = 0.2
 time)."""
 
 
+class Infeasible(JobFailed):
+    """The simulation's plan found no run: nothing to simulate."""
+
+
 def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     """Plan if asked, execute the run, and return the result and the plots."""
     import numpy as np
@@ -162,7 +166,7 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
         plan_in = request["plan"]
         plan_out = run_plan(plan_in, limits)
         if plan_out["status"] != "feasible" or plan_out.get("run") is None:
-            raise JobFailed(f"the task is infeasible: {plan_out.get('explanation')}")
+            raise Infeasible(f"the task is infeasible: {plan_out.get('explanation')}")
         run_data, ws_data = plan_out["run"], plan_in["workspace"]
         initial, formula = plan_in.get("initial"), plan_in["formula"]
     else:

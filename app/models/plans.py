@@ -6,18 +6,9 @@ from typing import Literal
 
 from pydantic import Field
 
+from app.bodies import PAPER_PLAN_REQUEST as PAPER_PLAN_REQUEST  # re-exported
 from app.models.base import Out, Strict, strict_with_examples
 from app.models.workspace import InitialIn, Name, Number, TransitionsIn, WorkspaceIn
-
-PAPER_PLAN_REQUEST = {
-    "workspace": {
-        "cells": [4, 4], "l_hat": "1.5", "l0": "0.5",
-        "labels": {"5": ["blue"], "14": ["green"], "6": ["obs"], "10": ["obs"]},
-    },
-    "transitions": {"duration": "5"},
-    "initial": {"position": ["1.6", "2", "0.44"]},
-    "formula": "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)",
-}
 
 
 class PlanOptionsIn(Strict):

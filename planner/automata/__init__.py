@@ -15,33 +15,72 @@ and skeletons are the translation's own parts: import them from their modules.
 
 from __future__ import annotations
 
-from planner.automata.components_product import location_bound, product_tba, to_tba
-from planner.automata.emptiness import Emptiness, check, is_empty
-from planner.automata.formats import FORMATS, READERS, export, read, reader, writer
-from planner.automata.membership import (
-    DEFAULT_MAX_CONFIGS,
-    accepting_cycle_exists,
-    accepts,
-    live_clocks,
-    network_accepts,
-)
-from planner.automata.network import (
-    Budget,
-    NetState,
-    Network,
-    Successor,
-    translate,
-)
-from planner.automata.rewriting import rewrite
-from planner.automata.tba import (
-    TBA,
-    ClockConstraint,
-    ComparisonOp,
-    Cube,
-    Edge,
-    LetterGuard,
-    Location,
-)
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from planner.automata.components_product import location_bound, product_tba, to_tba
+    from planner.automata.emptiness import Emptiness, check, is_empty
+    from planner.automata.formats import FORMATS, READERS, export, read, reader, writer
+    from planner.automata.membership import (
+        DEFAULT_MAX_CONFIGS,
+        accepting_cycle_exists,
+        accepts,
+        live_clocks,
+        network_accepts,
+    )
+    from planner.automata.network import (
+        Budget,
+        NetState,
+        Network,
+        Successor,
+        translate,
+    )
+    from planner.automata.rewriting import rewrite
+    from planner.automata.tba import (
+        TBA,
+        ClockConstraint,
+        ComparisonOp,
+        Cube,
+        Edge,
+        LetterGuard,
+        Location,
+    )
+
+_EXPORTS: dict[str, str] = {
+    "location_bound": "planner.automata.components_product",
+    "product_tba": "planner.automata.components_product",
+    "to_tba": "planner.automata.components_product",
+    "Emptiness": "planner.automata.emptiness",
+    "check": "planner.automata.emptiness",
+    "is_empty": "planner.automata.emptiness",
+    "FORMATS": "planner.automata.formats",
+    "READERS": "planner.automata.formats",
+    "export": "planner.automata.formats",
+    "read": "planner.automata.formats",
+    "reader": "planner.automata.formats",
+    "writer": "planner.automata.formats",
+    "DEFAULT_MAX_CONFIGS": "planner.automata.membership",
+    "accepting_cycle_exists": "planner.automata.membership",
+    "accepts": "planner.automata.membership",
+    "live_clocks": "planner.automata.membership",
+    "network_accepts": "planner.automata.membership",
+    "Budget": "planner.automata.network",
+    "NetState": "planner.automata.network",
+    "Network": "planner.automata.network",
+    "Successor": "planner.automata.network",
+    "translate": "planner.automata.network",
+    "rewrite": "planner.automata.rewriting",
+    "TBA": "planner.automata.tba",
+    "ClockConstraint": "planner.automata.tba",
+    "ComparisonOp": "planner.automata.tba",
+    "Cube": "planner.automata.tba",
+    "Edge": "planner.automata.tba",
+    "LetterGuard": "planner.automata.tba",
+    "Location": "planner.automata.tba",
+}
+"""Where each exported name lives: imported on first use (PEP 562), so that importing
+one module of the package does not import the others."""
 
 __all__ = [
     "DEFAULT_MAX_CONFIGS",
@@ -75,3 +114,17 @@ __all__ = [
     "translate",
     "writer",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import an exported name's module on first use, then keep the name here."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

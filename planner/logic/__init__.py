@@ -13,33 +13,63 @@ the other way round, and every run the planner returns is certified by :func:`ho
 
 from __future__ import annotations
 
-from planner.logic.numbers import (
-    HARD_BOUNDS,
-    NumberBounds,
-    NumberBoundsError,
-    NumberLike,
-    check_number,
-    exact,
-)
-from planner.logic.semantics import (
-    FiniteEvaluator,
-    Kleene,
-    LassoEvaluator,
-    Verdict,
-    evaluate_finite,
-    finite_truth_vector,
-    holds,
-    truth_vector,
-)
-from planner.logic.words import (
-    FiniteWord,
-    LassoWord,
-    Letter,
-    LetterLike,
-    TimeLike,
-    as_letter,
-    as_time,
-)
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from planner.logic.numbers import (
+        HARD_BOUNDS,
+        NumberBounds,
+        NumberBoundsError,
+        NumberLike,
+        check_number,
+        exact,
+    )
+    from planner.logic.semantics import (
+        FiniteEvaluator,
+        Kleene,
+        LassoEvaluator,
+        Verdict,
+        evaluate_finite,
+        finite_truth_vector,
+        holds,
+        truth_vector,
+    )
+    from planner.logic.words import (
+        FiniteWord,
+        LassoWord,
+        Letter,
+        LetterLike,
+        TimeLike,
+        as_letter,
+        as_time,
+    )
+
+_EXPORTS: dict[str, str] = {
+    "HARD_BOUNDS": "planner.logic.numbers",
+    "NumberBounds": "planner.logic.numbers",
+    "NumberBoundsError": "planner.logic.numbers",
+    "NumberLike": "planner.logic.numbers",
+    "check_number": "planner.logic.numbers",
+    "exact": "planner.logic.numbers",
+    "FiniteEvaluator": "planner.logic.semantics",
+    "Kleene": "planner.logic.semantics",
+    "LassoEvaluator": "planner.logic.semantics",
+    "Verdict": "planner.logic.semantics",
+    "evaluate_finite": "planner.logic.semantics",
+    "finite_truth_vector": "planner.logic.semantics",
+    "holds": "planner.logic.semantics",
+    "truth_vector": "planner.logic.semantics",
+    "FiniteWord": "planner.logic.words",
+    "LassoWord": "planner.logic.words",
+    "Letter": "planner.logic.words",
+    "LetterLike": "planner.logic.words",
+    "TimeLike": "planner.logic.words",
+    "as_letter": "planner.logic.words",
+    "as_time": "planner.logic.words",
+}
+"""Where each exported name lives: imported on first use (PEP 562), so that importing
+one module of the package does not import the others."""
 
 __all__ = [
     "HARD_BOUNDS",
@@ -64,3 +94,17 @@ __all__ = [
     "holds",
     "truth_vector",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import an exported name's module on first use, then keep the name here."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

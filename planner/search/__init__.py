@@ -18,31 +18,72 @@ modules; the names here are what callers of the planner use.
 
 from __future__ import annotations
 
-from planner.search.diagnosis import (
-    Cause,
-    ConjunctVerdict,
-    Diagnosis,
-    ReachTime,
-    diagnose,
-    reach_times,
-)
-from planner.search.objectives import invariants
-from planner.search.planning import Objective, PlanOptions, PlanResult, PlanStatistics, plan
-from planner.search.relax import (
-    Deadline,
-    Relaxation,
-    RelaxationKind,
-    SearchBudget,
-    SearchExhausted,
-    candidates,
-    deadlines,
-    minimal_relaxation,
-    relaxed,
-    relaxed_bounds,
-)
-from planner.search.run import TimedRun, Visit
-from planner.search.workspace import DEFAULT_MAX_REGIONS, Box, Numbering, Region, Workspace
-from planner.search.wts import WTS, build_wts, fraction_gcd
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from planner.search.diagnosis import (
+        Cause,
+        ConjunctVerdict,
+        Diagnosis,
+        ReachTime,
+        diagnose,
+        reach_times,
+    )
+    from planner.search.objectives import invariants
+    from planner.search.planning import Objective, PlanOptions, PlanResult, PlanStatistics, plan
+    from planner.search.relax import (
+        Deadline,
+        Relaxation,
+        RelaxationKind,
+        SearchBudget,
+        SearchExhausted,
+        candidates,
+        deadlines,
+        minimal_relaxation,
+        relaxed,
+        relaxed_bounds,
+    )
+    from planner.search.run import TimedRun, Visit
+    from planner.search.workspace import DEFAULT_MAX_REGIONS, Box, Numbering, Region, Workspace
+    from planner.search.wts import WTS, build_wts, fraction_gcd
+
+_EXPORTS: dict[str, str] = {
+    "Cause": "planner.search.diagnosis",
+    "ConjunctVerdict": "planner.search.diagnosis",
+    "Diagnosis": "planner.search.diagnosis",
+    "ReachTime": "planner.search.diagnosis",
+    "diagnose": "planner.search.diagnosis",
+    "reach_times": "planner.search.diagnosis",
+    "invariants": "planner.search.objectives",
+    "Objective": "planner.search.planning",
+    "PlanOptions": "planner.search.planning",
+    "PlanResult": "planner.search.planning",
+    "PlanStatistics": "planner.search.planning",
+    "plan": "planner.search.planning",
+    "Deadline": "planner.search.relax",
+    "Relaxation": "planner.search.relax",
+    "RelaxationKind": "planner.search.relax",
+    "SearchBudget": "planner.search.relax",
+    "SearchExhausted": "planner.search.relax",
+    "candidates": "planner.search.relax",
+    "deadlines": "planner.search.relax",
+    "minimal_relaxation": "planner.search.relax",
+    "relaxed": "planner.search.relax",
+    "relaxed_bounds": "planner.search.relax",
+    "TimedRun": "planner.search.run",
+    "Visit": "planner.search.run",
+    "DEFAULT_MAX_REGIONS": "planner.search.workspace",
+    "Box": "planner.search.workspace",
+    "Numbering": "planner.search.workspace",
+    "Region": "planner.search.workspace",
+    "Workspace": "planner.search.workspace",
+    "WTS": "planner.search.wts",
+    "build_wts": "planner.search.wts",
+    "fraction_gcd": "planner.search.wts",
+}
+"""Where each exported name lives: imported on first use (PEP 562), so that importing
+one module of the package does not import the others."""
 
 __all__ = [
     "DEFAULT_MAX_REGIONS",
@@ -78,3 +119,17 @@ __all__ = [
     "relaxed",
     "relaxed_bounds",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """Import an exported name's module on first use, then keep the name here."""
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(_EXPORTS))

@@ -45,8 +45,6 @@ from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Literal
 
-import networkx as nx
-
 from grammar.ast import (
     Always,
     And,
@@ -281,6 +279,8 @@ def reach_times(wts: WTS, f: Formula) -> tuple[ReachTime, ...]:
 
 def with_stay(wts: WTS, stay: Fraction) -> WTS:
     """``wts`` with a self-loop of duration ``stay`` on every region."""
+    import networkx as nx  # only the diagnosis of a task that needs waiting copies a graph
+
     g: nx.DiGraph[int] = nx.DiGraph(wts.graph)
     for r in g.nodes:
         g.add_edge(r, r, duration=stay)

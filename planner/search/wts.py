@@ -23,13 +23,15 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from fractions import Fraction
 from functools import cached_property
-
-import networkx as nx
+from typing import TYPE_CHECKING
 
 from grammar.ast import format_number
 from planner.errors import WorkspaceError
 from planner.logic.numbers import exact
 from planner.search.workspace import Workspace
+
+if TYPE_CHECKING:
+    import networkx as nx  # imported by build_wts only: the rest reads the graph it built
 
 __all__ = ["WTS", "build_wts", "fraction_gcd"]
 
@@ -141,6 +143,8 @@ def build_wts(
                 f"durations[{a}, {b}]: regions {a} and {b} are not adjacent, so no transition"
             )
         per_edge[(a, b)] = _duration(value, f"durations[{a}, {b}]")
+    import networkx as nx
+
     g: nx.DiGraph[int] = nx.DiGraph()
     for r in workspace.regions:
         g.add_node(r.id, labels=r.labels, center=r.center)

@@ -78,7 +78,7 @@ def test_cli_plan_and_verify(tmp_path: Path, capsys: pytest.CaptureFixture[str])
     assert json.loads(capsys.readouterr().out)["verdict"] == "satisfied"
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps({"formula": "F[3,3] p", "word": [{"labels": [], "time": 0}]}))
-    assert main(["verify", str(bad)]) == 2
+    assert main(["verify", str(bad)]) == 3  # bad input (EXIT_BAD_INPUT)
     assert "punctual" in capsys.readouterr().err
 
 

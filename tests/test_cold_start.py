@@ -1,0 +1,96 @@
+"""What a cold start imports, read from ``sys.modules`` in a fresh interpreter: counts of
+modules, not seconds, so the guard holds on any machine.
+
+``import planner`` (and ``import planner.errors``) loads no layer of the planner; the command
+line's ``plan``, ``verify`` and ``parse`` load no web stack and, of ``app``, only the modules
+listed in :data:`CLI_APP_MODULES` (the committed list: a new import on that path fails here
+until it is added, with a reason, or moved off the path).
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+WEB_STACK = frozenset({"fastapi", "uvicorn", "starlette", "pydantic", "pydantic_core",
+                       "pydantic_settings", "httpx", "anyio", "prometheus_client", "yaml"})
+"""Never imported by ``import planner`` nor by the command line's plan, verify and parse."""
+
+HEAVY = frozenset({"numpy", "scipy", "matplotlib", "sim"})
+"""Not needed to plan, verify or parse either."""
+
+CLI_APP_MODULES = frozenset({
+    "app",  # the package (its __version__ is read on first use only)
+    "app.cli",  # the command line
+    "app.bodies",  # the bodies checked in plain Python, the limits from the environment
+    "app.services",  # the package of ...
+    "app.services.convert",  # ... wire data to domain objects and back
+    "app.services.plan_response",  # a plan's result as wire data
+})
+"""The only ``app`` modules the command line's plan, verify and parse import."""
+
+PLANNER_ALONE = frozenset({"planner", "planner.errors"})
+
+_DUMP = "import json, sys; print(json.dumps(sorted(sys.modules)))"
+
+
+def _modules(code: str) -> set[str]:
+    done = subprocess.run([sys.executable, "-c", f"{code}\n{_DUMP}"], cwd=ROOT,
+                          capture_output=True, text=True, check=True)
+    return set(json.loads(done.stdout.splitlines()[-1]))
+
+
+def _top(modules: set[str]) -> set[str]:
+    return {m.split(".")[0] for m in modules}
+
+
+@pytest.mark.parametrize("code", ["import planner", "import planner.errors",
+                                  "from planner.errors import PlannerError"])
+def test_import_planner_loads_no_layer(code: str) -> None:
+    mods = _modules(code)
+    ours = {m for m in mods if _top({m}) & {"planner", "grammar", "app", "sim"}}
+    assert ours <= PLANNER_ALONE, sorted(ours - PLANNER_ALONE)
+    assert not _top(mods) & (WEB_STACK | HEAVY | {"networkx", "lark"})
+
+
+def test_a_name_of_the_planner_loads_only_its_layer() -> None:
+    mods = _modules("from planner import holds")
+    assert "planner.logic.semantics" in mods
+    assert not {m for m in mods if m.startswith(("planner.search", "planner.automata"))}
+    assert not _top(mods) & (WEB_STACK | HEAVY | {"networkx"})
+
+
+_CLI = """
+import contextlib, io, json, os, sys, tempfile
+from app.cli import main
+folder = tempfile.mkdtemp()
+word = os.path.join(folder, "word.json")
+with open(word, "w") as fh:
+    json.dump({"formula": "F[0,10] p", "word": [{"time": 0}, {"labels": ["p"], "time": 5}]}, fh)
+with contextlib.redirect_stdout(io.StringIO()):
+    codes = [main(["plan", "paper"]), main(["verify", word]), main(["parse", "G p"])]
+assert codes == [0, 0, 0], codes
+"""
+
+
+def test_the_command_line_plans_without_the_web_stack() -> None:
+    mods = _modules(_CLI)
+    assert {"planner.search.planning", "grammar.parser"} <= mods  # it did plan and parse
+    assert not _top(mods) & WEB_STACK, sorted(_top(mods) & WEB_STACK)
+    assert not _top(mods) & HEAVY, sorted(_top(mods) & HEAVY)
+    app = {m for m in mods if m == "app" or m.startswith("app.")}
+    assert app <= CLI_APP_MODULES, f"new app modules on the CLI's path: {app - CLI_APP_MODULES}"
+
+
+def test_the_guard_sees_the_web_stack() -> None:
+    """The same check on the service's own path finds what it must keep out (the guard can
+    fail)."""
+    mods = _modules("import app.main")
+    assert {"fastapi", "pydantic", "starlette"} <= _top(mods)
+    assert {m for m in mods if m.startswith("app.")} - CLI_APP_MODULES
