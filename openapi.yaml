@@ -30,8 +30,9 @@ paths:
       tags:
       - health
       summary: Check readiness
-      description: 'Readiness: the grammar is loaded and the job store takes a write (the SQLite file
-        is
+      description: 'Readiness: the grammar is loaded, the planning workers have warmed up, and the job
+
+        store takes a write (the SQLite file is
 
         the one opened, its disk has room; or Redis answers): 503 with Retry-After otherwise.'
       operationId: ready

@@ -28,6 +28,7 @@ from app.api.routes import (
 from app.core.asgi import HeadAsGet, lone_surrogate
 from app.core.config import get_settings
 from app.core.metrics import MetricsMiddleware
+from app.core.warm_up import warm_request
 from app.jobs import start_jobs
 from app.services.planning import PlanningPool
 
@@ -154,11 +155,18 @@ def create_app() -> FastAPI:
         app.state.planning_pool = PlanningPool(
             settings.planning_workers, settings.plan_time_budget_s + 30.0,
             wait_s=settings.planning_wait_s, queue=settings.planning_queue,
+            warm=settings.planning_warm_up,
         )
+        app.state.planning_pool.start()
         app.state.jobs = start_jobs(settings)
+        app.state.warm_up = None
+        if settings.planning_warm_up:  # /readyz waits for it (app.core.warm_up)
+            app.state.warm_up = asyncio.create_task(warm_request(app, settings.api_key))
         try:
             yield
         finally:
+            if app.state.warm_up is not None:
+                app.state.warm_up.cancel()
             app.state.planning_pool.close()
             app.state.jobs.close()
 

@@ -12,8 +12,12 @@ Every command runs ``--repeats`` times, the commands interleaved (one round runs
 that a change of the machine's load hits all of them alike; figures are medians. The bodies
 are written to a temporary folder; the exit status of each plan is checked (0: feasible).
 
-Run: ``python bench/startup.py [--repeats R] [--sizes 10,20,40]``. Prints a table and writes
-``bench/results/startup.json``.
+Then the service: ``--servers`` fresh ``python -m app serve`` processes, each timed to ``/readyz``
+answering 200, then its first ``POST /v1/plans`` (the paper's example) against the median of the
+next five.
+
+Run: ``python bench/startup.py [--repeats R] [--sizes 10,20,40] [--servers S]``. Prints a table
+and writes ``bench/results/startup.json``.
 """
 
 from __future__ import annotations
@@ -22,15 +26,19 @@ import argparse
 import json
 import os
 import platform
+import socket
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
+import urllib.error
+import urllib.request
 from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
 W1 = "G F a & G F b & G F c & G !o"
 
 
@@ -69,10 +77,65 @@ def _once(cmd: list[str]) -> float:
     return took
 
 
+def _post(url: str, body: dict[str, Any]) -> float:
+    data = json.dumps(body).encode()
+    req = urllib.request.Request(url, data=data, headers={"Content-Type": "application/json"})
+    started = time.perf_counter()
+    with urllib.request.urlopen(req, timeout=120) as r:
+        r.read()
+        assert r.status == 200, r.status
+    return time.perf_counter() - started
+
+
+def server(repeats: int, next_calls: int = 5) -> dict[str, Any]:
+    """Start ``python -m app serve`` (embedded jobs, 2 job workers, 2 planning workers), wait
+    for ``/readyz`` to answer 200, then time the first ``POST /v1/plans`` (the paper's example)
+    and the ``next_calls`` after it; ``repeats`` fresh servers, medians."""
+    from app.bodies import PAPER_PLAN_REQUEST
+
+    ready, first, after = [], [], []
+    for _ in range(repeats):
+        with socket.socket() as sock:
+            sock.bind(("127.0.0.1", 0))
+            port = sock.getsockname()[1]
+        url = f"http://127.0.0.1:{port}"
+        with tempfile.TemporaryDirectory() as data:
+            env = {**os.environ, "MITL_DATA_DIR": data, "MITL_PORT": str(port)}
+            started = time.perf_counter()
+            proc = subprocess.Popen([sys.executable, "-m", "app", "serve"], cwd=ROOT, env=env,
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+            try:
+                while True:
+                    if proc.poll() is not None or time.perf_counter() - started > 120:
+                        raise SystemExit("the server did not become ready within 120 s")
+                    try:
+                        with urllib.request.urlopen(url + "/readyz", timeout=5) as r:
+                            if r.status == 200:
+                                break
+                    except (urllib.error.URLError, ConnectionError, TimeoutError):
+                        pass
+                    time.sleep(0.05)
+                ready.append(time.perf_counter() - started)
+                first.append(_post(url + "/v1/plans", PAPER_PLAN_REQUEST))
+                after.append(statistics.median(
+                    _post(url + "/v1/plans", PAPER_PLAN_REQUEST) for _ in range(next_calls)))
+            finally:
+                proc.terminate()
+                proc.wait(30)
+    return {"servers": repeats, "ready_s": round(statistics.median(ready), 3),
+            "first_plan_s": round(statistics.median(first), 4),
+            "next_plans_s": round(statistics.median(after), 4),
+            "first_over_next": round(statistics.median(first) / statistics.median(after), 2),
+            "runs": {"ready_s": [round(t, 3) for t in ready],
+                     "first_plan_s": [round(t, 4) for t in first],
+                     "next_plans_s": [round(t, 4) for t in after]}}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--sizes", default="10,20,40")
+    ap.add_argument("--servers", type=int, default=3, help="fresh servers timed (0: none)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "startup.json"))
     args = ap.parse_args(argv)
     py = sys.executable
@@ -103,6 +166,11 @@ def main(argv: list[str] | None = None) -> int:
         rows.append({"command": name, "median_s": round(med, 4), "min_s": round(min(ts), 4),
                      "above_python_s": round(med - floor, 4), "runs": [round(t, 4) for t in ts]})
         print(f"{name:<28} {med:9.3f} {min(ts):7.3f} {med - floor:9.3f}")
+    served = server(args.servers) if args.servers else None
+    if served:
+        print(f"server: ready after {served['ready_s']:.2f} s; first POST /v1/plans "
+              f"{served['first_plan_s']:.3f} s, the next {served['next_plans_s']:.3f} s "
+              f"(ratio {served['first_over_next']:.2f})")
     out = {
         "bench": "startup",
         "python": platform.python_version(),
@@ -111,6 +179,7 @@ def main(argv: list[str] | None = None) -> int:
         "load_average": list(os.getloadavg()),
         "repeats": args.repeats,
         "results": rows,
+        "server": served,
     }
     Path(args.out).parent.mkdir(parents=True, exist_ok=True)
     Path(args.out).write_text(json.dumps(out, indent=1) + "\n")

@@ -44,6 +44,7 @@ TITLES: dict[str, str] = {
     "job-state": "The job is not in a state that allows this",
     "simulation-too-long": "The simulation is too long",
     "jobs-unavailable": "The job store is unavailable",
+    "warming-up": "The service is warming up",
     "too-many-streams": "Too many event streams are open",
     "request-timeout": "The request was too slow",
     "http-error": "HTTP error",

@@ -62,6 +62,11 @@ class Settings(BaseSettings):
     planning_wait_s: float = Field(
         5.0, ge=0, description="How long a plan request waits for a busy slot before 503."
     )
+    planning_warm_up: bool = Field(
+        True, description="The planning workers start with the server and each plans a tiny "
+        "task first (imports, parser, planner), so that the first request is as fast as the "
+        "next; /readyz answers 503 until they have. False: a worker starts at its first call."
+    )
     planning_queue: int = Field(
         32, ge=0, description="Plan requests that may wait for a slot at once (then 503)."
     )

@@ -57,7 +57,7 @@ class MetricsMiddleware:
         self.app = app
 
     async def __call__(self, scope: Any, receive: Any, send: Any) -> None:
-        if scope["type"] != "http":
+        if scope["type"] != "http" or scope.get("mitl.warm_up"):  # not the server's own
             await self.app(scope, receive, send)
             return
         started = time.perf_counter()

@@ -37,6 +37,11 @@ class SqliteJobs(LeasedStore):
             self._supervisor = Supervisor(self, workers, tick_s=tick_s, preload=preload)
             self._supervisor.start()
 
+    @property
+    def workers_ready(self) -> bool:
+        """Whether the workers this server started have preloaded (``/readyz``)."""
+        return self._supervisor is None or self._supervisor.ready
+
     def close(self) -> None:
         if self._supervisor is not None:
             self._supervisor.stop()

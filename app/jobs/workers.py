@@ -75,7 +75,7 @@ class _Patient:
             return value
 
 
-def worker_main(path: str, options: dict[str, Any]) -> None:
+def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
     """Entry point of a worker process: claim jobs and run them until the parent goes away."""
     from app.jobs.runners import Cancelled, failure_reason, preload, run_job
 
@@ -83,6 +83,8 @@ def worker_main(path: str, options: dict[str, Any]) -> None:
     die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
     if options.get("preload"):
         preload()
+    if warmed is not None:
+        warmed.set()  # the supervisor's ``ready``: this worker takes jobs warm
     me = worker_id()
     patient = _Patient(f"worker {me}", lambda: os.getppid() == parent)
     store = patient.call(lambda: LeasedStore(path, lease_s=options["lease_s"],
@@ -189,6 +191,16 @@ class Supervisor:
         self._options = {"lease_s": store.lease_s, "retention_s": store.retention_s,
                          "preload": preload}
         self._lock = threading.Lock()
+        self._warmed: list[Any] = [None] * n
+        self._ready = False
+
+    @property
+    def ready(self) -> bool:
+        """Whether a worker of every slot has preloaded; once true, stays true (a worker
+        replaced later preloads before it claims a job). ``/readyz`` answers 503 until then."""
+        if not self._ready:
+            self._ready = all(e is not None and e.is_set() for e in self._warmed)
+        return self._ready
 
     @property
     def pids(self) -> list[int]:
@@ -197,7 +209,9 @@ class Supervisor:
 
     def _spawn(self, slot: int) -> None:
         options = {**self._options, "parent": os.getpid()}
-        proc = self._ctx.Process(target=worker_main, args=(str(self.store.path), options),
+        warmed = self._warmed[slot] = self._ctx.Event()  # set by the worker once preloaded
+        proc = self._ctx.Process(target=worker_main,
+                                 args=(str(self.store.path), options, warmed),
                                  name=f"mitl-job-worker-{slot}", daemon=True)
         proc.start()
         self._procs[slot] = proc

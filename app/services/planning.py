@@ -57,28 +57,82 @@ def new_executor(workers: int) -> ProcessPoolExecutor:
                                initializer=die_with_parent, initargs=(os.getpid(),))
 
 
+WARM_UP_PLAN: dict[str, Any] = {
+    "workspace": {"cells": [3, 1], "l_hat": "1.5", "l0": "0.5", "labels": {"3": ["goal"]}},
+    "transitions": {"duration": "1", "durations": [], "stay": None},
+    "initial": {"region": 1, "position": None},
+    "formula": "G !obs & F[0,10] (goal & F[0,5] !goal)",
+    "options": {"objective": "auto", "alpha": "1", "max_states": None, "max_seconds": None,
+                "diagnose": True},
+}
+"""The tiny task a planning worker plans when it starts (a PlanRequest body, defaults filled)."""
+
+_WARM_UP_LIMITS = {"max_formula_length": 1_000, "max_formula_depth": 50, "max_grid_cells": 10,
+                   "plan_max_states": 10_000, "plan_time_budget_s": 10.0}
+
+
+def warm_up() -> str:
+    """The first call of every planning worker: import the planner, parse a formula and plan a
+    tiny task, so that no request pays those one-time costs. Returns the plan's status."""
+    from app.services.convert import run_plan
+
+    status: str = run_plan(WARM_UP_PLAN, _WARM_UP_LIMITS)["status"]
+    return status
+
+
 class PlanningPool:
-    """``slots`` worker processes, one call each at a time, with a backstop timeout."""
+    """``slots`` worker processes, one call each at a time, with a backstop timeout.
+
+    With ``warm`` (the server's setting ``planning_warm_up``), :meth:`start` starts every
+    worker at once and has it run :func:`warm_up` first; :attr:`ready` says when all have
+    (``/readyz`` answers 503 until then). A worker killed later (overrun, client gone) is
+    replaced at once by a new one that warms up before it takes a call.
+    """
 
     def __init__(
-        self, slots: int, backstop_s: float, wait_s: float = 5.0, queue: int = 32
+        self, slots: int, backstop_s: float, wait_s: float = 5.0, queue: int = 32,
+        warm: bool = False,
     ) -> None:
         self.slots = slots
         self.queue = queue
         self.backstop_s = backstop_s
         self.wait_s = wait_s
+        self.warm = warm
         self._lock = threading.Lock()
         self._busy = 0
         self._waiting = 0
         self._free: asyncio.Semaphore | None = None
         self._idle = list(range(slots))
         self._executors: list[ProcessPoolExecutor | None] = [None] * slots
+        self._warming: list[Future[Any]] = []
+        self._ready = not warm
+        self._closed = False
+
+    def start(self) -> None:
+        """Start (and warm) every worker now, rather than at its first call."""
+        if self.warm:
+            with self._lock:
+                self._warming = []
+            for slot in range(self.slots):
+                self._executor(slot)
+
+    @property
+    def ready(self) -> bool:
+        """Whether every worker started by :meth:`start` has warmed up (once true, stays)."""
+        if not self._ready:
+            with self._lock:
+                warming = list(self._warming)
+            self._ready = len(warming) == self.slots and all(f.done() for f in warming)
+        return self._ready
 
     def _executor(self, slot: int) -> ProcessPoolExecutor:
         with self._lock:
             executor = self._executors[slot]
             if executor is None:
                 executor = self._executors[slot] = new_executor(1)
+                if self.warm:
+                    # Queued first: a call on this slot runs after it, on a warm process.
+                    self._warming.append(executor.submit(warm_up))
             return executor
 
     def _kill(self, slot: int, executor: ProcessPoolExecutor) -> None:
@@ -90,6 +144,8 @@ class PlanningPool:
         for proc in list(getattr(executor, "_processes", {}).values()):
             proc.kill()
         executor.shutdown(wait=False, cancel_futures=True)
+        if self.warm and not self._closed:
+            self._executor(slot)  # its successor warms up while the slot is idle
 
     @property
     def busy(self) -> int:
@@ -181,6 +237,7 @@ class PlanningPool:
 
     def close(self) -> None:
         """Stop the worker processes."""
+        self._closed = True
         for slot, executor in enumerate(list(self._executors)):
             if executor is not None:
                 self._kill(slot, executor)

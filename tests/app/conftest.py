@@ -23,6 +23,9 @@ import pytest
 
 os.environ.setdefault("MITL_DATA_DIR", tempfile.mkdtemp(prefix="mitl-test-data-"))
 os.environ.setdefault("MITL_JOB_WORKERS", "0")
+# The planning workers start at their first call, not with every app a test builds (each would
+# spawn and warm two processes); tests/app/test_warm_start.py turns the warm-up on.
+os.environ.setdefault("MITL_PLANNING_WARM_UP", "0")
 
 ROOT = Path(__file__).resolve().parents[2]
 TERMINAL = ("succeeded", "failed", "cancelled")

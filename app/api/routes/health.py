@@ -30,15 +30,24 @@ def healthz() -> Health:
 @router.get("/readyz", operation_id="ready", summary="Check readiness", response_model=Health,
             responses=problem_responses(503))
 def readyz(request: Request) -> Health:
-    """Readiness: the grammar is loaded and the job store takes a write (the SQLite file is
+    """Readiness: the grammar is loaded, the planning workers have warmed up, and the job
+    store takes a write (the SQLite file is
     the one opened, its disk has room; or Redis answers): 503 with Retry-After otherwise."""
     from grammar import parse
 
     parse("p")
+    pool = getattr(request.app.state, "planning_pool", None)
+    warm_up = getattr(request.app.state, "warm_up", None)
+    if (pool is not None and not pool.ready) or (warm_up is not None and not warm_up.done()):
+        raise ProblemError(503, "warming-up", "the planning workers are warming up",
+                           headers={"Retry-After": "1"})
     backend: JobBackend | None = getattr(request.app.state, "jobs", None)
     if backend is None:
         raise ProblemError(503, "jobs-unavailable", "the job system is not running",
                            headers={"Retry-After": "5"})
+    if not getattr(backend, "workers_ready", True):
+        raise ProblemError(503, "warming-up", "the job workers are warming up",
+                           headers={"Retry-After": "1"})
     try:
         backend.check()
     except BackendUnavailable as exc:
