@@ -34,11 +34,11 @@ def free_port() -> int:
 
 def server_env(data_dir: Path, **settings: Any) -> dict[str, str]:
     """The environment of a test server: no ``MITL_`` variable of this process, test jobs
-    on, short leases, no preloading; ``settings`` as ``MITL_<NAME>``."""
+    on, short leases, no preloading nor warm-up; ``settings`` as ``MITL_<NAME>``."""
     env = {k: v for k, v in os.environ.items() if not k.startswith("MITL_")}
     env.update({"MITL_DATA_DIR": str(data_dir), "MITL_ENABLE_TEST_JOBS": "1",
                 "MITL_JOB_WORKERS": "1", "MITL_JOB_LEASE_S": "1", "MITL_JOB_PRELOAD": "0",
-                "MPLBACKEND": "Agg"})
+                "MITL_PLANNING_WARM_UP": "0", "MPLBACKEND": "Agg"})
     env.update({f"MITL_{k.upper()}": str(v) for k, v in settings.items()})
     return env
 

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 from fastapi.testclient import TestClient
 
+from app.bodies import PAPER_PLAN_REQUEST
 from app.cli import main
 from app.core.config import get_settings
 from app.main import create_app
@@ -89,10 +90,43 @@ def test_cli_help_shows_examples() -> None:
         assert f"python -m app {command}" in out, command
 
 
-def test_cli_demo_writes_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_demo_writes_plots(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                               monkeypatch: pytest.MonkeyPatch) -> None:
+    """``demo`` plans, simulates and writes the plots and the report. It runs a small task
+    here (the paper's takes most of a minute on a loaded machine, and its satisfied outcome
+    is checked through the API by tests/contract: the README walkthrough, the generated
+    client); the body it runs by default is the paper's, as the test below checks."""
+    import app.models.simulations as simulations
+
+    small = {"plan": {"workspace": {"cells": [2, 1], "l_hat": "1.5", "l0": "0.5",
+                                    "labels": {"2": ["green"]}},
+                      "transitions": {"duration": "10"}, "initial": {"region": 1},
+                      "formula": "G !obs & F[0,15] green"},
+             "cycles": 1, "settings": {"sample_rate": 5, "seed": 0}}
+    monkeypatch.setattr(simulations, "PAPER_SIMULATION_REQUEST", small)
     assert main(["demo", "--out", str(tmp_path)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["ok"] and report["mitl"] == "satisfied" and all(report["verdicts"].values())
     assert report["outcome"]["verdict"] == "satisfied"
     for name in ("workspace", "tracking", "tube", "inputs", "funnels"):
         assert (tmp_path / f"{name}.png").read_bytes().startswith(b"\x89PNG")
+
+
+def test_cli_demo_runs_the_paper_example(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                         capsys: pytest.CaptureFixture[str]) -> None:
+    import app.jobs.simulation as simulation
+    from app.jobs.runner_types import JobFailed
+    from app.models.simulations import PAPER_SIMULATION_REQUEST, SimulationRequest
+
+    seen: list[dict[str, object]] = []
+
+    def fake(inputs: dict[str, object], progress: object) -> None:
+        seen.append(inputs)
+        raise JobFailed("stopped by the test")
+
+    monkeypatch.setattr(simulation, "simulate", fake)
+    assert main(["demo", "--out", str(tmp_path)]) == 4  # EXIT_UNDECIDED: it did not run
+    assert seen[0]["request"] == SimulationRequest.model_validate(
+        PAPER_SIMULATION_REQUEST).model_dump()
+    assert PAPER_SIMULATION_REQUEST["plan"] == PAPER_PLAN_REQUEST
+    assert "stopped by the test" in capsys.readouterr().err

@@ -5,11 +5,12 @@ from __future__ import annotations
 import re
 import shutil
 import subprocess
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
-from tests.contract.live import ROOT, live_server
+from tests.contract.live import ROOT
 
 
 def walkthrough_blocks() -> list[str]:
@@ -20,13 +21,13 @@ def walkthrough_blocks() -> list[str]:
 
 
 @pytest.mark.skipif(shutil.which("curl") is None, reason="curl is not installed")
-def test_readme_walkthrough(tmp_path: Path) -> None:
+def test_readme_walkthrough(tmp_path: Path, live_servers: Callable[..., str]) -> None:
     blocks = walkthrough_blocks()
     assert len(blocks) >= 2
-    with live_server(tmp_path / "data") as url:
-        script = "set -euo pipefail\n" + "\n".join(blocks).replace("localhost:8000", url[7:])
-        out = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True,
-                             text=True, timeout=600, check=False)
+    url = live_servers()  # shared (tests/conftest.py): the walkthrough only adds jobs
+    script = "set -euo pipefail\n" + "\n".join(blocks).replace("localhost:8000", url[7:])
+    out = subprocess.run(["bash", "-c", script], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=600, check=False)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-3000:]
     assert '"status":"feasible"' in out.stdout.replace(" ", "")
     assert '"verdict":"satisfied"' in out.stdout.replace(" ", "")

@@ -4,7 +4,8 @@ Checks not_a_server_error, status_code_conformance, content_type_conformance and
 response_schema_conformance on at least 1,000 generated cases, derandomized (a fixed seed
 and schemathesis' deterministic generation: the same cases on every run and machine) and
 with generous request timeouts (a slow answer on a loaded machine is not a defect: speed is
-measured in bench/); the server-sent event stream is excluded.
+measured in bench/); the server-sent event stream is excluded. The server runs no job worker:
+the cases check the answers, not the simulations the submitted jobs would run.
 """
 
 from __future__ import annotations
@@ -23,7 +24,10 @@ CHECKS = ("not_a_server_error,status_code_conformance,content_type_conformance,"
 def test_schemathesis_against_the_committed_spec(tmp_path: Path) -> None:
     report = tmp_path / "schemathesis.json"
     st = Path(sys.executable).with_name("schemathesis")
-    with live_server(tmp_path / "data") as url:
+    # No job workers: the simulations it submits stay queued (every answer about them is
+    # the same: 202, the job, its queued state), instead of running in the background while
+    # the cases are checked.
+    with live_server(tmp_path / "data", MITL_JOB_WORKERS="0") as url:
         out = subprocess.run(
             [str(st), "run", str(ROOT / "openapi.yaml"), "--url", url, "--checks", CHECKS,
              "--max-examples", "30", "--seed", "2017", "--generation-deterministic",

@@ -10,14 +10,12 @@ from __future__ import annotations
 
 import os
 import shutil
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import pytest
-
-from tests.contract.live import live_server
 
 ARTIFACTS = Path(__file__).resolve().parent / "artifacts"
 CHROMIUM = os.environ.get("MITL_TEST_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
@@ -57,17 +55,15 @@ def browser() -> Iterator[Any]:
 
 
 @pytest.fixture(scope="module")
-def server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """A live server with no API key."""
-    with live_server(tmp_path_factory.mktemp("ui-data")) as url:
-        yield url
+def server(live_servers: Callable[..., str]) -> str:
+    """A live server with no API key (shared: tests/conftest.py)."""
+    return live_servers()
 
 
 @pytest.fixture(scope="module")
-def keyed_server(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
-    """A live server that asks for the API key ``API_KEY``."""
-    with live_server(tmp_path_factory.mktemp("ui-key-data"), MITL_API_KEY=API_KEY) as url:
-        yield url
+def keyed_server(live_servers: Callable[..., str]) -> str:
+    """A live server that asks for the API key ``API_KEY`` (shared: tests/conftest.py)."""
+    return live_servers(MITL_API_KEY=API_KEY)
 
 
 @dataclass
