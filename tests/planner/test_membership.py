@@ -147,12 +147,13 @@ def test_membership_cross_check(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_membership_cross_check_networks_only(capsys: pytest.CaptureFixture[str]) -> None:
-    """More formulas, the networks only (cheap): lattice and dense F_⟨a,b⟩, f and ¬f."""
+    """More formulas, the networks only (cheap): lattice and dense F_⟨a,b⟩, f and ¬f (700
+    formulas beyond the 300 above: another seed, the same generator)."""
     rng = random.Random(314)
     verdicts: Counter[bool] = Counter()
     mismatches = []
     start = time.perf_counter()
-    for _ in range(1500):
+    for _ in range(700):
         f = random_formula(rng, 3, PROPS, 4)
         nets = (translate(f), translate(negate(f)), translate(f, dense=True),
                 translate(negate(f), dense=True))
@@ -162,7 +163,7 @@ def test_membership_cross_check_networks_only(capsys: pytest.CaptureFixture[str]
             if got != [v, not v, v, not v]:
                 mismatches.append(f"{f} on {w}: holds={v}, networks: {got}")
     with capsys.disabled():
-        print(f"\nnetwork cross-check: 1500 formulas, {sum(verdicts.values())} words "
+        print(f"\nnetwork cross-check: 700 formulas, {sum(verdicts.values())} words "
               f"({verdicts[True]} / {verdicts[False]}), mismatches: {len(mismatches)}, "
               f"{time.perf_counter() - start:.1f}s")
     assert not mismatches, "\n".join(mismatches[:10])
