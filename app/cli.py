@@ -193,9 +193,13 @@ def _cmd_body(args: argparse.Namespace) -> int:
     from planner.errors import BudgetExceededError, PlannerError
 
     try:
+        lim = limits()
+    except BodyError as exc:
+        print(f"error: a MITL_* setting is invalid:\n{exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    try:
         raw = PAPER_PLAN_REQUEST if args.request == "paper" and args.command == "plan" else (
             _read_json(args.request))
-        lim = limits()
         body = plan_body(raw, lim) if args.command == "plan" else verify_body(raw, lim)
     except _BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)
