@@ -196,10 +196,12 @@ class Supervisor:
 
     @property
     def ready(self) -> bool:
-        """Whether a worker of every slot has preloaded; once true, stays true (a worker
-        replaced later preloads before it claims a job). ``/readyz`` answers 503 until then."""
+        """Whether a worker of every slot has preloaded (always, without ``preload``); once
+        true, stays true (a worker replaced later preloads before it claims a job).
+        ``/readyz`` answers 503 until then."""
         if not self._ready:
-            self._ready = all(e is not None and e.is_set() for e in self._warmed)
+            self._ready = not self._options["preload"] or all(
+                e is not None and e.is_set() for e in self._warmed)
         return self._ready
 
     @property

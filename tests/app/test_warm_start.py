@@ -99,8 +99,10 @@ def test_without_warm_up_nothing_starts_early(tmp_path: Path,
 def test_job_workers_are_ready_once_preloaded(tmp_path: Path) -> None:
     from tests.app.conftest import job_app
 
-    with job_app(tmp_path / "data") as client:
-        _ready(client)
+    with job_app(tmp_path / "data", job_workers=1, job_preload=1) as client:
         backend: Any = client.app.state.jobs  # type: ignore[attr-defined]
-        assert backend.workers_ready and backend._supervisor._warmed
-        assert all(e.is_set() for e in backend._supervisor._warmed)
+        seen = _ready(client)
+        assert set(seen) <= {"warming-up"}
+        assert backend.workers_ready and backend._supervisor._warmed[0].is_set()
+    with job_app(tmp_path / "data2", job_workers=1) as client:  # no preload: nothing to wait for
+        assert client.get("/readyz").status_code == 200

@@ -25,7 +25,8 @@ def free_port() -> int:
 
 @contextmanager
 def live_server(data_dir: Path, **env: str) -> Iterator[str]:
-    """Start ``uvicorn app.main:app`` on 127.0.0.1; yield its base URL; stop it."""
+    """Start ``uvicorn app.main:app`` on 127.0.0.1; yield its base URL once ``/readyz``
+    answers 200; stop it."""
     port = free_port()
     # The server's own settings, whatever an earlier test put in this process's environment
     # (tests/app/conftest.py turns job workers off for in-process apps).
@@ -39,19 +40,21 @@ def live_server(data_dir: Path, **env: str) -> Iterator[str]:
     )
     url = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.monotonic() + 60
+        deadline = time.monotonic() + 120
         while True:
             if proc.poll() is not None:
                 out = proc.stdout.read().decode() if proc.stdout else ""
                 raise RuntimeError(f"the server exited with {proc.returncode}:\n{out}")
             try:
-                with urllib.request.urlopen(url + "/healthz", timeout=2) as r:
+                # Ready, not only alive: its planning and job workers have warmed up, and its
+                # own warm-up request no longer holds a planning slot.
+                with urllib.request.urlopen(url + "/readyz", timeout=5) as r:
                     if r.status == 200:
                         break
             except OSError:
                 pass
             if time.monotonic() > deadline:
-                raise RuntimeError("the server did not answer /healthz within 60 s")
+                raise RuntimeError("the server did not answer /readyz 200 within 120 s")
             time.sleep(0.2)
         yield url
     finally:
