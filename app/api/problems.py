@@ -46,6 +46,7 @@ TITLES: dict[str, str] = {
     "simulation-too-long": "The simulation is too long",
     "result-too-large": "The result would be too large",
     "jobs-unavailable": "The job store is unavailable",
+    "warming-up": "The service is warming up",
     "too-many-streams": "Too many event streams are open",
     "request-timeout": "The request was too slow",
     "http-error": "HTTP error",

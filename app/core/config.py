@@ -81,6 +81,11 @@ class Settings(BaseSettings):
         0, ge=0, description="Planning slots one client address may hold at once (its "
         "further requests wait like those of a busy pool); 0: one less than "
         "planning_workers, at least 1.")
+    planning_warm_up: bool = Field(
+        True, description="The planning workers start with the server and each plans a tiny "
+        "task first (imports, parser, planner), so that the first request is as fast as the "
+        "next; /readyz answers 503 until they have. False: a worker starts at its first call."
+    )
     planning_queue: int = Field(
         32, ge=0, description="Plan requests that may wait for a slot at once (then 503)."
     )

@@ -40,6 +40,11 @@ class SqliteJobs(LeasedStore):
                                           memory_mb=memory_mb)
             self._supervisor.start()
 
+    @property
+    def workers_ready(self) -> bool:
+        """Whether the workers this server started have preloaded (``/readyz``)."""
+        return self._supervisor is None or self._supervisor.ready
+
     def close(self) -> None:
         if self._supervisor is not None:
             self._supervisor.stop()
