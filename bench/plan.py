@@ -75,7 +75,7 @@ def grid_durations(n: int, decimals: int, seed: int = 7) -> WTS:
     step = Fraction(1, 10**decimals)
     lo, hi = Fraction(9, 2), Fraction(11, 2)
     durations: dict[tuple[int, int], Fraction] = {}
-    for a, b in sorted(base.graph.edges):
+    for a, b, _d in base.edges():
         x = Fraction(rng.uniform(float(lo), float(hi))).limit_denominator(10**6)
         durations[(a, b)] = min(max(round(x / step) * step, lo), hi)
     return build_wts(base.workspace, durations=durations)
@@ -295,7 +295,7 @@ def run_w4(sizes: list[int], repeats: int, budget: float) -> list[dict[str, Any]
     print(f"{'N':>4} {'status':>10} {'value':>7} {'states':>8} {'plan s':>8}")
     for n in sizes:
         base = grid(n, True)
-        labels = {r: set(base.labels(r)) for r in base.graph.nodes}
+        labels = {r: set(base.labels(r)) for r in base.regions}
         a_reg, c_reg = n, 1 + n * (n - 1)  # where W1 puts a and c
         labels[a_reg] = (labels[a_reg] - {"a"}) | {"q"}
         labels[c_reg] = (labels[c_reg] - {"c"}) | {"r"}

@@ -26,7 +26,7 @@ that uses it stays exact. :meth:`Bounds.dead` also says when a pending deadline
 >>> from planner.search.wts import build_wts
 >>> wts = build_wts(Workspace(cells=(4, 1), l_hat=1, l0=1, labels={4: {"a"}}), 2)
 >>> net = translate(parse("F[0,9] a"), separate_invariants=True)
->>> b = Bounds(net, wts, frozenset(wts.graph.nodes), tick_scale=1)
+>>> b = Bounds(net, wts, frozenset(wts.regions), tick_scale=1)
 >>> [s0] = net.initial()
 >>> [(q, _)] = net.step(s0, wts.labels(1), 0)
 >>> b.remaining(1, q), b.remaining(3, q)
@@ -35,48 +35,34 @@ that uses it stays exact. :meth:`Bounds.dead` also says when a pending deadline
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from fractions import Fraction
+
+import numpy as np
 
 from planner.automata.components import Component, LocalState
 from planner.automata.components_groups import FGroups, FLattice, GWindows
 from planner.automata.components_single import NextComp, ReleaseComp, UntilOldest, UntilYoungest
 from planner.automata.network import NetState, Network
+from planner.search.distances import Array, after_move, as_row, keep_mask, pairwise, seeded
 from planner.search.wts import WTS
 
 __all__ = ["Bounds", "recurrent_tour"]
 
 _INF = math.inf
-"""Unreachable. Every finite value here is an exact Python ``int`` (ticks); ``inf`` is
-only ever the sentinel, and int/float comparisons in Python are exact."""
-
-
-class _AfterMove:
-    """``min over moves r -> s of duration + at[s]``, per region on demand: a value from
-    the next event on."""
-
-    __slots__ = ("_at", "_memo", "_moves")
-
-    def __init__(self, moves: dict[int, list[tuple[int, int]]], at: dict[int, float]) -> None:
-        self._moves, self._at, self._memo = moves, at, dict[int, float]()
-
-    def get(self, region: int) -> float:
-        out = self._memo.get(region)
-        if out is None:
-            at = self._at
-            out = min((c + at.get(s, _INF) for s, c in self._moves.get(region, ())),
-                      default=_INF)
-            self._memo[region] = out
-        return out
+"""Unreachable. Every finite value here is an exact whole number of ticks (an ``int``, or a
+float64 holding one exactly, :mod:`planner.search.distances`); ``inf`` is only ever the
+sentinel, and int/float comparisons in Python are exact."""
 
 
 class Bounds:
     """Per-request lower bounds (in ticks of ``1 / tick_scale`` s) for the task's components.
 
-    ``keep`` is the set of regions runs may visit (the others are never entered).
+    ``keep`` is the set of regions runs may visit (the others are never entered). Every
+    per-region table is an array over region ids, built by vectorised code and C Dijkstras
+    (:mod:`planner.search.distances`), read through Python lists in the search's hot path.
     """
 
     def __init__(
@@ -88,26 +74,18 @@ class Bounds:
         self.tick_scale = tick_scale
         # network time units -> ticks: exact ratio
         self._ratio = Fraction(tick_scale, network.scale)
-        regions = sorted(r for r in wts.graph.nodes if r in keep)
-        self._regions = regions
-        self._moves: dict[int, list[tuple[int, int]]] = {
-            r: [(t, c) for t, _d, c in wts.tick_moves[r] if t in keep] for r in regions
-        }
-        self._back: dict[int, list[tuple[int, int]]] = {r: [] for r in regions}
-        for r, out in self._moves.items():
-            for t, c in out:
-                self._back[t].append((r, c))
+        self._keep = keep_mask(wts, keep)
+        kept = np.ones(wts.num_regions + 1, dtype=bool) if self._keep is None else self._keep
+        kept[0] = False
+        self._kept = kept
         self.outside = tuple(p for p, inv in enumerate(network.in_invariant) if not inv)
         n = len(network.components)
-        self._cost: dict[tuple[int, frozenset[str]], float] = {}  # (skeleton, letter) -> C
         self._fresh_const: list[float | None] = [None] * n  # a bound the same everywhere
-        self._fresh: list[tuple[_AfterMove, dict[int, float], bool, int] | None] = [None] * n
+        self._fresh: list[Array | None] = [None] * n  # per region id, else
         # from the next event on: least time to a witness (and its triggers), or to a
-        # region where the witness can hold at all; per region, filled on demand
-        self._witness_at: list[dict[int, float]] = [{} for _ in range(n)]
-        self._possible_at: list[dict[int, float]] = [{} for _ in range(n)]
-        self.next_witness: list[_AfterMove] = [_AfterMove(self._moves, {}) for _ in range(n)]
-        self.next_possible: list[_AfterMove] = [_AfterMove(self._moves, {}) for _ in range(n)]
+        # region where the witness can hold at all; per region id
+        self.next_witness: list[Sequence[float]] = [[] for _ in range(n)]
+        self.next_possible: list[Sequence[float]] = [[] for _ in range(n)]
         # Children come after their parents in processing order: build them first.
         for p in reversed(range(n)):
             self._build(p)
@@ -118,22 +96,38 @@ class Bounds:
         """Network time units as whole ticks, rounded up (a lower bound stays one)."""
         return math.ceil(Fraction(units) * self._ratio)
 
-    def skeleton_cost(self, skel: int, region: int) -> float:
-        """Least time, from an event at ``region`` making ``skel`` true, until every
-        component it triggers is discharged; ``inf`` when it cannot hold there."""
-        letter = self.wts.labels(region)
-        key = (skel, letter)
-        out = self._cost.get(key)
-        if out is None:
+    def skeleton_costs(self, skel: int) -> Array:
+        """Per region id: the least time, from an event there making ``skel`` true, until
+        every component it triggers is discharged; ``inf`` where it cannot hold (or the
+        region is not kept). The same for every region of one label: computed per label."""
+        ws = self.wts.workspace
+        out = np.full(self.wts.num_regions + 1, _INF)
+        letter_of = ws.letter_of
+        for li, letter in enumerate(ws.letters):
+            where = (letter_of == li) & self._kept
+            if not where.any():
+                continue
             terms = self.network.skeletons.letter_dnf((skel,), letter)
             if all(self._fresh_const[q] is not None for t in terms for q in t):
-                out = min((max((self._fresh_const[q] or 0 for q in t), default=0)
-                           for t in terms), default=_INF)
-                self._cost[key] = out
-                return out
-            return min((max((self.fresh(q, region) for q in t), default=0)
-                        for t in terms), default=_INF)
+                out[where] = min((max((self._fresh_const[q] or 0 for q in t), default=0)
+                                  for t in terms), default=_INF)
+                continue
+            best = np.full(int(where.sum()), _INF)
+            for t in terms:
+                worst = np.zeros(len(best))
+                for q in t:
+                    worst = np.maximum(worst, self._fresh_array(q)[where])
+                best = np.minimum(best, worst)
+            out[where] = best
         return out
+
+    def _fresh_array(self, p: int) -> Array:
+        const = self._fresh_const[p]
+        if const is not None:
+            return np.full(self.wts.num_regions + 1, float(const))
+        arr = self._fresh[p]
+        assert arr is not None
+        return arr
 
     def _witness(self, c: Component) -> int | None:
         if isinstance(c, (UntilOldest, UntilYoungest)):
@@ -144,21 +138,11 @@ class Bounds:
             return c.left  # the release; a bounded one also ends with its window
         return None
 
-    def _backward(self, seeds: Iterable[tuple[int, float]]) -> dict[int, float]:
-        """Least ``dist(x, r') + cost(r')`` over the seeds, for every region ``x``."""
-        dist: dict[int, float] = {}
-        heap = [(c, r) for r, c in seeds if c < _INF]
-        heapq.heapify(heap)
-        while heap:
-            d, r = heapq.heappop(heap)
-            if r in dist:
-                continue
-            dist[r] = d
-            for p, c in self._back[r]:
-                if p not in dist:
-                    heapq.heappush(heap, (d + c, p))
-        return dist
-
+    def _backward(self, at: Array) -> Array:
+        """Least ``time(x -> r') + at[r']`` over the kept regions, for every region ``x``."""
+        ids = np.flatnonzero(np.isfinite(at.astype(np.float64)) & self._kept)
+        costs = [int(v) for v in at[ids].tolist()]
+        return seeded(self.wts, ids.tolist(), costs, self._keep)
 
     def _build(self, p: int) -> None:
         c = self.network.components[p]
@@ -171,15 +155,15 @@ class Bounds:
         if wit is None or (isinstance(c, NextComp) and c.weak):
             self._fresh_const[p] = 0
             return
-        here = {r: self.skeleton_cost(wit, r) for r in self._regions}
+        here = self.skeleton_costs(wit)
+        possible_here = np.where(np.isfinite(here), 0.0, _INF)
         if isinstance(c, NextComp):
-            nxt = _AfterMove(self._moves, here)
-            possible = _AfterMove(self._moves, {r: 0 for r, v in here.items() if v < _INF})
+            nxt = after_move(self.wts, here, self._keep)
+            possible = after_move(self.wts, possible_here, self._keep)
         else:
-            nxt = _AfterMove(self._moves, self._backward(here.items()))
-            possible = _AfterMove(
-                self._moves, self._backward((r, 0) for r, v in here.items() if v < _INF))
-        self.next_witness[p], self.next_possible[p] = nxt, possible
+            nxt = after_move(self.wts, self._backward(here), self._keep)
+            possible = after_move(self.wts, self._backward(possible_here), self._keep)
+        self.next_witness[p], self.next_possible[p] = as_row(nxt), as_row(possible)
         # A release may come at the trigger itself; U and F with 0 in the interval too.
         zero = isinstance(c, ReleaseComp) or (
             isinstance(c, (UntilOldest, UntilYoungest)) and c.iv.contains_zero)
@@ -190,7 +174,11 @@ class Bounds:
             assert isinstance(c, (UntilOldest, UntilYoungest, FLattice, FGroups, NextComp))
             lo = c.iv.lo
         floor = self._ticks(lo) if lo > 0 else 0
-        self._fresh[p] = (nxt, here, zero, floor)
+        v = np.minimum(nxt, here) if zero else nxt
+        if isinstance(c, ReleaseComp) and c.bounded:
+            assert c.iv.hi is not None
+            v = np.minimum(v, float(self._ticks(c.iv.hi)))
+        self._fresh[p] = np.where(np.isfinite(v), np.maximum(v, float(floor)), _INF)
 
     def fresh(self, p: int, region: int) -> float:
         """Least time from an event at ``region`` that triggers component ``p`` until it
@@ -198,17 +186,9 @@ class Bounds:
         const = self._fresh_const[p]
         if const is not None:
             return const
-        entry = self._fresh[p]
-        assert entry is not None
-        nxt, here, zero, floor = entry
-        v = nxt.get(region)
-        if zero:
-            v = min(v, here.get(region, _INF))
-        c = self.network.components[p]
-        if isinstance(c, ReleaseComp) and c.bounded:
-            assert c.iv.hi is not None
-            v = min(v, self._ticks(c.iv.hi))
-        return max(v, floor) if v < _INF else _INF
+        arr = self._fresh[p]
+        assert arr is not None
+        return float(arr[region])
 
     # ------------------------------------------------------------ queries
     def pending(self, p: int, region: int, state: LocalState) -> float:
@@ -219,13 +199,13 @@ class Bounds:
         if isinstance(c, ReleaseComp) and c.bounded:  # the window closes, or a release
             age = ages[0]
             assert age is not None and c.iv.hi is not None
-            return min(max(0, self._ticks(c.iv.hi - age)), self.next_witness[p].get(region))
+            return min(max(0, self._ticks(c.iv.hi - age)), self.next_witness[p][region])
         if isinstance(c, GWindows):
             ends = [hi for _lo, _lc, hi, _hc in c.windows(state)]
             return self._ticks(max(ends)) if ends else 0
         if isinstance(c, NextComp) and c.weak:
             return 0
-        v = self.next_witness[p].get(region)
+        v = self.next_witness[p][region]
         if isinstance(c, FLattice):
             waits = [w for w in ages if w is not None]
             if waits:  # the youngest waiting request needs a witness at age >= a
@@ -250,7 +230,7 @@ class Bounds:
         hi = c.iv.hi
         if age is None or hi is None:
             return False
-        t = self.next_possible[p].get(region)
+        t = self.next_possible[p][region]
         if t == _INF:
             return True
         arrival = Fraction(age) + Fraction(int(t)) / self._ratio
@@ -286,7 +266,7 @@ def recurrent_tour(wts: WTS, recurrent: list[frozenset[int]], keep: frozenset[in
     >>> from planner.search.workspace import Workspace
     >>> from planner.search.wts import build_wts
     >>> wts = build_wts(Workspace(cells=(4, 1), l_hat=1, l0=1), 1)
-    >>> recurrent_tour(wts, [frozenset({1}), frozenset({4})], frozenset(wts.graph.nodes))
+    >>> recurrent_tour(wts, [frozenset({1}), frozenset({4})], frozenset(wts.regions))
     6
     >>> recurrent_tour(wts, [frozenset({1}), frozenset({4})], frozenset({1, 2, 4}))
     0
@@ -296,23 +276,7 @@ def recurrent_tour(wts: WTS, recurrent: list[frozenset[int]], keep: frozenset[in
         return 0
     if any(not s for s in sets):
         return 0  # no accepting cycle at all: the search finds none, cheaply
-    fwd: dict[int, list[tuple[int, int]]] = {}
-    for r, moves in wts.tick_moves.items():
-        if r in keep:
-            fwd[r] = [(t, ticks) for t, _d, ticks in moves if t in keep]
-    dist: dict[int, dict[int, int]] = {}
-    for r in {r for s in sets for r in s}:
-        out: dict[int, int] = {}
-        heap = [(0, r)]
-        while heap:
-            d, x = heapq.heappop(heap)
-            if x in out:
-                continue
-            out[x] = d
-            for t, c in fwd.get(x, ()):
-                if t not in out:
-                    heapq.heappush(heap, (d + c, t))
-        dist[r] = out
+    dist = pairwise(wts, sorted({r for s in sets for r in s}), keep_mask(wts, keep))
 
     def far(a: int, b: int) -> float:
         return dist[a].get(b, _INF)

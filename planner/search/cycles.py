@@ -22,7 +22,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 
 from planner.automata.network import NetState, Network
 from planner.search.lasso import _lex_path
@@ -43,12 +43,13 @@ class Continuation:
         expand: Callable[[int], list[int]],
         network: Network,
         group: Callable[[int], tuple[object, ...]],
-        to_region: Callable[[int], dict[int, int]],
+        to_region: Callable[[int], Mapping[int, int]],
         cycle_lb: int,
         check_time: Callable[[], None],
-        from_region: Callable[[int], dict[int, int]],
+        from_region: Callable[[int], Mapping[int, int]],
         recurrent: list[frozenset[int]],
         floor: int = 0,
+        detour: Callable[[int, int], Mapping[int, int]] | None = None,
     ) -> None:
         self.post, self.expand, self.network = post, expand, network
         self.group, self.to_region, self.cycle_lb = group, to_region, cycle_lb
@@ -57,6 +58,9 @@ class Continuation:
         tour, :func:`planner.search.bounds.recurrent_tour`)."""
         self.check_time = check_time
         self.from_region, self.recurrent = from_region, recurrent
+        self.detour = detour
+        """``detour(i, home)[r]``: the least time from ``r`` to ``home`` through a member of
+        recurrent set ``i`` (one multi-source Dijkstra per set and home)."""
         self._lb: dict[int, float] = {}
         self._h: dict[tuple[int, int, int], int | None] = {}
         self._region_bits: dict[int, int] = {}
@@ -209,7 +213,13 @@ class Continuation:
         to_home = self.to_region(home)
         out = to_home.get(region)
         for i, regions in enumerate(self.recurrent):
-            if out is None or mask >> i & 1 or len(regions) > 64:
+            if out is None or mask >> i & 1:
+                continue
+            if self.detour is not None:
+                via_i = self.detour(i, home).get(region)
+                out = None if via_i is None else max(out, via_i)
+                continue
+            if len(regions) > 64:
                 continue
             via = [self.to_region(r)[region] + to_home[r] for r in regions
                    if r in to_home and region in self.to_region(r)]

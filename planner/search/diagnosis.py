@@ -39,13 +39,12 @@ the invariants, not all together), ``unknown`` (the caps ran out first).
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Iterable
 from dataclasses import dataclass, replace
 from fractions import Fraction
 from typing import Literal
 
-import networkx as nx
+import numpy as np
 
 from grammar.ast import (
     Always,
@@ -60,7 +59,8 @@ from grammar.ast import (
     format_number,
 )
 from grammar.printers import to_ascii
-from planner.search.objectives import holds_on, is_propositional
+from planner.search.distances import Array, keep_mask, seeded
+from planner.search.objectives import is_propositional, keeping
 from planner.search.planning import PlanOptions, PlanResult
 from planner.search.relax import (
     Deadline,
@@ -228,20 +228,29 @@ def _positive_props(f: Formula, polarity: int, out: dict[str, None]) -> None:
 # ------------------------------------------------------------------ reach times
 
 
-def _earliest(wts: WTS, allowed: set[int]) -> dict[int, Fraction]:
-    """Dijkstra from the initial regions over ``allowed`` regions: earliest arrival times."""
-    dist: dict[int, Fraction] = {}
-    heap: list[tuple[Fraction, int]] = [(Fraction(0), r) for r in wts.initial if r in allowed]
-    heapq.heapify(heap)
-    while heap:
-        t, r = heapq.heappop(heap)
-        if r in dist:
-            continue
-        dist[r] = t
-        for r2, d in wts.successors(r):
-            if r2 in allowed and r2 not in dist:
-                heapq.heappush(heap, (t + d, r2))
-    return dist
+def _earliest(wts: WTS, allowed: frozenset[int] | None) -> Array:
+    """Earliest arrival times (ticks, exact) from the initial regions over the ``allowed``
+    regions (``None``: all), by region id: one multi-source C Dijkstra."""
+    mask = keep_mask(wts, allowed)
+    starts = [r for r in wts.initial if mask is None or mask[r]]
+    return seeded(wts, starts, [0] * len(starts), mask, from_seeds=True)
+
+
+def _first(wts: WTS, dist: Array, name: str) -> tuple[Fraction, int] | None:
+    """The earliest time at which a region labelled ``name`` is reached, and the least such
+    region; exact (ticks over :attr:`~planner.search.wts.WTS.tick_scale`)."""
+    ws = wts.workspace
+    has = np.fromiter((name in letter for letter in ws.letters), dtype=bool,
+                      count=len(ws.letters))[ws.letter_of]
+    has[0] = False
+    reached = has & np.isfinite(dist.astype(np.float64))
+    if not reached.any():
+        return None
+    ids = np.flatnonzero(reached)
+    times = dist[ids].tolist()
+    best = min(times)
+    region = int(ids[times.index(best)])
+    return Fraction(int(best), wts.tick_scale), region
 
 
 def reach_times(wts: WTS, f: Formula) -> tuple[ReachTime, ...]:
@@ -258,19 +267,15 @@ def reach_times(wts: WTS, f: Formula) -> tuple[ReachTime, ...]:
     parts = _conjuncts(f)
     bodies = [c.arg for c in parts if isinstance(c, Always) and _is_invariant(c)
               and is_propositional(c.arg)]
-    regions = list(wts.graph.nodes)
-    keep = {r for r in regions if all(holds_on(b, wts.labels(r)) for b in bodies)}
+    keep = keeping(wts, bodies)
     goals: dict[str, None] = {}
     for c in parts:
         if not _is_invariant(c):
             _positive_props(c, 1, goals)
-    kept, anywhere = _earliest(wts, keep), _earliest(wts, set(regions))
+    kept, anywhere = _earliest(wts, keep), _earliest(wts, None)
     out = []
     for p in goals:
-        def first(dist: dict[int, Fraction], name: str = p) -> tuple[Fraction, int] | None:
-            hits = [(t, r) for r, t in dist.items() if name in wts.labels(r)]
-            return min(hits) if hits else None
-        k, a = first(kept), first(anywhere)
+        k, a = _first(wts, kept, p), _first(wts, anywhere, p)
         out.append(ReachTime(p, None if k is None else k[0], None if k is None else k[1],
                              None if a is None else a[0]))
     return tuple(out)
@@ -281,14 +286,11 @@ def reach_times(wts: WTS, f: Formula) -> tuple[ReachTime, ...]:
 
 def with_stay(wts: WTS, stay: Fraction) -> WTS:
     """``wts`` with a self-loop of duration ``stay`` on every region."""
-    g: nx.DiGraph[int] = nx.DiGraph(wts.graph)
-    for r in g.nodes:
-        g.add_edge(r, r, duration=stay)
-    return WTS(wts.workspace, nx.freeze(g), wts.initial)
+    return wts.with_stay(stay)
 
 
 def _has_stay(wts: WTS) -> bool:
-    return any(wts.graph.has_edge(r, r) for r in wts.graph.nodes)
+    return wts.has_stay()
 
 
 def diagnose(

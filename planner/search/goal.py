@@ -41,9 +41,9 @@ from planner.automata.network import NetState, Network
 from planner.errors import BudgetExceededError
 from planner.search.bounds import Bounds, recurrent_tour
 from planner.search.cycles import Continuation, Found
-from planner.search.lasso import cycle_lower_bound
+from planner.search.distances import Distances, keep_mask, least_cycle, seeded
 from planner.search.objectives import Completion
-from planner.search.product import ProductBudget, ProductGraph
+from planner.search.product import Moves, ProductBudget, ProductGraph
 from planner.search.wts import WTS
 
 __all__ = ["CompletionSearch", "SearchResult", "completion_search"]
@@ -96,19 +96,12 @@ class CompletionSearch:
     _cont: Continuation | None = None
     def __post_init__(self) -> None:
         wts, keep = self.wts, self.keep
-        self.moves = {
-            r: [(t, d, ticks, wts.labels(t)) for t, d, ticks in out if t in keep]
-            for r, out in wts.tick_moves.items()
-        }
+        self.moves = Moves(wts, keep)
         self.post = ProductGraph(wts, self.network, 0, self.tick_scale)
-        self._back: dict[int, list[tuple[int, int]]] = {}
-        self._fwd: dict[int, list[tuple[int, int]]] = {}
-        for r, out in self.moves.items():
-            for t, _d, c, _ in out:
-                self._back.setdefault(t, []).append((r, c))
-                self._fwd.setdefault(r, []).append((t, c))
-        self._dist_to: dict[int, dict[int, int]] = {}
-        self._dist_from: dict[int, dict[int, int]] = {}
+        self._mask = keep_mask(wts, keep)
+        self._dist_to: dict[int, Distances] = {}
+        self._dist_from: dict[int, Distances] = {}
+        self._detours: dict[tuple[int, int], Distances] = {}
 
     # ------------------------------------------------------------ budget
     def stored(self) -> int:
@@ -323,13 +316,12 @@ class CompletionSearch:
         post = self.post
         assert post is not None
         if self._cont is None:
-            lb = cycle_lower_bound(
-                (r, t, c) for r, out in self.moves.items() for t, _d, c, _ in out)
+            lb = least_cycle(self.wts, self._mask)
             self._cont = Continuation(
                 post, self._post_expand, self.network,
                 lambda w: self._group(post.key[w][:2]), self._to_region, lb,
                 self._check_time, self._from_region, self.recurrent,
-                recurrent_tour(self.wts, self.recurrent, self.keep))
+                recurrent_tour(self.wts, self.recurrent, self.keep), self._detour)
         s = self._post_node(k)
         found = self._cont.best(s)
         if found is None and self.is_live(k):
@@ -356,30 +348,32 @@ class CompletionSearch:
         regions = tuple(self.key[v][0] for v in path) + link_regions
         return SearchResult(regions, cycle_regions, done_at, best[1], best[0])
 
-    def _to_region(self, home: int) -> dict[int, int]:
-        """Least WTS time (ticks) from every region to ``home`` (cached)."""
-        return self._dijkstra_regions(home, self._back, self._dist_to)
-
-    def _from_region(self, home: int) -> dict[int, int]:
-        """Least WTS time (ticks) from ``home`` to every region (cached)."""
-        return self._dijkstra_regions(home, self._fwd, self._dist_from)
-
-    @staticmethod
-    def _dijkstra_regions(home: int, edges: dict[int, list[tuple[int, int]]],
-                          cache: dict[int, dict[int, int]]) -> dict[int, int]:
-        out = cache.get(home)
+    def _to_region(self, home: int) -> Distances:
+        """Least WTS time (ticks) from every kept region to ``home`` (cached)."""
+        out = self._dist_to.get(home)
         if out is None:
-            out = {}
-            heap = [(0, home)]
-            while heap:
-                d, r = heapq.heappop(heap)
-                if r in out:
-                    continue
-                out[r] = d
-                for p, c in edges.get(r, ()):
-                    if p not in out:
-                        heapq.heappush(heap, (d + c, p))
-            cache[home] = out
+            out = self._dist_to[home] = Distances(seeded(self.wts, [home], [0], self._mask))
+        return out
+
+    def _detour(self, i: int, home: int) -> Distances:
+        """Least WTS time (ticks) from every kept region to ``home`` through a member of
+        recurrent set ``i``: one multi-source Dijkstra, seeded with each member's time home
+        (cached)."""
+        key = (i, home)
+        out = self._detours.get(key)
+        if out is None:
+            to_home = self._to_region(home)
+            seeds = [(r, to_home[r]) for r in sorted(self.recurrent[i]) if r in to_home]
+            out = self._detours[key] = Distances(seeded(
+                self.wts, [r for r, _ in seeds], [c for _, c in seeds], self._mask))
+        return out
+
+    def _from_region(self, home: int) -> Distances:
+        """Least WTS time (ticks) from ``home`` to every kept region (cached)."""
+        out = self._dist_from.get(home)
+        if out is None:
+            out = self._dist_from[home] = Distances(
+                seeded(self.wts, [home], [0], self._mask, from_seeds=True))
         return out
 
     def _lex_prefix(self, sources: list[int], finals: list[int]) -> list[list[int]]:

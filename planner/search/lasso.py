@@ -295,8 +295,7 @@ def best_alpha_lasso(g: ProductGraph, alpha: Fraction, cycle_floor: int = 0) -> 
     if not heads:
         return None
     # A cycle costs at least its cheapest move (of the WTS: no pass over the product's edges).
-    gmin = max(min((c for out in g.wts.tick_moves.values() for _, _, c in out), default=0),
-               cycle_floor)
+    gmin = max(g.wts.min_ticks, cycle_floor)
     pred_all = g.predecessors()
     best: tuple[Fraction, int, tuple[int, ...]] | None = None
     best_lasso: Lasso | None = None

@@ -41,8 +41,10 @@ True
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from fractions import Fraction
+
+import numpy as np
 
 from grammar.ast import (
     Always,
@@ -70,7 +72,7 @@ from planner.search.wts import WTS
 
 __all__ = [
     "Completion", "deadline_shape", "holds_on", "invariants", "is_propositional",
-    "keeping_regions", "lattice_warnings", "recurrent_regions",
+    "keeping", "keeping_regions", "lattice_warnings", "recurrent_regions",
 ]
 
 
@@ -141,6 +143,19 @@ def holds_on(f: Formula, letter: frozenset[str]) -> bool:
     return a == b
 
 
+def _regions_where(wts: WTS, ok: Callable[[frozenset[str]], bool]) -> frozenset[int]:
+    """The regions whose label satisfies ``ok``: decided once per distinct label, then
+    gathered from the workspace's label array."""
+    ws = wts.workspace
+    good = np.fromiter((ok(letter) for letter in ws.letters), dtype=bool, count=len(ws.letters))
+    ids = np.flatnonzero(good[ws.letter_of])
+    return frozenset(ids[ids > 0].tolist())
+
+
+def _holding(psi: Formula) -> Callable[[frozenset[str]], bool]:
+    return lambda letter: holds_on(psi, letter)
+
+
 def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
     """The regions every run of ``wts`` must stay in: those satisfying each propositional
     invariant ``G χ`` of ``f`` (all regions when it has none).
@@ -152,8 +167,13 @@ def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
     >>> sorted(keeping_regions(parse("G !o & F[0,5] p"), wts))
     [1, 3]
     """
-    bodies = [b for b in invariants(f) if is_propositional(b)]
-    return frozenset(r for r in wts.graph.nodes if all(holds_on(b, wts.labels(r)) for b in bodies))
+    return keeping(wts, [b for b in invariants(f) if is_propositional(b)])
+
+
+def keeping(wts: WTS, bodies: Iterable[Formula]) -> frozenset[int]:
+    """The regions whose label satisfies every propositional formula of ``bodies``."""
+    parts = list(bodies)
+    return _regions_where(wts, lambda letter: all(holds_on(b, letter) for b in parts))
 
 
 def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
@@ -173,7 +193,7 @@ def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
         for c in _conjuncts(body):
             if isinstance(c, (Eventually, Until)) and is_propositional(
                     psi := c.arg if isinstance(c, Eventually) else c.right):
-                out.append(frozenset(r for r in wts.graph.nodes if holds_on(psi, wts.labels(r))))
+                out.append(_regions_where(wts, _holding(psi)))
     return out
 
 

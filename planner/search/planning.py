@@ -135,7 +135,7 @@ def _visits(wts: WTS, regions: tuple[int, ...], start: Fraction) -> list[Visit]:
     for region in regions:
         if prev is not None:
             t += wts.duration(prev, region)
-        center = wts.graph.nodes[region]["center"]
+        center = wts.center(region)
         out.append(Visit(region, t, wts.labels(region), center))
         prev = region
     return out

@@ -38,7 +38,7 @@ from planner.automata.network import NetState, Network
 from planner.errors import BudgetExceededError
 from planner.search.wts import WTS
 
-__all__ = ["ProductBudget", "ProductGraph", "explore"]
+__all__ = ["Moves", "ProductBudget", "ProductGraph", "explore"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -129,6 +129,22 @@ class ProductGraph:
 _UNREACHED = -1  # dist of a node not reached yet (times are exact Python ints: no overflow)
 
 
+class Moves(dict[int, list[tuple[int, Fraction | int, int, frozenset[str]]]]):
+    """Per region, ``(target, duration, ticks, target's label)`` for the moves into ``keep``
+    (``None``: every move), built the first time a region is read."""
+
+    def __init__(self, wts: WTS, keep: frozenset[int] | None) -> None:
+        super().__init__()
+        self.wts, self.keep = wts, keep
+
+    def __missing__(self, region: int) -> list[tuple[int, Fraction | int, int, frozenset[str]]]:
+        wts, keep = self.wts, self.keep
+        out = [(t, d, ticks, wts.labels(t)) for t, d, ticks in wts.moves(region)
+               if keep is None or t in keep]
+        self[region] = out
+        return out
+
+
 def _number(q: NetState, number: dict[int, int], keep: list[NetState]) -> int:
     n = number.get(id(q))
     if n is None:
@@ -147,10 +163,7 @@ def explore(wts: WTS, network: Network, budget: ProductBudget | None = None) -> 
     started = time.monotonic()
     scale = wts.tick_scale
     g = ProductGraph(wts, network, (1 << network.num_acceptance_sets) - 1, scale)
-    moves = {
-        r: [(t, d, ticks, wts.labels(t)) for t, d, ticks in out]
-        for r, out in wts.tick_moves.items()
-    }
+    moves = Moves(wts, None)
     heap: list[tuple[int, int]] = []
     [q0] = network.initial()
     for r0 in wts.initial:

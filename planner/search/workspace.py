@@ -23,16 +23,18 @@ ids are adjacent: row 1 left to right, row 2 right to left, ...) or in plain
 
 from __future__ import annotations
 
-import itertools
 import math
+from array import array
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Literal
+
+import numpy as np
+import numpy.typing as npt
 
 from grammar.ast import format_number
 from planner.errors import InitialPoseError, WorkspaceError
-from planner.logic.numbers import exact
+from planner.search.regions import Box, Numbering, Region, RegionSeq, fmt, num, order_array
 
 __all__ = [
     "DEFAULT_MAX_REGIONS",
@@ -42,61 +44,8 @@ __all__ = [
     "Workspace",
 ]
 
-Numbering = Literal["boustrophedon", "row-major"]
-
 DEFAULT_MAX_REGIONS = 100_000
 """Default limit on the number of cells of a grid."""
-
-Point = tuple[Fraction, ...]
-
-
-def _num(x: object, what: str) -> Fraction:
-    return exact(x, what, error=WorkspaceError, allow_float=True)
-
-
-def _fmt(p: Sequence[Fraction]) -> str:
-    return "(" + ", ".join(format_number(v) if "/" not in format_number(v) else f"{float(v):.6g}"
-                           for v in p) + ")"
-
-
-@dataclass(frozen=True, slots=True)
-class Box:
-    """An axis-aligned box ``[lower, upper]`` used to label regions (2 or 3 coordinates)."""
-
-    lower: Point
-    upper: Point
-
-    def __post_init__(self) -> None:
-        if len(self.lower) != len(self.upper) or len(self.lower) not in (2, 3):
-            raise WorkspaceError("a box has 2 or 3 coordinates in both corners")
-        object.__setattr__(self, "lower", tuple(_num(v, "box corner") for v in self.lower))
-        object.__setattr__(self, "upper", tuple(_num(v, "box corner") for v in self.upper))
-        for k, (a, b) in enumerate(zip(self.lower, self.upper, strict=True)):
-            if not a < b:
-                raise WorkspaceError(
-                    f"box corner {_fmt(self.lower)} is not below {_fmt(self.upper)} on axis {k}"
-                )
-
-
-@dataclass(frozen=True, slots=True)
-class Region:
-    """One cell of the partition.
-
-    ``index`` is the 0-based grid index (x fastest); ``center`` is always 3-D
-    (a planar region's z is the held height); ``lower``/``upper`` bound the
-    half-open cell on the partitioned axes only.
-    """
-
-    id: int
-    index: tuple[int, ...]
-    center: tuple[Fraction, Fraction, Fraction]
-    lower: Point
-    upper: Point
-    labels: frozenset[str]
-
-    def contains(self, point: Sequence[Fraction]) -> bool:
-        """Whether ``point`` lies in the half-open cell (only the partitioned axes count)."""
-        return all(lo <= v < hi for lo, v, hi in zip(self.lower, point, self.upper, strict=False))
 
 
 @dataclass(frozen=True)
@@ -118,8 +67,12 @@ class Workspace:
     labels: Mapping[int, frozenset[str]] = field(default_factory=dict)
     height: Fraction | None = None
     max_regions: int = DEFAULT_MAX_REGIONS
-    _regions: tuple[Region, ...] = field(init=False, repr=False, compare=False)
-    _by_index: dict[tuple[int, ...], int] = field(init=False, repr=False, compare=False)
+    _index: npt.NDArray[np.int32] = field(init=False, repr=False, compare=False)
+    _grid: npt.NDArray[np.int32] = field(init=False, repr=False, compare=False)
+    _letters: tuple[frozenset[str], ...] = field(init=False, repr=False, compare=False)
+    _letter_of: npt.NDArray[np.int32] = field(init=False, repr=False, compare=False)
+    _letter_row: array[int] = field(init=False, repr=False, compare=False)
+    _cache: dict[int, Region] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         cells = tuple(self.cells)
@@ -134,15 +87,15 @@ class Workspace:
                 f"cells: the grid has {total} cells, over the limit of {self.max_regions}"
             )
         object.__setattr__(self, "cells", cells)
-        object.__setattr__(self, "l_hat", _num(self.l_hat, "l_hat"))
-        object.__setattr__(self, "l0", _num(self.l0, "l0"))
+        object.__setattr__(self, "l_hat", num(self.l_hat, "l_hat"))
+        object.__setattr__(self, "l0", num(self.l0, "l0"))
         if self.l_hat < 0:
             raise WorkspaceError(f"l_hat: must be >= 0, not {format_number(self.l_hat)}")
         if self.l0 <= 0:
             raise WorkspaceError(f"l0: must be > 0, not {format_number(self.l0)}")
         if len(self.origin) != 3:
             raise WorkspaceError("origin: give 3 coordinates (x, y, z)")
-        origin = tuple(_num(v, f"origin[{k}]") for k, v in enumerate(self.origin))
+        origin = tuple(num(v, f"origin[{k}]") for k, v in enumerate(self.origin))
         object.__setattr__(self, "origin", origin)
         if self.numbering not in ("boustrophedon", "row-major"):
             raise WorkspaceError(
@@ -150,7 +103,7 @@ class Workspace:
             )
         height = (
             origin[2] + self.l_hat + self.l0 if self.height is None
-            else _num(self.height, "height")
+            else num(self.height, "height")
         )
         object.__setattr__(self, "height", height)
         labels: dict[int, frozenset[str]] = {}
@@ -172,7 +125,7 @@ class Workspace:
         **kwargs: object,
     ) -> Workspace:
         """The grid filling ``bounds`` (2 or 3 ``(min, max)`` pairs) with whole cells of side D."""
-        lh, l0_ = _num(l_hat, "l_hat"), _num(l0, "l0")
+        lh, l0_ = num(l_hat, "l_hat"), num(l0, "l0")
         side = 2 * lh + 2 * l0_
         if side <= 0:
             raise WorkspaceError("l0: must be > 0")
@@ -181,7 +134,7 @@ class Workspace:
         if len(bounds) not in (2, 3):
             raise WorkspaceError(f"bounds: give 2 or 3 (min, max) pairs, not {len(bounds)}")
         for k, (lo_raw, hi_raw) in enumerate(bounds):
-            lo, hi = _num(lo_raw, f"bounds[{k}][0]"), _num(hi_raw, f"bounds[{k}][1]")
+            lo, hi = num(lo_raw, f"bounds[{k}][0]"), num(hi_raw, f"bounds[{k}][1]")
             n = (hi - lo) / side
             if n <= 0 or n.denominator != 1:
                 raise WorkspaceError(
@@ -194,22 +147,22 @@ class Workspace:
                    origin=(origin[0], origin[1], origin[2]), **kwargs)  # type: ignore[arg-type]
 
     def _build(self) -> None:
-        side = self.side
-        regions: list[Region] = []
-        by_index: dict[tuple[int, ...], int] = {}
-        for rid, index in enumerate(_order(self.cells, self.numbering), start=1):
-            lower = tuple(self.origin[k] + index[k] * side for k in range(self.dim))
-            upper = tuple(v + side for v in lower)
-            mid = [v + side / 2 for v in lower]
-            z = mid[2] if self.dim == 3 else self.height
-            assert z is not None
-            center = (mid[0], mid[1], z)
-            regions.append(
-                Region(rid, index, center, lower, upper, self.labels.get(rid, frozenset()))
-            )
-            by_index[index] = rid
-        object.__setattr__(self, "_regions", tuple(regions))
-        object.__setattr__(self, "_by_index", by_index)
+        """The grid as arrays, in O(cells) vectorised work: ``_index[id - 1]`` is a region's
+        grid index, ``_grid[index]`` its id; labels become a small table of distinct letters
+        (``_letters``) and one int per region (``_letter_of[id]``, 0: no label)."""
+        order = order_array(self.cells, self.numbering)  # (n, dim), id order
+        grid = np.zeros(self.cells, dtype=np.int32)
+        grid[tuple(order.T)] = np.arange(1, len(order) + 1, dtype=np.int32)
+        letters: dict[frozenset[str], int] = {frozenset(): 0}
+        letter_of = np.zeros(len(order) + 1, dtype=np.int32)
+        for rid, names in self.labels.items():
+            letter_of[rid] = letters.setdefault(names, len(letters))
+        object.__setattr__(self, "_index", order)
+        object.__setattr__(self, "_grid", grid)
+        object.__setattr__(self, "_letters", tuple(letters))
+        object.__setattr__(self, "_letter_of", letter_of)
+        object.__setattr__(self, "_letter_row", array("i", letter_of.tobytes()))
+        object.__setattr__(self, "_cache", {})
 
     def labelled(
         self,
@@ -224,25 +177,26 @@ class Workspace:
         """
         labels: dict[int, set[str]] = {rid: set(v) for rid, v in self.labels.items()}
         for rid, names in (by_region or {}).items():
-            if not isinstance(rid, int) or not 1 <= rid <= len(self._regions):
+            if not isinstance(rid, int) or not 1 <= rid <= self.num_regions:
                 raise WorkspaceError(
-                    f"labels: region {rid!r} is not a region id 1..{len(self._regions)}"
+                    f"labels: region {rid!r} is not a region id 1..{self.num_regions}"
                 )
             labels.setdefault(rid, set()).update(_names(names, f"labels[{rid}]"))
         for name, box in boxes:
-            hit = self.regions_overlapping(box)
-            if not hit:
+            hit = self._ids_overlapping(box)
+            if not hit.size:
                 raise WorkspaceError(
-                    f"box for {name!r} from {_fmt(box.lower)} to {_fmt(box.upper)} "
+                    f"box for {name!r} from {fmt(box.lower)} to {fmt(box.upper)} "
                     "overlaps no region of the grid"
                 )
-            for rid in hit:
-                labels.setdefault(rid, set()).add(_name(name, "box label"))
+            label = _name(name, "box label")
+            for rid in hit.tolist():
+                labels.setdefault(rid, set()).add(label)
         for name, raw in points:
-            point = tuple(_num(v, f"point for {name!r}") for v in raw)
+            point = tuple(num(v, f"point for {name!r}") for v in raw)
             region = self.region_at(point)
             if region is None:
-                raise WorkspaceError(f"point {_fmt(point)} for {name!r} is outside the grid")
+                raise WorkspaceError(f"point {fmt(point)} for {name!r} is outside the grid")
             labels.setdefault(region.id, set()).add(_name(name, "point label"))
         return Workspace(
             cells=self.cells, l_hat=self.l_hat, l0=self.l0, origin=self.origin,
@@ -268,20 +222,68 @@ class Workspace:
         return 2 * self.l_hat + 2 * self.l0
 
     @property
-    def regions(self) -> tuple[Region, ...]:
-        """Every region, in id order (``regions[i].id == i + 1``)."""
-        return self._regions
+    def num_regions(self) -> int:
+        """How many regions (cells) the grid has."""
+        return len(self._index)
+
+    @property
+    def regions(self) -> Sequence[Region]:
+        """Every region, in id order (``regions[i].id == i + 1``); built on demand."""
+        return RegionSeq(self.num_regions, self.region)
 
     def region(self, rid: int) -> Region:
         """The region with id ``rid``."""
-        if not isinstance(rid, int) or not 1 <= rid <= len(self._regions):
-            raise WorkspaceError(f"region {rid!r} is not a region id 1..{len(self._regions)}")
-        return self._regions[rid - 1]
+        if not isinstance(rid, int) or not 1 <= rid <= len(self._index):
+            raise WorkspaceError(f"region {rid!r} is not a region id 1..{len(self._index)}")
+        out = self._cache.get(rid)
+        if out is None:
+            side = self.side
+            index = tuple(int(i) for i in self._index[rid - 1])
+            lower = tuple(self.origin[k] + index[k] * side for k in range(self.dim))
+            upper = tuple(v + side for v in lower)
+            mid = [v + side / 2 for v in lower]
+            z = mid[2] if self.dim == 3 else self.height
+            assert z is not None
+            out = Region(rid, index, (mid[0], mid[1], z), lower, upper, self.label_of(rid))
+            if len(self._cache) < 4096:
+                self._cache[rid] = out
+        return out
+
+    def label_of(self, rid: int) -> frozenset[str]:
+        """The propositions of region ``rid`` (no check of the id: the planner's hot path)."""
+        return self._letters[self._letter_row[rid]]
+
+    @property
+    def letters(self) -> tuple[frozenset[str], ...]:
+        """The distinct labels, ``letters[0]`` the empty one (see :attr:`letter_of`)."""
+        return self._letters
+
+    @property
+    def letter_of(self) -> npt.NDArray[np.int32]:
+        """Per region id (index 0 unused), the index of its label in :attr:`letters`."""
+        return self._letter_of
+
+    @property
+    def index_array(self) -> npt.NDArray[np.int32]:
+        """The grid index of every region, ``(regions, dim)``, in id order."""
+        return self._index
+
+    @property
+    def grid(self) -> npt.NDArray[np.int32]:
+        """The id of every cell, an array of shape :attr:`cells`."""
+        return self._grid
+
+    def id_at(self, index: Sequence[int]) -> int | None:
+        """The id of the region at grid index ``index``, or ``None`` outside the grid."""
+        if len(index) != self.dim or not all(0 <= i < n for i, n in zip(index, self.cells,
+                                                                         strict=True)):
+            return None
+        return int(self._grid[tuple(index)])
 
     def propositions(self) -> frozenset[str]:
         """Every proposition that labels some region."""
         out: frozenset[str] = frozenset()
-        for names in self.labels.values():
+        for names in self._letters:
             out |= names
         return out
 
@@ -293,14 +295,31 @@ class Workspace:
             for step in (-1, 1):
                 j = list(index)
                 j[k] += step
-                other = self._by_index.get(tuple(j))
+                other = self.id_at(j)
                 if other is not None:
                     out.append(other)
         return tuple(sorted(out))
 
+    def adjacency(self) -> tuple[npt.NDArray[np.int32], npt.NDArray[np.int32]]:
+        """Every ordered pair of face-adjacent regions as two id arrays ``(source, target)``,
+        sorted by source then target (vectorised: O(cells))."""
+        src: list[npt.NDArray[np.int32]] = []
+        dst: list[npt.NDArray[np.int32]] = []
+        g = self._grid
+        for k in range(self.dim):
+            lo = g[tuple(slice(0, -1) if j == k else slice(None) for j in range(self.dim))]
+            hi = g[tuple(slice(1, None) if j == k else slice(None) for j in range(self.dim))]
+            a, b = lo.ravel(), hi.ravel()
+            src += [a, b]
+            dst += [b, a]
+        s = np.concatenate(src) if src else np.zeros(0, np.int32)
+        t = np.concatenate(dst) if dst else np.zeros(0, np.int32)
+        order = np.lexsort((t, s))
+        return s[order], t[order]
+
     def region_at(self, point: Sequence[object]) -> Region | None:
         """The region whose half-open cell contains ``point`` (x-y only when planar)."""
-        p = [_num(v, "point") for v in point]
+        p = [num(v, "point") for v in point]
         if len(p) < self.dim:
             raise WorkspaceError(f"point: give at least {self.dim} coordinates")
         index = []
@@ -309,7 +328,7 @@ class Workspace:
             if not 0 <= i < self.cells[k]:
                 return None
             index.append(i)
-        return self._regions[self._by_index[tuple(index)] - 1]
+        return self.region(int(self._grid[tuple(index)]))
 
     def _box_ranges(self, box: Box) -> list[range]:
         """Per axis, the grid indices of the cells that overlap ``box`` with positive length."""
@@ -332,8 +351,14 @@ class Workspace:
 
         Found from the box's index ranges: the cost is the number of cells it overlaps.
         """
+        return tuple(self._ids_overlapping(box).tolist())
+
+    def _ids_overlapping(self, box: Box) -> npt.NDArray[np.int32]:
         ranges = self._box_ranges(box)
-        return tuple(sorted(self._by_index[index] for index in itertools.product(*ranges)))
+        if any(not len(r) for r in ranges):
+            return np.zeros(0, np.int32)
+        ids = self._grid[tuple(slice(r.start, r.stop) for r in ranges)].ravel()
+        return np.sort(ids)
 
     def check_initial(self, position: Sequence[object], region: int | None = None) -> Region:
         """The region the object starts in, checked against Definition 1.
@@ -343,12 +368,12 @@ class Workspace:
         coupled system, is inside ``π``). Planar grids measure in x-y. Raises
         :class:`InitialPoseError` naming the failed condition and by how much.
         """
-        p = tuple(_num(v, f"initial position[{k}]") for k, v in enumerate(position))
+        p = tuple(num(v, f"initial position[{k}]") for k, v in enumerate(position))
         if len(p) != 3:
             raise InitialPoseError("initial position: give 3 coordinates (x, y, z) in m")
         target = self.region(region) if region is not None else self.region_at(p)
         if target is None:
-            raise InitialPoseError(f"initial position {_fmt(p)} m is outside the grid")
+            raise InitialPoseError(f"initial position {fmt(p)} m is outside the grid")
         c = target.center
         diff = [p[k] - c[k] for k in range(self.dim)]
         dist2 = sum((d * d for d in diff), Fraction(0))
@@ -363,29 +388,12 @@ class Workspace:
                     "(x-y cells, height held) or start at the centre's height"
                 )
             raise InitialPoseError(
-                f"initial position {_fmt(p)} m is not in region {target.id} (Definition 1): "
-                f"its distance {dist:.4g} m {where} to the centre {_fmt(c)} must be below "
+                f"initial position {fmt(p)} m is not in region {target.id} (Definition 1): "
+                f"its distance {dist:.4g} m {where} to the centre {fmt(c)} must be below "
                 f"l0 = {format_number(self.l0)} m, exceeded by {dist - float(self.l0):.4g} m "
                 f"(offset {per_axis}){hint}"
             )
         return target
-
-
-def _order(cells: tuple[int, ...], numbering: Numbering) -> list[tuple[int, ...]]:
-    """Grid indices (x fastest) in id order."""
-    nx, ny = cells[0], cells[1]
-    nz = cells[2] if len(cells) == 3 else 1
-    out: list[tuple[int, ...]] = []
-    for t in range(nx * ny * nz):
-        z, rem = divmod(t, nx * ny)
-        row, col = divmod(rem, nx)
-        if numbering == "row-major":
-            x, y = col, row
-        else:  # reflected (snake) order: every step moves to a face neighbour
-            y = row if z % 2 == 0 else ny - 1 - row
-            x = col if (z * ny + row) % 2 == 0 else nx - 1 - col
-        out.append((x, y, z) if len(cells) == 3 else (x, y))
-    return out
 
 
 def _name(name: object, what: str) -> str:

@@ -32,6 +32,17 @@ def horizon(f: Formula) -> Fraction:
     return own + max((horizon(c) for c in children(f)), default=Fraction(0))
 
 
+def as_networkx(wts: WTS) -> nx.DiGraph[int]:
+    """The WTS as a networkx graph (the reference the arrays are tested against): nodes
+    with ``labels`` and ``center``, edges with ``duration``."""
+    g: nx.DiGraph[int] = nx.DiGraph()
+    for r in wts.regions:
+        g.add_node(r, labels=wts.labels(r), center=wts.center(r))
+    for a, b, d in wts.edges():
+        g.add_edge(a, b, duration=d)
+    return g
+
+
 def completion_time(
     wts: WTS, bounded: Formula, keeps: dict[int, bool]
 ) -> Fraction | None:
@@ -46,7 +57,7 @@ def completion_time(
     will be).
     """
     start = wts.initial[0]
-    sub = wts.graph.subgraph([r for r, ok in keeps.items() if ok])
+    sub = as_networkx(wts).subgraph([r for r, ok in keeps.items() if ok])
     cyclic: set[int] = set()
     for scc in nx.strongly_connected_components(sub):
         if len(scc) > 1 or any(sub.has_edge(r, r) for r in scc):

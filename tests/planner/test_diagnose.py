@@ -257,7 +257,7 @@ def test_random_infeasible_instances_have_minimal_relaxations() -> None:
 def test_waiting_is_offered_only_when_it_helps() -> None:
     wts = paper_wts()
     stayed = with_stay(wts, Q(5))
-    assert all(stayed.graph.has_edge(r, r) for r in stayed.graph.nodes)
-    assert stayed.graph.number_of_edges() == wts.graph.number_of_edges() + 16
+    assert all(stayed.has_edge(r, r) for r in stayed.regions) and stayed.has_stay()
+    assert stayed.num_edges == wts.num_edges + 16 and stayed.duration(3, 3) == 5
     f = parse("G !obs & F[0,20] green")
     assert diagnose(wts, f, plan(wts, f)).waiting is None

@@ -52,7 +52,7 @@ def test_the_papers_own_run_is_accepted_by_the_evaluator() -> None:
     regions = [1, 2, 3, 4, 5, 12, 13, 14, 11, 12, 5]
 
     def visit(r: int, t: int) -> Visit:
-        return Visit(r, Fraction(t), wts.labels(r), wts.graph.nodes[r]["center"])
+        return Visit(r, Fraction(t), wts.labels(r), wts.center(r))
 
     run = TimedRun(
         prefix=tuple(visit(r, 5 * k) for k, r in enumerate(regions)),

@@ -22,7 +22,7 @@ def test_paper_partition() -> None:
     assert ws.side == 4 and ws.planar and len(ws.regions) == 16
     assert ws.region(1).center == (2, 2, 2)
     # rows: 1..4 left to right, 8..5, 9..12, 16..13
-    rows = [[ws._by_index[(x, y)] for x in range(4)] for y in range(4)]
+    rows = [[ws.id_at((x, y)) for x in range(4)] for y in range(4)]
     assert rows == [[1, 2, 3, 4], [8, 7, 6, 5], [9, 10, 11, 12], [16, 15, 14, 13]]
     assert ws.region(14).labels == {"green"} and ws.region(5).labels == {"blue"}
     assert ws.propositions() == {"blue", "green", "obs"}
@@ -32,7 +32,8 @@ def test_paper_partition() -> None:
 @pytest.mark.parametrize("cells", [(1, 1), (5, 1), (1, 4), (3, 4), (4, 4), (2, 3, 4), (3, 3, 3)])
 def test_boustrophedon_consecutive_ids_are_adjacent(cells: tuple[int, ...]) -> None:
     ws = Workspace(cells=cells, l_hat=1, l0=1)
-    assert sorted(r.index for r in ws.regions) == sorted(ws._by_index)
+    grid = [tuple(int(i) for i in ix) for ix in ws.index_array]
+    assert sorted(r.index for r in ws.regions) == sorted(grid)
     for r in ws.regions[:-1]:
         assert r.id + 1 in ws.neighbours(r.id), (cells, r.id)
         a, b = r.center, ws.region(r.id + 1).center
@@ -136,10 +137,10 @@ def test_initial_pose_errors() -> None:
 
 def test_wts_of_the_paper() -> None:
     t = build_wts(paper_workspace(), duration="5")
-    assert t.graph.number_of_nodes() == 16 and t.graph.number_of_edges() == 48
+    assert t.num_regions == 16 and t.num_edges == 48
     assert t.initial == (1,) and t.duration(1, 8) == 5 and t.labels(14) == {"green"}
     assert t.successors(1) == [(2, Fraction(5)), (8, Fraction(5))]
-    assert not t.graph.has_edge(1, 1)
+    assert not t.has_edge(1, 1) and not t.has_stay()
     assert t.time_step() == 5
 
 
