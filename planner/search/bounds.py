@@ -41,15 +41,24 @@ from collections.abc import Callable, Iterable, Sequence
 from fractions import Fraction
 
 import numpy as np
+import numpy.typing as npt
 
 from planner.automata.components import Component, LocalState
 from planner.automata.components_groups import FGroups, FLattice, GWindows
 from planner.automata.components_single import NextComp, ReleaseComp, UntilOldest, UntilYoungest
 from planner.automata.network import NetState, Network
-from planner.search.distances import Array, after_move, as_row, keep_mask, pairwise, seeded
+from planner.search.distances import (
+    Array,
+    Distances,
+    after_move,
+    as_row,
+    keep_mask,
+    pairwise,
+    seeded,
+)
 from planner.search.wts import WTS
 
-__all__ = ["Bounds", "recurrent_tour"]
+__all__ = ["Bounds", "Tours", "recurrent_tour", "tours"]
 
 _INF = math.inf
 """Unreachable. Every finite value here is an exact whole number of ticks (an ``int``, or a
@@ -294,3 +303,62 @@ def recurrent_tour(wts: WTS, recurrent: list[frozenset[int]], keep: frozenset[in
         best = max(best, min(tour((x, *ys)) for order in itertools.permutations(rest)
                              for x in first for ys in itertools.product(*order)))
     return 0 if best == _INF else int(best)
+
+
+_MAX_TOUR_SETS = 5
+_MAX_TOUR_MEMBERS = 64
+
+
+class Tours:
+    """Per non-empty subset ``U`` (a bit mask over the keys of ``sets``), per region ``r``:
+    the least time from ``r`` through a later step in a member of every set of ``U`` (in
+    the best order) and then, with ``end``, on to ``end``'s target.
+
+    ``T[U][s]``, the least path from member ``s`` through ``U`` (then home), comes from the
+    members' pairwise distances, by subsets of increasing size; the row of a subset is one
+    seeded C Dijkstra (the members, with cost ``T[U - k][s]``), computed when first read.
+    :func:`tours` gives ``None`` past a few sets or members (the caller then takes one set
+    at a time)."""
+
+    def __init__(self, wts: WTS, sets: dict[int, list[int]],
+                 mask: npt.NDArray[np.bool_] | None, end: Distances | None) -> None:
+        self.wts, self.sets, self.mask = wts, sets, mask
+        members = sorted({r for k in sets for r in sets[k]})
+        pair = pairwise(wts, members, mask)
+        inf = math.inf
+        t: dict[int, dict[int, float]] = {0: {s: float(end[s]) if end is not None and s in end
+                                              else (0.0 if end is None else inf)
+                                              for s in members}}
+        self.seeds: dict[int, dict[int, float]] = {}
+        keys = sorted(sets)
+        for size in range(1, len(keys) + 1):
+            for combo in itertools.combinations(keys, size):
+                u = sum(1 << k for k in combo)
+                seeds: dict[int, float] = {}
+                for k in combo:
+                    rest = t[u & ~(1 << k)]
+                    for s2 in sets[k]:
+                        seeds[s2] = min(seeds.get(s2, inf), rest[s2])
+                t[u] = {s: min((pair[s][s2] + c for s2, c in seeds.items() if s2 in pair[s]),
+                               default=inf) if s in pair else inf for s in members}
+                self.seeds[u] = seeds
+        self._rows: dict[int, Sequence[float]] = {}
+
+    def row(self, u: int) -> Sequence[float]:
+        """The row of subset ``u`` (by region id)."""
+        out = self._rows.get(u)
+        if out is None:
+            finite = [(r, int(c)) for r, c in self.seeds[u].items() if c != math.inf]
+            out = self._rows[u] = as_row(after_move(self.wts, seeded(
+                self.wts, [r for r, _ in finite], [c for _, c in finite], self.mask),
+                self.mask))
+        return out
+
+
+def tours(wts: WTS, sets: dict[int, list[int]], mask: npt.NDArray[np.bool_] | None,
+          end: Distances | None) -> Tours | None:
+    """:class:`Tours` of ``sets``, or ``None`` when there are too many to enumerate."""
+    members = {r for k in sets for r in sets[k]}
+    if not sets or len(sets) > _MAX_TOUR_SETS or len(members) > _MAX_TOUR_MEMBERS:
+        return None
+    return Tours(wts, sets, mask, end)

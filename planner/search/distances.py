@@ -83,6 +83,23 @@ def _python(wts: WTS, ids: Sequence[int], costs: Sequence[int],
     return out
 
 
+def _augmented(wts: WTS, m: sp.csr_matrix, keep: npt.NDArray[np.bool_] | None,
+               reverse: bool) -> sp.csr_matrix:
+    """``m`` with one more row, ``n``, holding an edge to every region (their weights are
+    set per call); cached beside the WTS's matrices."""
+    key = ("augmented", None if keep is None else keep.tobytes(), reverse)
+    cache = wts._matrices
+    out = cache.get(key)
+    if out is None:
+        n = wts.num_regions
+        indptr = np.concatenate([m.indptr, [m.indptr[-1] + n]])
+        indices = np.concatenate([m.indices, np.arange(n, dtype=m.indices.dtype)])
+        data = np.concatenate([m.data, np.full(n, np.inf)])
+        out = sp.csr_matrix((data, indices, indptr), shape=(n + 1, n + 1))
+        cache[key] = out
+    return out
+
+
 def seeded(wts: WTS, ids: Sequence[int], costs: Sequence[int],
            keep: npt.NDArray[np.bool_] | None = None, from_seeds: bool = False) -> Array:
     """``min over seeds s of cost(s) + time(x -> s)`` for every region ``x`` (the time *to* a
@@ -106,11 +123,14 @@ def seeded(wts: WTS, ids: Sequence[int], costs: Sequence[int],
         d = dijkstra(m, directed=True, indices=src, min_only=True)
     else:
         # A super source n with an edge of cost + 1 to each seed (>= 1: no explicit zeros).
-        coo = m.tocoo()
-        rows = np.concatenate([coo.row, np.full(len(src), n)])
-        cols = np.concatenate([coo.col, src])
-        data = np.concatenate([coo.data, np.asarray(costs, dtype=np.float64) + 1])
-        big = sp.csr_matrix((data, (rows, cols)), shape=(n + 1, n + 1))
+        # A super source n with an edge of cost + 1 to each seed (>= 1: no explicit zeros);
+        # its row holds an edge to every region, of infinite weight but at the seeds.
+        base = _augmented(wts, m, keep, not from_seeds)
+        data = base.data.copy()
+        start = int(base.indptr[n])
+        data[start:] = np.inf
+        data[start + src] = np.asarray(costs, dtype=np.float64) + 1
+        big = sp.csr_matrix((data, base.indices, base.indptr), shape=(n + 1, n + 1))
         d = dijkstra(big, directed=True, indices=n)[:n] - 1  # type: ignore[call-overload]
     out[1:] = d
     return out
@@ -123,7 +143,8 @@ def after_move(wts: WTS, at: Array, keep: npt.NDArray[np.bool_] | None) -> Array
     :func:`seeded`'s bound)."""
     n = wts.num_regions
     kind = object if at.dtype == object else np.float64
-    w = np.asarray(wts.tick_table, dtype=kind)[wts.duration_index]
+    w = wts.edge_ticks if kind is np.float64 else np.asarray(
+        wts.tick_table, dtype=object)[wts.duration_index]
     vals = w + at[wts.targets]
     if keep is not None:
         vals[~keep[wts.targets]] = np.inf

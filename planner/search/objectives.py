@@ -66,13 +66,14 @@ from grammar.ast import (
 from grammar.facts import propositions
 from grammar.normal_forms import nnf
 from grammar.printers import to_ascii
-from planner.automata.components_single import ReleaseComp
+from planner.automata.components_single import ReleaseComp, UntilYoungest
 from planner.automata.network import NetState, Network
 from planner.search.wts import WTS
 
 __all__ = [
     "Completion", "deadline_shape", "holds_on", "invariants", "is_propositional",
     "keeping", "keeping_regions", "lattice_warnings", "recurrent_regions",
+    "triggered_sets",
 ]
 
 
@@ -194,6 +195,26 @@ def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
             if isinstance(c, (Eventually, Until)) and is_propositional(
                     psi := c.arg if isinstance(c, Eventually) else c.right):
                 out.append(_regions_where(wts, _holding(psi)))
+    return out
+
+
+def triggered_sets(network: Network, formula: Formula) -> dict[int, Formula]:
+    """The acceptance sets met exactly by the steps where a propositional ``ψ`` holds: those
+    of the unbounded untils that are a conjunct of a top-level ``G χ`` (the ``G`` triggers
+    them at every step, so they are never idle after a step without ``ψ``)."""
+    wanted: dict[str, Formula] = {}
+    for body in invariants(formula):
+        for c in _conjuncts(body):
+            if isinstance(c, (Eventually, Until)) and c.interval.hi is None:
+                psi = c.arg if isinstance(c, Eventually) else c.right
+                if is_propositional(psi):
+                    wanted[to_ascii(c)] = psi
+    out: dict[int, Formula] = {}
+    for comp in network.components:
+        if isinstance(comp, UntilYoungest) and comp.acceptance is not None:
+            found = wanted.get(comp.name)
+            if found is not None:
+                out[comp.acceptance] = found
     return out
 
 

@@ -55,6 +55,7 @@ from planner.search.objectives import (
 )
 from planner.search.product import ProductBudget, ProductGraph, explore
 from planner.search.run import TimedRun, Visit
+from planner.search.weighted import weighted_search
 from planner.search.wts import WTS
 
 __all__ = ["Objective", "PlanOptions", "PlanResult", "PlanStatistics", "plan"]
@@ -68,8 +69,9 @@ class PlanOptions:
 
     ``search="goal"`` (default) finds the completion objective by the goal-directed
     search of :mod:`planner.search.goal`; ``"exhaustive"`` explores the whole product
-    first (the reference it is tested against; same objective, slower). The
-    weighted objective always explores the whole product.
+    first (the reference it is tested against; same objective, slower). The weighted
+    objective has its own goal-directed search (:mod:`planner.search.weighted`), with the
+    same reference.
     """
 
     objective: Literal["auto", "completion", "weighted"] = "auto"
@@ -175,6 +177,18 @@ def _goal(wts: WTS, network: Network, formula: Formula, budget: ProductBudget) -
     return _found_from_search(found, search.tick_scale), nodes, edges
 
 
+def _weighted(wts: WTS, network: Network, formula: Formula, alpha: Fraction,
+              budget: ProductBudget) -> tuple[_Found | None, int, int]:
+    """The goal-directed weighted search: the lasso (or None), nodes stored, edges."""
+    found, search = weighted_search(wts, network, formula, alpha, budget)
+    nodes, edges = len(search.key), search.edges
+    if found is None:
+        return None, nodes, edges
+    scale = wts.tick_scale
+    return _Found(found.prefix, found.cycle, Fraction(found.prefix_ticks, scale),
+                  Fraction(found.cycle_ticks, scale), None), nodes, edges
+
+
 def _found_from_search(r: SearchResult, scale: int) -> _Found:
     return _Found(r.prefix, r.cycle, Fraction(r.completion_ticks + r.link_ticks, scale),
                   Fraction(r.period_ticks, scale), Fraction(r.completion_ticks, scale))
@@ -251,8 +265,11 @@ def _plan(wts: WTS, formula: Formula, options: PlanOptions | None) -> PlanResult
     if kind == "completion" and options.search == "goal":
         found, nodes, edges = _goal(wts, network, formula, budget)
         exhausted = False
+    elif kind == "weighted" and options.search == "goal":
+        found, nodes, edges = _weighted(wts, network, formula, Fraction(options.alpha), budget)
+        exhausted = False
     fallback = options.objective == "auto" and Completion(network).can_stay_open()
-    if found is None and (kind != "completion" or options.search == "exhaustive" or fallback):
+    if found is None and (options.search == "exhaustive" or (kind == "completion" and fallback)):
         remaining = options.max_seconds - (time.monotonic() - started)
         g = explore(wts, network, ProductBudget(options.max_states, max(remaining, 0.001)))
         nodes, edges, exhausted = nodes + g.num_nodes, edges + g.num_edges, True
@@ -286,11 +303,13 @@ def _plan(wts: WTS, formula: Formula, options: PlanOptions | None) -> PlanResult
     )
     shape_name = "deadline" if shape else "general"
     if found is None:
+        why = ("every other state was covered by one reached earlier or could no longer "
+               "meet a deadline" if kind == "completion" else
+               "from every other state the bounds show no accepting cycle can be reached")
         how = (f"all {nodes} reachable product states were explored ({edges} transitions)"
                if exhausted else
                f"the goal-directed search explored {nodes} product states ({edges} "
-               "transitions; every other state was covered by one reached earlier or could "
-               "no longer meet a deadline)")
+               f"transitions; {why})")
         return PlanResult(
             "infeasible", None, None, stats, tuple(warnings),
             explanation=(

@@ -73,6 +73,7 @@ class Workspace:
     _letter_of: npt.NDArray[np.int32] = field(init=False, repr=False, compare=False)
     _letter_row: array[int] = field(init=False, repr=False, compare=False)
     _cache: dict[int, Region] = field(init=False, repr=False, compare=False)
+    _mids: dict[tuple[int, int], Fraction] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         cells = tuple(self.cells)
@@ -163,6 +164,7 @@ class Workspace:
         object.__setattr__(self, "_letter_of", letter_of)
         object.__setattr__(self, "_letter_row", array("i", letter_of.tobytes()))
         object.__setattr__(self, "_cache", {})
+        object.__setattr__(self, "_mids", {})
 
     def labelled(
         self,
@@ -241,13 +243,26 @@ class Workspace:
             index = tuple(int(i) for i in self._index[rid - 1])
             lower = tuple(self.origin[k] + index[k] * side for k in range(self.dim))
             upper = tuple(v + side for v in lower)
-            mid = [v + side / 2 for v in lower]
-            z = mid[2] if self.dim == 3 else self.height
-            assert z is not None
-            out = Region(rid, index, (mid[0], mid[1], z), lower, upper, self.label_of(rid))
+            out = Region(rid, index, self.center(rid), lower, upper, self.label_of(rid))
             if len(self._cache) < 4096:
                 self._cache[rid] = out
         return out
+
+    def center(self, rid: int) -> tuple[Fraction, Fraction, Fraction]:
+        """The centre of region ``rid`` (no check of the id; the coordinates of each grid line
+        are computed once)."""
+        index = self._index[rid - 1].tolist()
+        mids = self._mids
+        out = []
+        for k, i in enumerate(index):
+            v = mids.get((k, i))
+            if v is None:
+                v = mids[(k, i)] = self.origin[k] + i * self.side + self.side / 2
+            out.append(v)
+        if self.dim == 2:
+            assert self.height is not None
+            out.append(self.height)
+        return (out[0], out[1], out[2])
 
     def label_of(self, rid: int) -> frozenset[str]:
         """The propositions of region ``rid`` (no check of the id: the planner's hot path)."""

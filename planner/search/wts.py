@@ -101,7 +101,7 @@ class WTS:
 
     def center(self, region: int) -> tuple[Fraction, Fraction, Fraction]:
         """The centre of ``region`` (3 exact coordinates)."""
-        return self.workspace.region(region).center
+        return self.workspace.center(region)
 
     # ------------------------------------------------------------ transitions
     def _row(self, region: int) -> slice:
@@ -164,6 +164,12 @@ class WTS:
         scale = self.tick_scale
         return tuple(d.numerator * (scale // d.denominator) for d in self.duration_table)
 
+    @cached_property
+    def edge_ticks(self) -> npt.NDArray[np.float64]:
+        """Each transition's ticks as a float64 (exact below 2**53, see
+        :mod:`planner.search.distances`)."""
+        return np.asarray(self.tick_table, dtype=np.float64)[self.duration_index]
+
     @property
     def min_ticks(self) -> int:
         """The shortest transition, in ticks."""
@@ -194,7 +200,7 @@ class WTS:
             n = self.num_regions
             src = np.repeat(np.arange(n, dtype=np.int32), np.diff(self.indptr))
             dst = self.targets - 1
-            w = np.asarray(self.tick_table, dtype=np.float64)[self.duration_index]
+            w = self.edge_ticks
             if keep is not None:
                 on = keep[src + 1] & keep[dst + 1]
                 src, dst, w = src[on], dst[on], w[on]

@@ -1,0 +1,381 @@
+"""The goal-directed search for the weighted objective ``prefix + α · cycle``.
+
+The reference (:func:`planner.search.lasso.best_alpha_lasso` over the whole explored
+product) takes every accepting product node ``a`` on a cycle (a *head*), its distance
+``dist(a)`` from the start and its shortest cycle ``cyc(a)`` back to itself, and minimises
+``dist(a) + α · cyc(a)``, then ``dist(a)``. This search finds the same minimum without
+building the product:
+
+1. an A* from the start over the product nodes ``(region, state, level)``, in order of a
+   lower bound ``f`` on the objective of every head reached through a node (below);
+   every head popped gets its shortest cycle, by a second A* back to it; the search stops
+   when the least ``f`` left is above the best objective found;
+2. the bounds are consistent, so a node is popped at its exact distance, and every head
+   whose objective is at most the optimum is popped before the search stops (proof in
+   ``docs/search.md``).
+
+**The bounds.** Times are ticks; with ``α = p / q`` every objective is scaled by ``q`` so
+that all arithmetic is on integers. ``P(x)`` is a lower bound on any accepting cycle
+through region ``x``: the least cycle of the WTS, the recurrent sets' tour
+(:func:`planner.search.bounds.recurrent_tour`), and, for each recurrent set ``S``,
+``time(x -> S) + time(S -> x)``. ``H(r) = min over x of time(r -> x) + ⌊α P(x)⌋`` (one
+seeded C Dijkstra). A node that is not accepting must still meet the acceptance sets its
+level has not met: for a set that belongs to an unbounded ``F ψ`` / ``φ U ψ`` conjunct of
+a top-level ``G`` (triggered at every step, so met exactly by the steps where ``ψ``
+holds), no earlier than the next move into a ``ψ`` region. ``f = q·g + max(q·h_acc +
+p·L, q·H(r))``, with ``L`` the global least cycle. The cycle search's bound is the time
+back to the head's region, through a ``ψ`` region for each set its level still misses.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+
+from grammar.ast import Formula
+from planner.automata.network import NetState, Network
+from planner.errors import BudgetExceededError
+from planner.search.bounds import Tours, recurrent_tour, tours
+from planner.search.distances import Distances, after_move, as_row, keep_mask, least_cycle, seeded
+from planner.search.objectives import (
+    holds_on,
+    keeping_regions,
+    recurrent_regions,
+    triggered_sets,
+)
+from planner.search.product import Moves, ProductBudget
+from planner.search.wts import WTS
+
+__all__ = ["WeightedResult", "WeightedSearch", "weighted_search"]
+
+Key = tuple[int, int, int]
+"""(region, network state number, level)."""
+
+
+@dataclass(frozen=True, slots=True)
+class WeightedResult:
+    """The optimal lasso as regions, with its costs (ticks)."""
+
+    prefix: tuple[int, ...]
+    cycle: tuple[int, ...]
+    prefix_ticks: int
+    cycle_ticks: int
+
+
+@dataclass
+class WeightedSearch:
+    """The state of one weighted search; :func:`weighted_search` runs it."""
+
+    wts: WTS
+    network: Network
+    formula: Formula
+    alpha: Fraction
+    budget: ProductBudget
+    started: float = field(default_factory=time.monotonic)
+    key: list[Key] = field(default_factory=list)
+    states: list[NetState] = field(default_factory=list)
+    index: dict[Key, int] = field(default_factory=dict)
+    succ: list[list[tuple[int, int, bool]] | None] = field(default_factory=list)
+    edges: int = 0
+    popped: int = 0
+    cycle_searches: int = 0
+
+    def __post_init__(self) -> None:
+        wts, net = self.wts, self.network
+        self.all_sets = (1 << net.num_acceptance_sets) - 1
+        self.p, self.q = self.alpha.numerator, self.alpha.denominator
+        keep = keeping_regions(self.formula, wts)
+        self.mask = keep_mask(wts, keep)
+        self.moves = Moves(wts, None)
+        self._numbers: dict[int, int] = {}
+        self._by_value: dict[NetState, int] = {}
+        self._alive: list[NetState] = []
+        recurrent = [s & keep for s in recurrent_regions(self.formula, wts)]
+        self.floor = max(least_cycle(wts, self.mask), recurrent_tour(wts, recurrent, keep))
+        n = wts.num_regions
+        period = np.full(n + 1, float(self.floor))
+        if self.mask is not None:
+            period[~self.mask] = math.inf
+        for s in recurrent:
+            ids = sorted(s)
+            to = seeded(wts, ids, [0] * len(ids), self.mask)
+            frm = seeded(wts, ids, [0] * len(ids), self.mask, from_seeds=True)
+            period = np.maximum(period, (to + frm).astype(np.float64))
+        finite = np.flatnonzero(np.isfinite(period))
+        finite = finite[finite > 0]
+        costs = [self.p * int(v) // self.q for v in period[finite].tolist()]
+        self.head_bound = as_row(seeded(wts, finite.tolist(), costs, self.mask))
+        """``H(r)``: ticks, a lower bound on ``(dist(a) - g) + α cyc(a)`` for heads ahead."""
+        self.psi_regions: dict[int, list[int]] = {}
+        self._to_psi: dict[int, Sequence[float]] = {}
+        for k, psi in triggered_sets(net, self.formula).items():
+            good = np.fromiter((holds_on(psi, letter) for letter in wts.workspace.letters),
+                               dtype=bool, count=len(wts.workspace.letters))
+            where = good[wts.workspace.letter_of]
+            where[0] = False
+            if self.mask is not None:
+                where &= self.mask
+            ids = np.flatnonzero(where).tolist()
+            self.psi_regions[k] = ids
+        self.recognised = sum(1 << k for k in self.psi_regions)
+        self._home: dict[int, Distances] = {}
+        self._detour: dict[tuple[int, int], Sequence[float]] = {}
+        self._tours: dict[int, Tours | None] = {}
+        self.acc_tours = tours(wts, self.psi_regions, self.mask, None)
+
+    # ------------------------------------------------------------ budget
+    def _check(self) -> None:
+        if len(self.key) >= self.budget.max_nodes:
+            raise BudgetExceededError(
+                f"the product search stored {self.budget.max_nodes} states without finishing",
+                budget="max_states", limit=self.budget.max_nodes)
+        if time.monotonic() - self.started > self.budget.max_seconds:
+            raise BudgetExceededError(
+                f"the product search took more than {self.budget.max_seconds:g} s "
+                f"({len(self.key)} states stored)",
+                budget="max_seconds", limit=self.budget.max_seconds)
+
+    # ------------------------------------------------------------ the product, lazily
+    def _node(self, region: int, q: NetState, level: int) -> int:
+        qn = self._numbers.get(id(q))
+        if qn is None:  # states are numbered by value; the object is kept alive (its id)
+            qn = self._by_value.get(q)
+            if qn is None:
+                qn = self._by_value[q] = len(self.states)
+                self.states.append(q)
+            self._numbers[id(q)] = qn
+            self._alive.append(q)
+        k = (region, qn, level)
+        v = self.index.get(k)
+        if v is None:
+            if len(self.key) % 512 == 0:
+                self._check()
+            v = self.index[k] = len(self.key)
+            self.key.append(k)
+            self.succ.append(None)
+        return v
+
+    def _level_after(self, level: int, sets: frozenset[int]) -> tuple[int, bool]:
+        base = 0 if level == self.all_sets else level
+        for k in sets:
+            base |= 1 << k
+        return base, base == self.all_sets
+
+    def successors(self, v: int) -> list[tuple[int, int, bool]]:
+        """``(node, ticks, accepting)`` out of ``v`` (computed once)."""
+        out = self.succ[v]
+        if out is None:
+            region, qn, level = self.key[v]
+            q = self.states[qn]
+            out = []
+            for target, duration, ticks, letter in self.moves[region]:
+                for q2, sets in self.network.step(q, letter, duration):
+                    lv, acc = self._level_after(level, sets)
+                    out.append((self._node(target, q2, lv), ticks, acc))
+            self.edges += len(out)
+            self.succ[v] = out
+        return out
+
+    def sources(self) -> list[int]:
+        """The initial nodes."""
+        [q0] = self.network.initial()
+        out: list[int] = []
+        for r0 in self.wts.initial:
+            for q, sets in self.network.step(q0, self.wts.labels(r0), Fraction(0)):
+                lv, _ = self._level_after(0, sets)
+                v = self._node(r0, q, lv)
+                if v not in out:
+                    out.append(v)
+        return out
+
+    # ------------------------------------------------------------ bounds
+    def _unmet(self, level: int) -> int:
+        return self.all_sets if level == self.all_sets else self.all_sets & ~level
+
+    def _acc_bound(self, region: int, level: int) -> float:
+        """Least ticks until a step meets every set ``level`` still misses."""
+        unmet = self._unmet(level) & self.recognised
+        if not unmet:
+            return 0.0
+        if self.acc_tours is not None:
+            return self.acc_tours.row(unmet)[region]
+        worst = 0.0
+        for k in self.psi_regions:
+            if unmet >> k & 1:
+                v = self.to_psi(k)[region]
+                if v > worst:
+                    worst = v
+        return worst
+
+    def _f(self, g: int, v: int) -> float:
+        region, _qn, level = self.key[v]
+        h_reg = self.head_bound[region]
+        acc = 0.0 if level == self.all_sets else self._acc_bound(region, level)
+        return self.q * g + max(self.q * acc + self.p * self.floor, self.q * h_reg)
+
+    def to_psi(self, k: int) -> Sequence[float]:
+        """Least ticks from each region to a later step in a region of set ``k``."""
+        out = self._to_psi.get(k)
+        if out is None:
+            ids = self.psi_regions[k]
+            out = self._to_psi[k] = as_row(after_move(
+                self.wts, seeded(self.wts, ids, [0] * len(ids), self.mask), self.mask))
+        return out
+
+    def _to_home(self, home: int) -> Distances:
+        out = self._home.get(home)
+        if out is None:
+            out = self._home[home] = Distances(seeded(self.wts, [home], [0], self.mask))
+        return out
+
+    def _detour_row(self, k: int, home: int) -> Sequence[float]:
+        out = self._detour.get((k, home))
+        if out is None:
+            to_home = self._to_home(home)
+            seeds = [(r, to_home[r]) for r in self.psi_regions[k] if r in to_home]
+            out = self._detour[(k, home)] = as_row(seeded(
+                self.wts, [r for r, _ in seeds], [c for _, c in seeds], self.mask))
+        return out
+
+    def _cycle_h(self, v: int, home: int, a: int) -> float:
+        if v == a:
+            return 0.0
+        region, _qn, level = self.key[v]
+        h = self._to_home(home).get(region)
+        if h is None:
+            return math.inf
+        best = float(h)
+        unmet = self._unmet(level) & self.recognised
+        if not unmet:
+            return best
+        if home not in self._tours:
+            self._tours[home] = tours(self.wts, self.psi_regions, self.mask,
+                                      self._to_home(home))
+        found = self._tours[home]
+        if found is not None:
+            return max(best, found.row(unmet)[region])
+        for k in self.psi_regions:
+            if unmet >> k & 1:
+                d = self._detour_row(k, home)[region]
+                if d > best:
+                    best = d
+        return best
+
+    # ------------------------------------------------------------ the cycle of a head
+    def cycle(self, a: int, limit: int | None) -> tuple[int, list[int]] | None:
+        """The shortest cycle from head ``a`` back to it (cost, nodes after ``a`` ending with
+        ``a``), if one costs at most ``limit``: an A* with a consistent bound."""
+        self.cycle_searches += 1
+        home = self.key[a][0]
+        g: dict[int, int] = {a: 0}
+        parent: dict[int, int] = {}
+        heap: list[tuple[float, int, int, int]] = [(self._cycle_h(a, home, -1), 0, 0, a)]
+        closed: set[int] = set()
+        best: tuple[int, int] | None = None  # (cost, predecessor of a)
+        while heap:
+            f, _neg, d, v = heapq.heappop(heap)
+            if best is not None and f >= best[0]:
+                break
+            if limit is not None and f > limit:
+                break
+            if v in closed or d > g[v]:
+                continue
+            closed.add(v)
+            self.popped += 1
+            if self.popped % 256 == 0:
+                self._check()
+            for w, c, _acc in self.successors(v):
+                nd = d + c
+                if limit is not None and nd > limit:
+                    continue
+                if w == a:
+                    if best is None or nd < best[0]:
+                        best = (nd, v)
+                    continue
+                old = g.get(w)
+                if old is None or nd < old:
+                    h = self._cycle_h(w, home, a)
+                    if h == math.inf:
+                        continue
+                    g[w], parent[w] = nd, v
+                    heapq.heappush(heap, (nd + h, -nd, nd, w))
+        if best is None:
+            return None
+        path = [a]
+        at = best[1]
+        while at != a:
+            path.append(at)
+            at = parent[at]
+        path.reverse()
+        return best[0], path
+
+    # ------------------------------------------------------------ the search
+    def run(self) -> WeightedResult | None:
+        """The optimal lasso (see the module doc), or ``None`` when there is none."""
+        p, q = self.p, self.q
+        g: dict[int, int] = {}
+        parent: dict[int, int] = {}
+        heap: list[tuple[float, int, int]] = []
+        for v in self.sources():
+            g[v] = 0
+            f0 = self._f(0, v)
+            if f0 != math.inf:
+                heapq.heappush(heap, (f0, 0, v))
+        closed: set[int] = set()
+        best: tuple[int, int, int, tuple[int, ...]] | None = None  # scaled total, dist, cyc
+        found: WeightedResult | None = None
+        while heap:
+            f, neg, v = heapq.heappop(heap)
+            if best is not None and f > best[0]:
+                break
+            d = -neg
+            if v in closed or d > g[v]:
+                continue
+            closed.add(v)
+            self.popped += 1
+            if self.popped % 256 == 0:
+                self._check()
+            _region, _qn, level = self.key[v]
+            if level == self.all_sets and (best is None or q * d + p * self.floor <= best[0]):
+                limit = None if best is None or p == 0 else (best[0] - q * d) // p
+                cyc = self.cycle(v, limit)
+                if cyc is not None:
+                    total = q * d + p * cyc[0]
+                    if best is None or (total, d, cyc[0]) <= best[:3]:
+                        prefix = self._path(v, parent)
+                        seq = tuple(self.key[x][0] for x in prefix + cyc[1])
+                        if best is None or (total, d, cyc[0], seq) < best:
+                            best = (total, d, cyc[0], seq)
+                            found = WeightedResult(
+                                tuple(self.key[x][0] for x in prefix),
+                                tuple(self.key[x][0] for x in cyc[1]), d, cyc[0])
+            for w, c, _acc in self.successors(v):
+                nd = d + c
+                old = g.get(w)
+                if old is None or nd < old:
+                    fw = self._f(nd, w)
+                    if fw != math.inf:  # no head can be reached from there
+                        g[w], parent[w] = nd, v
+                        heapq.heappush(heap, (fw, -nd, w))
+        return found
+
+    def _path(self, v: int, parent: dict[int, int]) -> list[int]:
+        out = [v]
+        while out[-1] in parent:
+            out.append(parent[out[-1]])
+        out.reverse()
+        return out
+
+
+def weighted_search(
+    wts: WTS, network: Network, formula: Formula, alpha: Fraction, budget: ProductBudget,
+) -> tuple[WeightedResult | None, WeightedSearch]:
+    """Run the goal-directed weighted search; the result and the search (its statistics)."""
+    search = WeightedSearch(wts, network, formula, Fraction(alpha), budget)
+    return search.run(), search
