@@ -15,24 +15,38 @@
 * W4, the response pattern ``G (q -> F[0,T] r) & G F q & G !o`` on the W1 grid (q
   where a is, r where c is), T = 4N, unit moves, objective prefix + cycle.
 
+* W5, a 3-D warehouse of 60 x 60 x 10 unit cells (36,000 regions, a wall across the middle
+  on every level with gaps at both ends): the nested deadlines
+  ``G !o & F[0,T] (a & F[0,T] (b & F[0,T] c))`` with T = 130 (feasible) and 32
+  (infeasible), and the recurrence ``G F a & G F c & G !o`` (prefix + 10 x cycle).
+
+Every row times the build of the workspace and its WTS and the plan, in process (medians;
+``total_s`` is build + plan), and records ``bytes_per_region``: the tracemalloc peak of one
+more build and plan, over the number of regions.
+
 The baseline is the algorithm of P_MAS_TG, a Python LTL planner: build the whole
 product explicitly as a networkx graph, then run one Dijkstra per accepting
 product state (prefix from the start, cycle back to the state). It uses the same
 automaton as the planner, so the ratio measures the search alone.
 
 Run: ``python bench/plan.py [--quick] [--repeats R] [--budget S]``. Prints tables and
-writes ``bench/results/plan.json``. Figures are medians over R runs.
+writes ``bench/results/plan.json`` (with the load average at the start and the end).
+Figures are medians over R runs. The baseline runs up to W1 N=120 and W2 N=80 (beyond, it
+would only hit the budget).
 """
 
 from __future__ import annotations
 
 import argparse
+import gc
 import json
+import os
 import platform
 import random
 import statistics
 import sys
 import time
+import tracemalloc
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
@@ -167,19 +181,48 @@ def timed(fn: Any, repeats: int) -> tuple[float, Any]:
     return statistics.median(times), out
 
 
+def built_and_planned(make: Any, formula: Any, options: PlanOptions,
+                      repeats: int) -> tuple[dict[str, Any], Any]:
+    """Median seconds of building the WTS (``make()``: workspace and WTS) and of planning on
+    it, in process; then one more run under tracemalloc for the peak memory (bytes) per
+    region of the build and the plan together (the row's ``bytes_per_region``)."""
+    builds, plans, result = [], [], None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        wts = make()
+        t1 = time.perf_counter()
+        result = plan(wts, formula, options)
+        t2 = time.perf_counter()
+        builds.append(t1 - t0)
+        plans.append(t2 - t1)
+    gc.collect()
+    tracemalloc.start()
+    try:
+        wts = make()
+        plan(wts, formula, options)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    regions = wts.num_regions
+    totals = [b + p for b, p in zip(builds, plans, strict=True)]
+    return {"build_s": statistics.median(builds), "plan_s": statistics.median(plans),
+            "total_s": statistics.median(totals), "regions": regions,
+            "bytes_per_region": peak / regions}, result
+
+
 def run_w1(
-    sizes: list[int], repeats: int, budget: float, with_baseline: bool
+    sizes: list[int], repeats: int, budget: float, with_baseline: bool, baseline_max: int = 120,
 ) -> list[dict[str, Any]]:
     rows = []
     print("W1: G F a & G F b & G F c & G !o, alpha = 10")
-    print(f"{'N':>4} {'prefix':>7} {'cycle':>6} {'states':>8} {'plan s':>8} {'states/s':>9} "
-          f"{'baseline s':>11} {'ratio':>7}")
+    print(f"{'N':>4} {'prefix':>7} {'cycle':>6} {'states':>8} {'build+plan s':>12} "
+          f"{'B/region':>9} {'baseline s':>11} {'ratio':>7}")
     for n in sizes:
-        wts = grid(n, True)
         options = PlanOptions(alpha=Fraction(10), max_seconds=budget)
         try:
-            sec, result = timed(lambda wts=wts, options=options: plan(wts, parse(W1), options),
-                                repeats)
+            times, result = built_and_planned(lambda n=n: grid(n, True), parse(W1), options,
+                                              repeats)
+            sec = times["total_s"]
         except BudgetExceededError as exc:
             rows.append({"N": n, "status": f"over budget ({exc.budget})"})
             print(f"{n:>4} over budget: {exc}")
@@ -188,11 +231,10 @@ def run_w1(
         assert (o.prefix_cost, o.cycle_cost) == (3 * (n - 1), 4 * (n - 1)), o
         row: dict[str, Any] = {
             "N": n, "prefix": float(o.prefix_cost), "cycle": float(o.cycle_cost),
-            "product_states": result.statistics.product_states, "plan_s": sec,
-            "states_per_s": result.statistics.product_states / sec,
+            "product_states": result.statistics.product_states, **times,
         }
         base_txt, ratio_txt = "-", "-"
-        if with_baseline:
+        if with_baseline and n <= baseline_max:
             bsec, bres = baseline_within(n, True, W1, 10, budget)
             if bsec is None:
                 row["baseline_s"], base_txt = None, f"> {budget:g}"
@@ -202,27 +244,26 @@ def run_w1(
                 base_txt, ratio_txt = f"{bsec:.3f}", f"{bsec / sec:.1f}x"
         rows.append(row)
         print(f"{n:>4} {row['prefix']:>7.0f} {row['cycle']:>6.0f} {row['product_states']:>8} "
-              f"{sec:>8.3f} {row['states_per_s']:>9.0f} {base_txt:>11} {ratio_txt:>7}")
+              f"{sec:>12.3f} {row['bytes_per_region']:>9.0f} {base_txt:>11} {ratio_txt:>7}")
     return rows
 
 
 def run_w2(
-    sizes: list[int], repeats: int, budget: float, with_baseline: bool
+    sizes: list[int], repeats: int, budget: float, with_baseline: bool, baseline_max: int = 80,
 ) -> list[dict[str, Any]]:
     rows = []
     print("W2: F[0,T] (a & F[0,T] (b & F[0,T] c)), T = 4N (feasible) and N/2 (infeasible)")
-    print(f"{'N':>4} {'T':>5} {'status':>10} {'value':>6} {'states':>8} {'plan s':>8} "
-          f"{'states/s':>9} {'baseline s':>11} {'ratio':>7}")
+    print(f"{'N':>4} {'T':>5} {'status':>10} {'value':>6} {'states':>8} {'build+plan s':>12} "
+          f"{'B/region':>9} {'baseline s':>11} {'ratio':>7}")
     for n in sizes:
-        wts = grid(n, False)
         for t in (Fraction(4 * n), Fraction(n, 2)):
             x = format_number(t)
             f = f"F[0,{x}] (a & F[0,{x}] (b & F[0,{x}] c))"
             options = PlanOptions(max_seconds=budget)
             try:
-                sec, result = timed(
-                    lambda wts=wts, f=f, options=options: plan(wts, parse(f), options), repeats
-                )
+                times, result = built_and_planned(lambda n=n: grid(n, False), parse(f), options,
+                                                  repeats)
+                sec = times["total_s"]
             except BudgetExceededError as exc:
                 rows.append({"N": n, "T": float(t), "status": f"over budget ({exc.budget})"})
                 print(f"{n:>4} {float(t):>5g} over budget: {exc}")
@@ -230,11 +271,10 @@ def run_w2(
             value = None if result.objective is None else float(result.objective.value)
             row: dict[str, Any] = {
                 "N": n, "T": float(t), "status": result.status, "value": value,
-                "product_states": result.statistics.product_states, "plan_s": sec,
-                "states_per_s": result.statistics.product_states / sec,
+                "product_states": result.statistics.product_states, **times,
             }
             base_txt, ratio_txt = "-", "-"
-            if with_baseline:
+            if with_baseline and n <= baseline_max:
                 bsec, _ = baseline_within(n, False, f, 1, budget)
                 if bsec is None:
                     row["baseline_s"], base_txt = None, f"> {budget:g}"
@@ -244,7 +284,7 @@ def run_w2(
             rows.append(row)
             print(f"{n:>4} {float(t):>5g} {result.status:>10} "
                   f"{'-' if value is None else f'{value:g}':>6} {row['product_states']:>8} "
-                  f"{sec:>8.3f} {row['states_per_s']:>9.0f} {base_txt:>11} {ratio_txt:>7}")
+                  f"{sec:>12.3f} {row['bytes_per_region']:>9.0f} {base_txt:>11} {ratio_txt:>7}")
     return rows
 
 
@@ -267,16 +307,18 @@ def run_w3(sizes: list[int], repeats: int, budget: float) -> list[dict[str, Any]
         f = parse(f"G !o & G F[0,{t}] a & G F[0,{t}] c")
         whole: float | None = None
         for decimals in (0, 1, 2):
-            wts = grid_durations(n, decimals)
             options = PlanOptions(max_seconds=budget)
             try:
-                sec, result = timed(lambda wts=wts, f=f, options=options: plan(wts, f, options),
-                                    repeats)
+                times, result = built_and_planned(
+                    lambda n=n, decimals=decimals: grid_durations(n, decimals), f, options,
+                    repeats)
+                sec = times["plan_s"]  # the ratio compares the searches
             except BudgetExceededError as exc:
                 rows.append({"N": n, "decimals": decimals, "status": f"over budget ({exc.budget})"})
                 print(f"{n:>4} {decimals:>4} over budget: {exc}")
                 continue
-            row = {"N": n, "decimals": decimals, "T": float(Fraction(t)), **_row(result, sec)}
+            row = {"N": n, "decimals": decimals, "T": float(Fraction(t)), **_row(result, sec),
+                   **times}
             if decimals == 0:
                 whole = sec
             elif whole:
@@ -289,32 +331,88 @@ def run_w3(sizes: list[int], repeats: int, budget: float) -> list[dict[str, Any]
     return rows
 
 
+def w4_grid(n: int) -> WTS:
+    """The W1 grid with q where a is, r where c is, and no b."""
+    base = grid(n, True)
+    labels = {r: set(base.labels(r)) for r in base.regions if base.labels(r)}
+    a_reg, c_reg = n, 1 + n * (n - 1)  # where W1 puts a and c
+    labels[a_reg] = (labels[a_reg] - {"a"}) | {"q"}
+    labels[c_reg] = (labels[c_reg] - {"c"}) | {"r"}
+    labels[n * n] = labels[n * n] - {"b"}
+    ws = Workspace(cells=(n, n), l_hat=Fraction(0), l0=Fraction(1, 2), numbering="row-major",
+                   labels={k: frozenset(v) for k, v in labels.items() if v}, max_regions=10**6)
+    return build_wts(ws, 1)
+
+
+def warehouse(nx_: int, ny: int, nz: int) -> WTS:
+    """W5's 3-D grid (unit cells, unit moves, row-major ids): a wall o across x = nx/2 on
+    every level but for a gap at y = 0 and y = ny-1; a at (nx-1, 0, 0), b at (nx-1, ny-1,
+    nz-1), c at (0, ny-1, nz/2), the start at (0, 0, 0)."""
+
+    def rid(x: int, y: int, z: int) -> int:
+        return 1 + x + nx_ * (y + ny * z)
+
+    labels: dict[int, frozenset[str]] = {
+        rid(nx_ - 1, 0, 0): frozenset({"a"}), rid(nx_ - 1, ny - 1, nz - 1): frozenset({"b"}),
+        rid(0, ny - 1, nz // 2): frozenset({"c"})}
+    for z in range(nz):
+        for y in range(1, ny - 1):
+            labels[rid(nx_ // 2, y, z)] = frozenset({"o"})
+    ws = Workspace(cells=(nx_, ny, nz), l_hat=Fraction(0), l0=Fraction(1, 2),
+                   numbering="row-major", labels=labels, max_regions=10**6)
+    return build_wts(ws, 1)
+
+
+W5_SIZE = (60, 60, 10)
+
+
+def run_w5(repeats: int, budget: float) -> list[dict[str, Any]]:
+    rows = []
+    nx_, ny, nz = W5_SIZE
+    span = nx_ + ny + nz
+    print(f"W5: 3-D {nx_}x{ny}x{nz}: G !o & F[0,T] (a & F[0,T] (b & F[0,T] c)), T = {span} "
+          f"(feasible) and T = {span // 4} (infeasible), and G F a & G F c & G !o (alpha 10)")
+    print(f"{'task':>10} {'status':>10} {'value':>7} {'states':>8} {'build+plan s':>12} "
+          f"{'B/region':>9}")
+    tasks = [(f"T={span}", f"G !o & F[0,{span}] (a & F[0,{span}] (b & F[0,{span}] c))",
+              PlanOptions(max_seconds=budget)),
+             (f"T={span // 4}", f"G !o & F[0,{span // 4}] (a & F[0,{span // 4}] (b & "
+              f"F[0,{span // 4}] c))", PlanOptions(max_seconds=budget)),
+             ("recurrence", "G F a & G F c & G !o",
+              PlanOptions(alpha=Fraction(10), max_seconds=budget))]
+    for name, text, options in tasks:
+        try:
+            times, result = built_and_planned(lambda: warehouse(nx_, ny, nz), parse(text),
+                                              options, repeats)
+        except BudgetExceededError as exc:
+            rows.append({"task": name, "status": f"over budget ({exc.budget})"})
+            print(f"{name:>10} over budget: {exc}")
+            continue
+        row = {"task": name, "formula": text, "cells": list(W5_SIZE),
+               **_row(result, times["total_s"]), **times}
+        rows.append(row)
+        value = "-" if row["value"] is None else f"{row['value']:g}"
+        print(f"{name:>10} {result.status:>10} {value:>7} {row['product_states']:>8} "
+              f"{times['total_s']:>12.3f} {row['bytes_per_region']:>9.0f}")
+    return rows
+
+
 def run_w4(sizes: list[int], repeats: int, budget: float) -> list[dict[str, Any]]:
     rows = []
     print("W4: G (q -> F[0,T] r) & G F q & G !o, T = 4N, prefix + cycle")
     print(f"{'N':>4} {'status':>10} {'value':>7} {'states':>8} {'plan s':>8}")
     for n in sizes:
-        base = grid(n, True)
-        labels = {r: set(base.labels(r)) for r in base.regions}
-        a_reg, c_reg = n, 1 + n * (n - 1)  # where W1 puts a and c
-        labels[a_reg] = (labels[a_reg] - {"a"}) | {"q"}
-        labels[c_reg] = (labels[c_reg] - {"c"}) | {"r"}
-        labels[n * n] = labels[n * n] - {"b"}
-        ws = Workspace(cells=(n, n), l_hat=Fraction(0), l0=Fraction(1, 2), numbering="row-major",
-                       labels={k: frozenset(v) for k, v in labels.items() if v},
-                       max_regions=10**6)
-        wts = build_wts(ws, 1)
         t = format_number(Fraction(4 * n))
         f = parse(f"G (q -> F[0,{t}] r) & G F q & G !o")
         options = PlanOptions(max_seconds=budget)
         try:
-            sec, result = timed(lambda wts=wts, f=f, options=options: plan(wts, f, options),
-                                repeats)
+            times, result = built_and_planned(lambda n=n: w4_grid(n), f, options, repeats)
+            sec = times["total_s"]
         except BudgetExceededError as exc:
             rows.append({"N": n, "status": f"over budget ({exc.budget})"})
             print(f"{n:>4} over budget: {exc}")
             continue
-        row = {"N": n, "T": 4 * n, **_row(result, sec)}
+        row = {"N": n, "T": 4 * n, **_row(result, sec), **times}
         rows.append(row)
         value = "-" if row["value"] is None else f"{row['value']:g}"
         print(f"{n:>4} {result.status:>10} {value:>7} {row['product_states']:>8} {sec:>8.3f}")
@@ -330,16 +428,17 @@ def main() -> None:
     ap.add_argument("--more-w1", type=int, nargs="*", default=[],
                     help="more W1 sizes, to find the largest N within the budget")
     ap.add_argument("--more-w2", type=int, nargs="*", default=[])
-    ap.add_argument("--only", nargs="*", default=["W1", "W2", "W3", "W4"],
-                    help="workloads to run (W1 W2 W3 W4)")
+    ap.add_argument("--only", nargs="*", default=["W1", "W2", "W3", "W4", "W5"],
+                    help="workloads to run (W1 W2 W3 W4 W5)")
     ap.add_argument("--output", default="plan.json", help="file name in bench/results/")
     args = ap.parse_args()
-    w1 = [5, 10, 20] if args.quick else [5, 10, 20, 40, 80, 120, *args.more_w1]
-    w2 = [5, 10] if args.quick else [5, 10, 20, 40, 80, *args.more_w2]
+    w1 = [5, 10, 20] if args.quick else [5, 10, 20, 40, 80, 120, 200, *args.more_w1]
+    w2 = [5, 10] if args.quick else [5, 10, 20, 40, 80, 160, 240, *args.more_w2]
     w3 = [4, 6] if args.quick else [4, 6, 8, 10]
     w4 = [5, 10] if args.quick else [5, 10, 20, 40]
     out: dict[str, Any] = {
         "benchmark": "plan", "python": platform.python_version(), "repeats": args.repeats,
+        "load_average_at_start": list(os.getloadavg()),
     }
     if "W1" in args.only:
         out["W1"] = run_w1(w1, args.repeats, args.budget, not args.no_baseline)
@@ -349,6 +448,9 @@ def main() -> None:
         out["W3"] = run_w3(w3, args.repeats, args.budget)
     if "W4" in args.only:
         out["W4"] = run_w4(w4, args.repeats, args.budget)
+    if "W5" in args.only:
+        out["W5"] = run_w5(args.repeats, args.budget)
+    out["load_average_at_end"] = list(os.getloadavg())
     path = Path(__file__).resolve().parent / "results" / args.output
     path.parent.mkdir(exist_ok=True)
     path.write_text(json.dumps(out, indent=2) + "\n")

@@ -341,7 +341,10 @@ class WeightedSearch:
             self.popped += 1
             if self.popped % 256 == 0:
                 self._check()
-            _region, _qn, level = self.key[v]
+            region, _qn, level = self.key[v]
+            if best is not None and f >= best[0] and level != self.all_sets and (
+                    d + self._acc_bound(region, level) >= best[1]):
+                continue  # every head through v costs at least as much, with no less prefix
             if level == self.all_sets and (best is None or q * d + p * self.floor <= best[0]):
                 limit = None if best is None or p == 0 else (best[0] - q * d) // p
                 cyc = self.cycle(v, limit)

@@ -25,7 +25,7 @@ from planner.search.workspace import Workspace
 from planner.search.wts import WTS, build_wts
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))
-from bench.plan import W1, grid
+from bench.plan import W1, grid, w4_grid
 
 ALPHAS = [Fraction(0), Fraction(1, 2), Fraction(1), Fraction(3), Fraction(10)]
 
@@ -85,21 +85,9 @@ def test_weighted_search_equals_the_exhaustive_reference(seed: int) -> None:
 
 
 # States the weighted search stores on fixed instances (deterministic: no clock involved).
-# Measured when committed: W1 N=20 225, W1 N=40 465, W1 N=200 2,385, W4 N=10 1,094 (its
-# exhaustive product: 1,572); the exhaustive
-# product of W1 N=40 has 10,925 states.
-NODE_BOUNDS = {"W1 N=20": 300, "W1 N=40": 600, "W1 N=200": 3000, "W4 N=10": 1300}
-
-
-def _w4(n: int) -> WTS:
-    base = grid(n, True)
-    labels = {r: set(base.labels(r)) for r in base.regions}
-    labels[n] = (labels[n] - {"a"}) | {"q"}
-    labels[1 + n * (n - 1)] = (labels[1 + n * (n - 1)] - {"c"}) | {"r"}
-    labels[n * n] = labels[n * n] - {"b"}
-    ws = Workspace(cells=(n, n), l_hat=Fraction(0), l0=Fraction(1, 2), numbering="row-major",
-                   labels={k: frozenset(v) for k, v in labels.items() if v})
-    return build_wts(ws, 1)
+# Measured when committed: W1 N=20 149, W1 N=40 309, W1 N=200 1,589, W4 N=10 1,094 (its
+# exhaustive product: 1,572); the exhaustive product of W1 N=40 has 10,925 states.
+NODE_BOUNDS = {"W1 N=20": 200, "W1 N=40": 400, "W1 N=200": 2000, "W4 N=10": 1300}
 
 
 def test_the_weighted_search_stays_within_its_committed_node_counts() -> None:
@@ -110,7 +98,7 @@ def test_the_weighted_search_stays_within_its_committed_node_counts() -> None:
         assert (result.objective.prefix_cost, result.objective.cycle_cost) == (
             3 * (n - 1), 4 * (n - 1))
         got[f"W1 N={n}"] = result.statistics.product_states
-    w4 = plan(_w4(10), parse("G (q -> F[0,40] r) & G F q & G !o"))
+    w4 = plan(w4_grid(10), parse("G (q -> F[0,40] r) & G F q & G !o"))
     assert w4.status == "feasible" and w4.objective is not None
     assert w4.objective.kind == "weighted"
     got["W4 N=10"] = w4.statistics.product_states
