@@ -72,7 +72,8 @@ from planner.search.wts import WTS
 
 __all__ = [
     "Completion", "deadline_shape", "holds_on", "invariants", "is_propositional",
-    "keeping", "keeping_regions", "lattice_warnings", "recurrent_regions",
+    "implied_recurrent_regions", "keeping", "keeping_regions", "lattice_warnings",
+    "recurrent_regions",
     "triggered_sets",
 ]
 
@@ -195,6 +196,40 @@ def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
             if isinstance(c, (Eventually, Until)) and is_propositional(
                     psi := c.arg if isinstance(c, Eventually) else c.right):
                 out.append(_regions_where(wts, _holding(psi)))
+    return out
+
+
+def implied_recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
+    """:func:`recurrent_regions`, and the sets responses add to them: for a conjunct
+    ``¬φ ∨ F_I ψ`` (``φ → F_I ψ``) of an invariant ``G χ``, ``φ`` and ``ψ`` propositional,
+    when every region of a recurrent set satisfies ``φ`` the regions of ``ψ`` are recurrent
+    too (``φ`` holds infinitely often, and each time ``ψ`` follows). Iterated to a fixpoint.
+
+    >>> from grammar import parse
+    >>> from planner.search.workspace import Workspace
+    >>> from planner.search.wts import build_wts
+    >>> wts = build_wts(Workspace(cells=(3, 1), l_hat=1, l0=1, labels={1: {"q"}, 3: {"r"}}), 1)
+    >>> implied_recurrent_regions(parse("G (q -> F[0,9] r) & G F q"), wts)
+    [frozenset({1}), frozenset({3})]
+    """
+    out = recurrent_regions(f, wts)
+    rules: list[tuple[frozenset[int], frozenset[int]]] = []
+    for body in invariants(f):
+        for c in _conjuncts(body):
+            if not isinstance(c, Or):
+                continue
+            for cond, ev in ((c.left, c.right), (c.right, c.left)):
+                if isinstance(ev, (Eventually, Until)) and is_propositional(cond) and \
+                        is_propositional(psi := ev.arg if isinstance(ev, Eventually) else ev.right):
+                    when = _regions_where(wts, lambda letter, g=cond: not holds_on(g, letter))
+                    rules.append((when, _regions_where(wts, _holding(psi))))
+    changed = True
+    while changed:
+        changed = False
+        for when, then in rules:
+            if then not in out and any(s and s <= when for s in out):
+                out.append(then)
+                changed = True
     return out
 
 

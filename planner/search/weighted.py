@@ -45,8 +45,8 @@ from planner.search.bounds import Tours, recurrent_tour, tours
 from planner.search.distances import Distances, after_move, as_row, keep_mask, least_cycle, seeded
 from planner.search.objectives import (
     holds_on,
+    implied_recurrent_regions,
     keeping_regions,
-    recurrent_regions,
     triggered_sets,
 )
 from planner.search.product import Moves, ProductBudget
@@ -96,7 +96,10 @@ class WeightedSearch:
         self._numbers: dict[int, int] = {}
         self._by_value: dict[NetState, int] = {}
         self._alive: list[NetState] = []
-        recurrent = [s & keep for s in recurrent_regions(self.formula, wts)]
+        recurrent = [s & keep for s in implied_recurrent_regions(self.formula, wts)]
+        self.recurrent = list(dict.fromkeys(recurrent))
+        self.full = (1 << len(self.recurrent)) - 1
+        self._region_bits: dict[int, int] = {}
         self.floor = max(least_cycle(wts, self.mask), recurrent_tour(wts, recurrent, keep))
         n = wts.num_regions
         period = np.full(n + 1, float(self.floor))
@@ -234,35 +237,45 @@ class WeightedSearch:
             out = self._home[home] = Distances(seeded(self.wts, [home], [0], self.mask))
         return out
 
-    def _detour_row(self, k: int, home: int) -> Sequence[float]:
-        out = self._detour.get((k, home))
+    def _detour_row(self, i: int, home: int) -> Sequence[float]:
+        """Per region: the least time to ``home`` through a later step into recurrent set
+        ``i`` (one seeded Dijkstra)."""
+        out = self._detour.get((i, home))
         if out is None:
             to_home = self._to_home(home)
-            seeds = [(r, to_home[r]) for r in self.psi_regions[k] if r in to_home]
-            out = self._detour[(k, home)] = as_row(seeded(
-                self.wts, [r for r, _ in seeds], [c for _, c in seeds], self.mask))
+            seeds = [(r, to_home[r]) for r in sorted(self.recurrent[i]) if r in to_home]
+            out = self._detour[(i, home)] = as_row(after_move(self.wts, seeded(
+                self.wts, [r for r, _ in seeds], [c for _, c in seeds], self.mask), self.mask))
         return out
 
-    def _cycle_h(self, v: int, home: int, a: int) -> float:
-        if v == a:
-            return 0.0
-        region, _qn, level = self.key[v]
+    def _bits(self, region: int) -> int:
+        out = self._region_bits.get(region)
+        if out is None:
+            out = self._region_bits[region] = sum(
+                1 << i for i, s in enumerate(self.recurrent) if region in s)
+        return out
+
+    def _cycle_h(self, region: int, mask: int, home: int) -> float:
+        """Least ticks from ``region`` back home through every recurrent set not in
+        ``mask``: the best order when :func:`~planner.search.bounds.tours` can enumerate the
+        sets, else the farthest single detour."""
         h = self._to_home(home).get(region)
         if h is None:
             return math.inf
         best = float(h)
-        unmet = self._unmet(level) & self.recognised
+        unmet = self.full & ~mask
         if not unmet:
             return best
         if home not in self._tours:
-            self._tours[home] = tours(self.wts, self.psi_regions, self.mask,
-                                      self._to_home(home))
+            self._tours[home] = tours(self.wts, dict(enumerate(sorted(s) for s in
+                                                           self.recurrent)),
+                                      self.mask, self._to_home(home))
         found = self._tours[home]
         if found is not None:
             return max(best, found.row(unmet)[region])
-        for k in self.psi_regions:
-            if unmet >> k & 1:
-                d = self._detour_row(k, home)[region]
+        for i in range(len(self.recurrent)):
+            if unmet >> i & 1:
+                d = self._detour_row(i, home)[region]
                 if d > best:
                     best = d
         return best
@@ -270,23 +283,29 @@ class WeightedSearch:
     # ------------------------------------------------------------ the cycle of a head
     def cycle(self, a: int, limit: int | None) -> tuple[int, list[int]] | None:
         """The shortest cycle from head ``a`` back to it (cost, nodes after ``a`` ending with
-        ``a``), if one costs at most ``limit``: an A* with a consistent bound."""
+        ``a``), if one costs at most ``limit``: an A* over (node, recurrent sets met since
+        ``a``) with a consistent bound; only a return that has met every set closes (every
+        cycle through a head is accepting, so it meets them all: ``docs/search.md``)."""
         self.cycle_searches += 1
         home = self.key[a][0]
-        g: dict[int, int] = {a: 0}
-        parent: dict[int, int] = {}
-        heap: list[tuple[float, int, int, int]] = [(self._cycle_h(a, home, -1), 0, 0, a)]
-        closed: set[int] = set()
-        best: tuple[int, int] | None = None  # (cost, predecessor of a)
+        full = self.full
+        start = (a, 0)
+        g: dict[tuple[int, int], int] = {start: 0}
+        parent: dict[tuple[int, int], tuple[int, int]] = {}
+        heap: list[tuple[float, int, int, int, int]] = [
+            (self._cycle_h(home, 0, home), 0, 0, a, 0)]
+        closed: set[tuple[int, int]] = set()
+        best: tuple[int, tuple[int, int]] | None = None  # (cost, predecessor of a)
         while heap:
-            f, _neg, d, v = heapq.heappop(heap)
+            f, _neg, d, v, m = heapq.heappop(heap)
             if best is not None and f >= best[0]:
                 break
             if limit is not None and f > limit:
                 break
-            if v in closed or d > g[v]:
+            node = (v, m)
+            if node in closed or d > g[node]:
                 continue
-            closed.add(v)
+            closed.add(node)
             self.popped += 1
             if self.popped % 256 == 0:
                 self._check()
@@ -294,23 +313,25 @@ class WeightedSearch:
                 nd = d + c
                 if limit is not None and nd > limit:
                     continue
+                m2 = m | self._bits(self.key[w][0])
                 if w == a:
-                    if best is None or nd < best[0]:
-                        best = (nd, v)
+                    if m2 == full and (best is None or nd < best[0]):
+                        best = (nd, node)
                     continue
-                old = g.get(w)
+                nxt = (w, m2)
+                old = g.get(nxt)
                 if old is None or nd < old:
-                    h = self._cycle_h(w, home, a)
+                    h = self._cycle_h(self.key[w][0], m2, home)
                     if h == math.inf:
                         continue
-                    g[w], parent[w] = nd, v
-                    heapq.heappush(heap, (nd + h, -nd, nd, w))
+                    g[nxt], parent[nxt] = nd, node
+                    heapq.heappush(heap, (nd + h, -nd, nd, w, m2))
         if best is None:
             return None
         path = [a]
         at = best[1]
-        while at != a:
-            path.append(at)
+        while at != start:
+            path.append(at[0])
             at = parent[at]
         path.reverse()
         return best[0], path
