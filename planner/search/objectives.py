@@ -158,6 +158,10 @@ def _holding(psi: Formula) -> Callable[[frozenset[str]], bool]:
     return lambda letter: holds_on(psi, letter)
 
 
+def _failing(psi: Formula) -> Callable[[frozenset[str]], bool]:
+    return lambda letter: not holds_on(psi, letter)
+
+
 def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
     """The regions every run of ``wts`` must stay in: those satisfying each propositional
     invariant ``G χ`` of ``f`` (all regions when it has none).
@@ -221,7 +225,7 @@ def implied_recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
             for cond, ev in ((c.left, c.right), (c.right, c.left)):
                 if isinstance(ev, (Eventually, Until)) and is_propositional(cond) and \
                         is_propositional(psi := ev.arg if isinstance(ev, Eventually) else ev.right):
-                    when = _regions_where(wts, lambda letter, g=cond: not holds_on(g, letter))
+                    when = _regions_where(wts, _failing(cond))
                     rules.append((when, _regions_where(wts, _holding(psi))))
     changed = True
     while changed:
