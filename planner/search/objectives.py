@@ -71,9 +71,8 @@ from planner.automata.network import NetState, Network
 from planner.search.wts import WTS
 
 __all__ = [
-    "Completion", "deadline_shape", "holds_on", "invariants", "is_propositional",
-    "implied_recurrent_regions", "keeping", "keeping_regions", "lattice_warnings",
-    "recurrent_regions",
+    "Completion", "deadline_shape", "holds_on", "implied_recurrent_regions", "invariants",
+    "is_propositional", "keeping", "keeping_regions", "lattice_warnings", "recurrent_regions",
     "triggered_sets",
 ]
 
