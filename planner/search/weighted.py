@@ -157,7 +157,7 @@ class WeightedSearch:
         k = (region, qn, level)
         v = self.index.get(k)
         if v is None:
-            if len(self.key) % 512 == 0:
+            if len(self.key) >= self.budget.max_nodes or len(self.key) % 512 == 0:
                 self._check()
             v = self.index[k] = len(self.key)
             self.key.append(k)
@@ -233,7 +233,8 @@ class WeightedSearch:
 
     def _to_home(self, home: int) -> Distances:
         out = self._home.get(home)
-        if out is None:
+        if out is None:  # a Dijkstra per new home region (and its tours): check the budget
+            self._check()
             out = self._home[home] = Distances(seeded(self.wts, [home], [0], self.mask))
         return out
 

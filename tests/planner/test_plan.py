@@ -249,13 +249,13 @@ def test_a_plan_pauses_the_cyclic_collector_and_restores_it() -> None:
     import planner.search.planning as planning
 
     seen: list[bool] = []
-    real = planning.explore
+    real = planning.weighted_search  # "G F ..." plans with the weighted objective
 
     def spy(*args, **kwargs):  # type: ignore[no-untyped-def]
         seen.append(gc.isenabled())
         return real(*args, **kwargs)
 
-    planning.explore = spy  # type: ignore[assignment]
+    planning.weighted_search = spy  # type: ignore[assignment]
     try:
         assert gc.isenabled()
         plan(paper_wts(), parse("G F green"))
@@ -277,4 +277,4 @@ def test_a_plan_pauses_the_cyclic_collector_and_restores_it() -> None:
             t.join()
         assert gc.isenabled() and planning._gc_depth == 0
     finally:
-        planning.explore = real  # type: ignore[assignment]
+        planning.weighted_search = real  # type: ignore[assignment]
