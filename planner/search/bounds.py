@@ -242,8 +242,12 @@ class Bounds:
         t = self.next_possible[p][region]
         if t == _INF:
             return True
-        arrival = Fraction(age) + Fraction(int(t)) / self._ratio
-        return arrival > hi or (arrival == hi and not c.iv.hi_closed)
+        # arrival = age + t / ratio, compared with hi after multiplying by ratio's numerator
+        # (exact: ints, or a Fraction age, against hi times that numerator)
+        num, den = self._ratio.numerator, self._ratio.denominator
+        arrival = age * num + int(t) * den
+        limit = hi * num
+        return arrival > limit or (arrival == limit and not c.iv.hi_closed)
 
     def remaining(self, region: int, q: NetState) -> int | None:
         """The bound for a node: the largest over the task's pending components, in

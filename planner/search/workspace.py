@@ -257,7 +257,8 @@ class Workspace:
         for k, i in enumerate(index):
             v = mids.get((k, i))
             if v is None:
-                v = mids[(k, i)] = self.origin[k] + i * self.side + self.side / 2
+                side = self.side
+                v = mids[(k, i)] = self.origin[k] + i * side + side / 2
             out.append(v)
         if self.dim == 2:
             assert self.height is not None
