@@ -41,8 +41,10 @@ True
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from fractions import Fraction
+
+import numpy as np
 
 from grammar.ast import (
     Always,
@@ -64,13 +66,14 @@ from grammar.ast import (
 from grammar.facts import propositions
 from grammar.normal_forms import nnf
 from grammar.printers import to_ascii
-from planner.automata.components_single import ReleaseComp
+from planner.automata.components_single import ReleaseComp, UntilYoungest
 from planner.automata.network import NetState, Network
 from planner.search.wts import WTS
 
 __all__ = [
-    "Completion", "deadline_shape", "holds_on", "invariants", "is_propositional",
-    "keeping_regions", "lattice_warnings", "recurrent_regions",
+    "Completion", "deadline_shape", "holds_on", "implied_recurrent_regions", "invariants",
+    "is_propositional", "keeping", "keeping_regions", "lattice_warnings", "recurrent_regions",
+    "triggered_sets",
 ]
 
 
@@ -141,6 +144,23 @@ def holds_on(f: Formula, letter: frozenset[str]) -> bool:
     return a == b
 
 
+def _regions_where(wts: WTS, ok: Callable[[frozenset[str]], bool]) -> frozenset[int]:
+    """The regions whose label satisfies ``ok``: decided once per distinct label, then
+    gathered from the workspace's label array."""
+    ws = wts.workspace
+    good = np.fromiter((ok(letter) for letter in ws.letters), dtype=bool, count=len(ws.letters))
+    ids = np.flatnonzero(good[ws.letter_of])
+    return frozenset(ids[ids > 0].tolist())
+
+
+def _holding(psi: Formula) -> Callable[[frozenset[str]], bool]:
+    return lambda letter: holds_on(psi, letter)
+
+
+def _failing(psi: Formula) -> Callable[[frozenset[str]], bool]:
+    return lambda letter: not holds_on(psi, letter)
+
+
 def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
     """The regions every run of ``wts`` must stay in: those satisfying each propositional
     invariant ``G χ`` of ``f`` (all regions when it has none).
@@ -152,8 +172,13 @@ def keeping_regions(f: Formula, wts: WTS) -> frozenset[int]:
     >>> sorted(keeping_regions(parse("G !o & F[0,5] p"), wts))
     [1, 3]
     """
-    bodies = [b for b in invariants(f) if is_propositional(b)]
-    return frozenset(r for r in wts.graph.nodes if all(holds_on(b, wts.labels(r)) for b in bodies))
+    return keeping(wts, [b for b in invariants(f) if is_propositional(b)])
+
+
+def keeping(wts: WTS, bodies: Iterable[Formula]) -> frozenset[int]:
+    """The regions whose label satisfies every propositional formula of ``bodies``."""
+    parts = list(bodies)
+    return _regions_where(wts, lambda letter: all(holds_on(b, letter) for b in parts))
 
 
 def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
@@ -173,7 +198,61 @@ def recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
         for c in _conjuncts(body):
             if isinstance(c, (Eventually, Until)) and is_propositional(
                     psi := c.arg if isinstance(c, Eventually) else c.right):
-                out.append(frozenset(r for r in wts.graph.nodes if holds_on(psi, wts.labels(r))))
+                out.append(_regions_where(wts, _holding(psi)))
+    return out
+
+
+def implied_recurrent_regions(f: Formula, wts: WTS) -> list[frozenset[int]]:
+    """:func:`recurrent_regions`, and the sets responses add to them: for a conjunct
+    ``¬φ ∨ F_I ψ`` (``φ → F_I ψ``) of an invariant ``G χ``, ``φ`` and ``ψ`` propositional,
+    when every region of a recurrent set satisfies ``φ`` the regions of ``ψ`` are recurrent
+    too (``φ`` holds infinitely often, and each time ``ψ`` follows). Iterated to a fixpoint.
+
+    >>> from grammar import parse
+    >>> from planner.search.workspace import Workspace
+    >>> from planner.search.wts import build_wts
+    >>> wts = build_wts(Workspace(cells=(3, 1), l_hat=1, l0=1, labels={1: {"q"}, 3: {"r"}}), 1)
+    >>> implied_recurrent_regions(parse("G (q -> F[0,9] r) & G F q"), wts)
+    [frozenset({1}), frozenset({3})]
+    """
+    out = recurrent_regions(f, wts)
+    rules: list[tuple[frozenset[int], frozenset[int]]] = []
+    for body in invariants(f):
+        for c in _conjuncts(body):
+            if not isinstance(c, Or):
+                continue
+            for cond, ev in ((c.left, c.right), (c.right, c.left)):
+                if isinstance(ev, (Eventually, Until)) and is_propositional(cond) and \
+                        is_propositional(psi := ev.arg if isinstance(ev, Eventually) else ev.right):
+                    when = _regions_where(wts, _failing(cond))
+                    rules.append((when, _regions_where(wts, _holding(psi))))
+    changed = True
+    while changed:
+        changed = False
+        for when, then in rules:
+            if then not in out and any(s and s <= when for s in out):
+                out.append(then)
+                changed = True
+    return out
+
+
+def triggered_sets(network: Network, formula: Formula) -> dict[int, Formula]:
+    """The acceptance sets met exactly by the steps where a propositional ``ψ`` holds: those
+    of the unbounded untils that are a conjunct of a top-level ``G χ`` (the ``G`` triggers
+    them at every step, so they are never idle after a step without ``ψ``)."""
+    wanted: dict[str, Formula] = {}
+    for body in invariants(formula):
+        for c in _conjuncts(body):
+            if isinstance(c, (Eventually, Until)) and c.interval.hi is None:
+                psi = c.arg if isinstance(c, Eventually) else c.right
+                if is_propositional(psi):
+                    wanted[to_ascii(c)] = psi
+    out: dict[int, Formula] = {}
+    for comp in network.components:
+        if isinstance(comp, UntilYoungest) and comp.acceptance is not None:
+            found = wanted.get(comp.name)
+            if found is not None:
+                out[comp.acceptance] = found
     return out
 
 

@@ -52,7 +52,7 @@ def test_the_papers_own_run_is_accepted_by_the_evaluator() -> None:
     regions = [1, 2, 3, 4, 5, 12, 13, 14, 11, 12, 5]
 
     def visit(r: int, t: int) -> Visit:
-        return Visit(r, Fraction(t), wts.labels(r), wts.graph.nodes[r]["center"])
+        return Visit(r, Fraction(t), wts.labels(r), wts.center(r))
 
     run = TimedRun(
         prefix=tuple(visit(r, 5 * k) for k, r in enumerate(regions)),
@@ -249,13 +249,13 @@ def test_a_plan_pauses_the_cyclic_collector_and_restores_it() -> None:
     import planner.search.planning as planning
 
     seen: list[bool] = []
-    real = planning.explore
+    real = planning.weighted_search  # "G F ..." plans with the weighted objective
 
     def spy(*args, **kwargs):  # type: ignore[no-untyped-def]
         seen.append(gc.isenabled())
         return real(*args, **kwargs)
 
-    planning.explore = spy  # type: ignore[assignment]
+    planning.weighted_search = spy  # type: ignore[assignment]
     try:
         assert gc.isenabled()
         plan(paper_wts(), parse("G F green"))
@@ -277,4 +277,4 @@ def test_a_plan_pauses_the_cyclic_collector_and_restores_it() -> None:
             t.join()
         assert gc.isenabled() and planning._gc_depth == 0
     finally:
-        planning.explore = real  # type: ignore[assignment]
+        planning.weighted_search = real  # type: ignore[assignment]
