@@ -180,7 +180,7 @@ class _Rules:
             if len(errs) > before:
                 return v
             try:
-                x = exact(v, "the number", allow_float=True)  # type: ignore[arg-type]
+                x = exact(v, "the number", allow_float=True)
             except ValueError:
                 return v  # not a number: the converter names the problem
             if (x <= 0) if minimum == "exclusive" else (x < 0):

@@ -1,17 +1,12 @@
-"""What an execution means for its user: the outcome, the obstacles of a task, warnings.
+"""What an execution means for its user: the outcome and the warnings.
 
-* :func:`obstacles_of`: the propositions a formula forbids everywhere, read from its
-  top-level invariants (``G !p``, ``G (!p & !q)``): the default of the ``obstacles`` verdict.
 * :func:`outcome`: ``satisfied`` (every verdict holds, the MITL one included) or ``violated``
   with the first verdict that failed, when, and why.
 * :func:`warnings`: an execution that holds but only just (a funnel margin below
   :data:`MARGIN_WARNING`) or with a peak force over a bound, each naming the fixes.
 
->>> from grammar import parse
->>> sorted(obstacles_of(parse("G !hazard & G (!obs & !wall) & F[0,5] goal")))
-['hazard', 'obs', 'wall']
->>> sorted(obstacles_of(parse("G (!a | b)")))
-[]
+The obstacles of a task (the default of the ``obstacles`` verdict) are
+:func:`planner.search.objectives.obstacles_of`.
 """
 
 from __future__ import annotations
@@ -19,13 +14,10 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
-from grammar.ast import And, Formula, Not, Prop
-from planner.search import invariants
-
-if TYPE_CHECKING:  # the plan response reads obstacles_of without the simulator's imports
+if TYPE_CHECKING:
     from sim.verify import ExecutionResult
 
-__all__ = ["DEFAULT_MAX_FORCE", "MARGIN_WARNING", "obstacles_of", "outcome", "warnings"]
+__all__ = ["DEFAULT_MAX_FORCE", "MARGIN_WARNING", "outcome", "warnings"]
 
 MARGIN_WARNING = 1e-3
 """A funnel verdict that holds with a margin ``1 - max |xi|`` below this is warned about."""
@@ -36,22 +28,6 @@ DEFAULT_MAX_FORCE = 100.0
 FIXES = ("slower transitions (a longer transitions.duration), a higher g_s, or "
          "options.feedforward")
 """The remedies named by a warning (feedforward removes the lag behind p_d)."""
-
-
-def _forbidden(f: Formula, out: set[str]) -> None:
-    if isinstance(f, Not) and isinstance(f.arg, Prop):
-        out.add(f.arg.name)
-    elif isinstance(f, And):
-        _forbidden(f.left, out)
-        _forbidden(f.right, out)
-
-
-def obstacles_of(formula: Formula) -> frozenset[str]:
-    """Propositions ``p`` with ``!p`` a conjunct of a top-level invariant ``G chi``."""
-    out: set[str] = set()
-    for chi in invariants(formula):
-        _forbidden(chi, out)
-    return frozenset(out)
 
 
 def _transition_failures(result: ExecutionResult) -> list[tuple[float, int, str, str]]:

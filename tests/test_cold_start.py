@@ -22,8 +22,9 @@ WEB_STACK = frozenset({"fastapi", "uvicorn", "starlette", "pydantic", "pydantic_
                        "pydantic_settings", "httpx", "anyio", "prometheus_client", "yaml"})
 """Never imported by ``import planner`` nor by the command line's plan, verify and parse."""
 
-HEAVY = frozenset({"numpy", "scipy", "matplotlib", "sim"})
-"""Not needed to plan, verify or parse either."""
+HEAVY = frozenset({"scipy", "matplotlib", "sim", "networkx"})
+"""Not needed to plan a small workspace, verify or parse either (numpy is: the workspace and
+its WTS are arrays; SciPy's C Dijkstra is loaded from ``distances.C_FROM`` regions on)."""
 
 CLI_APP_MODULES = frozenset({
     "app",  # the package (its __version__ is read on first use only)
@@ -56,7 +57,7 @@ def test_import_planner_loads_no_layer(code: str) -> None:
     mods = _modules(code)
     ours = {m for m in mods if _top({m}) & {"planner", "grammar", "app", "sim"}}
     assert ours <= PLANNER_ALONE, sorted(ours - PLANNER_ALONE)
-    assert not _top(mods) & (WEB_STACK | HEAVY | {"networkx", "lark"})
+    assert not _top(mods) & (WEB_STACK | HEAVY | {"numpy", "lark"})
 
 
 def test_a_name_of_the_planner_loads_only_its_layer() -> None:

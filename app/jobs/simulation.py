@@ -156,9 +156,10 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     import numpy as np
 
     from app.services.convert import number, parse_task, run_plan, workspace_from
+    from planner.search import obstacles_of
     from sim.errors import SimulationError
     from sim.execute import execute
-    from sim.outcome import DEFAULT_MAX_FORCE, obstacles_of, outcome, warnings
+    from sim.outcome import DEFAULT_MAX_FORCE, outcome, warnings
 
     request, limits = inputs["request"], inputs["limits"]
     plan_out = None

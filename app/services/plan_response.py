@@ -13,7 +13,7 @@ from grammar import Formula
 from grammar.ast import format_number
 from grammar.printers import to_ascii
 from planner import PlanResult, TimedRun, Visit
-from sim.outcome import obstacles_of
+from planner.search import obstacles_of
 
 __all__ = ["plan_to_dict", "run_to_dict"]
 

@@ -30,7 +30,7 @@ if TYPE_CHECKING:
         diagnose,
         reach_times,
     )
-    from planner.search.objectives import invariants
+    from planner.search.objectives import invariants, obstacles_of
     from planner.search.planning import Objective, PlanOptions, PlanResult, PlanStatistics, plan
     from planner.search.relax import (
         Deadline,
@@ -56,6 +56,7 @@ _EXPORTS: dict[str, str] = {
     "diagnose": "planner.search.diagnosis",
     "reach_times": "planner.search.diagnosis",
     "invariants": "planner.search.objectives",
+    "obstacles_of": "planner.search.objectives",
     "Objective": "planner.search.planning",
     "PlanOptions": "planner.search.planning",
     "PlanResult": "planner.search.planning",
@@ -114,6 +115,7 @@ __all__ = [
     "fraction_gcd",
     "invariants",
     "minimal_relaxation",
+    "obstacles_of",
     "plan",
     "reach_times",
     "relaxed",

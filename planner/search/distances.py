@@ -8,6 +8,10 @@ when ``largest seed + (regions + 1) x longest edge < 2**53`` every value it comp
 exact integer. :func:`seeded` checks that bound before each call and, when it fails, runs
 the same Dijkstra in Python on exact ints instead. The results are exact either way.
 
+Small graphs (under :data:`C_FROM` regions) take the Python Dijkstra too, unless SciPy is
+already loaded: the answers are the same integers, and a command-line plan of a small
+workspace does not pay SciPy's import (about as long as the whole plan).
+
 >>> from planner.search.workspace import Workspace
 >>> from planner.search.wts import build_wts
 >>> wts = build_wts(Workspace(cells=(4, 1), l_hat=1, l0=1), 2)
@@ -19,15 +23,18 @@ from __future__ import annotations
 
 import heapq
 import math
+import sys
 from array import array
 from collections.abc import Iterable, Iterator, Mapping, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-import scipy.sparse as sp
-from scipy.sparse.csgraph import dijkstra
 
 from planner.search.wts import WTS
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp
 
 __all__ = [
     "EXACT_LIMIT", "Distances", "after_move", "as_row", "keep_mask", "least_cycle", "pairwise",
@@ -36,6 +43,14 @@ __all__ = [
 
 EXACT_LIMIT = 2**53
 """Every integer below it is a float64, and sums below it are exact."""
+
+C_FROM = 2_000
+"""From this many regions on, the distances use SciPy's C Dijkstra (below it too once SciPy
+is imported)."""
+
+
+def _use_c(wts: WTS) -> bool:
+    return wts.num_regions >= C_FROM or "scipy.sparse.csgraph" in sys.modules
 
 Array = npt.NDArray[np.float64]
 
@@ -95,6 +110,8 @@ def _augmented(wts: WTS, m: sp.csr_matrix, keep: npt.NDArray[np.bool_] | None,
         indptr = np.concatenate([m.indptr, [m.indptr[-1] + n]])
         indices = np.concatenate([m.indices, np.arange(n, dtype=m.indices.dtype)])
         data = np.concatenate([m.data, np.full(n, np.inf)])
+        import scipy.sparse as sp
+
         out = sp.csr_matrix((data, indices, indptr), shape=(n + 1, n + 1))
         cache[key] = out
     return out
@@ -117,6 +134,11 @@ def seeded(wts: WTS, ids: Sequence[int], costs: Sequence[int],
     top = max(costs) + (n + 1) * max(wts.tick_table)
     if top >= EXACT_LIMIT:
         return _python(wts, ids, costs, keep, not from_seeds)  # type: ignore[return-value]
+    if not _use_c(wts):  # the same integers, below 2**53: exact as float64
+        return _python(wts, ids, costs, keep, not from_seeds).astype(np.float64)
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
     m = wts.tick_matrix(keep, reverse=not from_seeds)  # backwards: the time to the seeds
     src = np.asarray(ids, dtype=np.int64) - 1
     if not any(costs):
@@ -166,11 +188,14 @@ def pairwise(wts: WTS, ids: Sequence[int],
     ids = [r for r in ids if keep is None or keep[r]]
     out: dict[int, dict[int, int]] = {}
     cols = np.asarray(ids, dtype=np.int64)
-    if (len(ids) + 1) * max(wts.tick_table) * (wts.num_regions + 1) >= EXACT_LIMIT:
+    if ((len(ids) + 1) * max(wts.tick_table) * (wts.num_regions + 1) >= EXACT_LIMIT
+            or not _use_c(wts)):
         for a in ids:
             row = seeded(wts, [a], [0], keep, from_seeds=True)
             out[a] = {b: int(row[b]) for b in ids if row[b] != math.inf}
         return out
+    from scipy.sparse.csgraph import dijkstra
+
     m = wts.tick_matrix(keep)
     for k in range(0, len(ids), 32):
         chunk = ids[k:k + 32]

@@ -111,6 +111,21 @@ def invariants(f: Formula) -> list[Formula]:
     return [c.arg for c in _conjuncts(nnf(f)) if isinstance(c, Always) and c.interval.is_full]
 
 
+def obstacles_of(f: Formula) -> frozenset[str]:
+    """The propositions ``f`` forbids everywhere: ``p`` with ``!p`` a conjunct of a top-level
+    invariant ``G χ`` (what the simulation's ``obstacles`` verdict checks and the page draws
+    as obstacles).
+
+    >>> from grammar import parse
+    >>> sorted(obstacles_of(parse("G !hazard & G (!obs & !wall) & F[0,5] goal")))
+    ['hazard', 'obs', 'wall']
+    >>> sorted(obstacles_of(parse("G (!a | b)")))
+    []
+    """
+    return frozenset(c.arg.name for chi in invariants(f) for c in _conjuncts(chi)
+                     if isinstance(c, Not) and isinstance(c.arg, Prop))
+
+
 def is_propositional(f: Formula) -> bool:
     """Whether ``f`` has no temporal operator (constants, propositions, Boolean connectives).
 

@@ -27,15 +27,18 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-import scipy.sparse as sp
 
 from grammar.ast import format_number
 from planner.errors import WorkspaceError
 from planner.logic.numbers import exact
 from planner.search.workspace import Workspace
+
+if TYPE_CHECKING:
+    import scipy.sparse as sp  # imported by tick_matrix: small plans never load SciPy
 
 __all__ = ["WTS", "Move", "build_wts", "fraction_gcd"]
 
@@ -197,6 +200,8 @@ class WTS:
         key = (None if keep is None else keep.tobytes(), reverse)
         out = self._matrices.get(key)
         if out is None:
+            import scipy.sparse as sp
+
             n = self.num_regions
             src = np.repeat(np.arange(n, dtype=np.int32), np.diff(self.indptr))
             dst = self.targets - 1

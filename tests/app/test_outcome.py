@@ -20,7 +20,7 @@ from app.cli import main
 from app.jobs.simulation import simulate
 from app.models.simulations import SimulationRequest
 from grammar import parse
-from sim.outcome import obstacles_of
+from planner.search import obstacles_of
 from tests.app.conftest import job_app, wait_job
 
 WS = {"cells": [4, 4], "l_hat": "1.5", "l0": "0.5",
@@ -198,7 +198,7 @@ def test_cli_exit_status_follows_the_outcome(tmp_path: Path,
 def test_doctests() -> None:
     import doctest
 
-    import sim.outcome
+    import planner.search.objectives
 
-    found = doctest.testmod(sim.outcome)
+    found = doctest.testmod(planner.search.objectives)  # obstacles_of's examples
     assert found.failed == 0 and found.attempted >= 2

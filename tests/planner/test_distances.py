@@ -1,4 +1,5 @@
-"""The C Dijkstras of ``planner.search.distances`` give the exact times, also past 2**53."""
+"""The Dijkstras of ``planner.search.distances`` (SciPy's C one and the Python one small graphs
+take) give the exact times, also past 2**53."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from fractions import Fraction
 
 import pytest
 
+import planner.search.distances as distances_module
 from planner.search.distances import (
     EXACT_LIMIT,
     after_move,
@@ -57,8 +59,11 @@ def _random_wts(rng: random.Random, huge: bool) -> WTS:
     return build_wts(ws, durations=durations, stay=rng.choice([None, "0.75"]))
 
 
+@pytest.mark.parametrize("engine", ["c", "python"])
 @pytest.mark.parametrize("huge", [False, True])
-def test_seeded_distances_are_exact(huge: bool) -> None:
+def test_seeded_distances_are_exact(huge: bool, engine: str, monkeypatch: pytest.MonkeyPatch
+                                    ) -> None:
+    monkeypatch.setattr(distances_module, "_use_c", lambda wts: engine == "c")
     rng = random.Random(22 + huge)
     for _ in range(60):
         wts = _random_wts(rng, huge)
