@@ -24,10 +24,11 @@ machine answers it in milliseconds; a stalled one did not answer for 17 s)."""
 
 
 @contextmanager
-def server(data_dir: Path, **settings: Any) -> Iterator[str]:
-    """A live server with these settings (``MITL_<NAME>``) and no job workers."""
+def server(data_dir: Path, ready: bool = True, **settings: Any) -> Iterator[str]:
+    """A live server with these settings (``MITL_<NAME>``) and no job workers; with
+    ``ready=False`` it is handed over once alive (``/healthz``), not ready."""
     env = {"MITL_JOB_WORKERS": "0", **{f"MITL_{k.upper()}": str(v) for k, v in settings.items()}}
-    with live_server(data_dir, **env) as url:
+    with live_server(data_dir, ready=ready, **env) as url:
         yield url
 
 

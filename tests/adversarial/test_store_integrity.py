@@ -34,7 +34,7 @@ def test_a_corrupt_store_is_detected_at_start(tmp_path: Path) -> None:
     store.close()  # checkpointed: the pages are in the main file
     _damage_an_index_page(tmp_path / "jobs.sqlite")
     before = (tmp_path / "jobs.sqlite").read_bytes()
-    with server(tmp_path, enable_test_jobs=1) as url:
+    with server(tmp_path, ready=False, enable_test_jobs=1) as url:
         ready = request(url, "GET", "/readyz")
         assert ready.status == 503, (ready.status, ready.body[:300])
         detail = json.loads(ready.body)["detail"]

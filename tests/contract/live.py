@@ -24,9 +24,10 @@ def free_port() -> int:
 
 
 @contextmanager
-def live_server(data_dir: Path, **env: str) -> Iterator[str]:
+def live_server(data_dir: Path, ready: bool = True, **env: str) -> Iterator[str]:
     """Start ``uvicorn app.main:app`` on 127.0.0.1; yield its base URL once ``/readyz``
-    answers 200; stop it."""
+    answers 200 (``ready``; else once ``/healthz`` does: for a server that is meant never to
+    be ready, such as one over a corrupt store); stop it."""
     port = free_port()
     # The server's own settings, whatever an earlier test put in this process's environment
     # (tests/app/conftest.py turns job workers off for in-process apps).
@@ -41,6 +42,7 @@ def live_server(data_dir: Path, **env: str) -> Iterator[str]:
     url = f"http://127.0.0.1:{port}"
     try:
         deadline = time.monotonic() + 120
+        probe = "/readyz" if ready else "/healthz"
         while True:
             if proc.poll() is not None:
                 out = proc.stdout.read().decode() if proc.stdout else ""
@@ -48,13 +50,13 @@ def live_server(data_dir: Path, **env: str) -> Iterator[str]:
             try:
                 # Ready, not only alive: its planning and job workers have warmed up, and its
                 # own warm-up request no longer holds a planning slot.
-                with urllib.request.urlopen(url + "/readyz", timeout=5) as r:
+                with urllib.request.urlopen(url + probe, timeout=5) as r:
                     if r.status == 200:
                         break
             except OSError:
                 pass
             if time.monotonic() > deadline:
-                raise RuntimeError("the server did not answer /readyz 200 within 120 s")
+                raise RuntimeError(f"the server did not answer {probe} 200 within 120 s")
             time.sleep(0.2)
         yield url
     finally:

@@ -36,23 +36,25 @@ def readyz(request: Request) -> Health:
     from grammar import parse
 
     parse("p")
-    pool = getattr(request.app.state, "planning_pool", None)
-    warm_up = getattr(request.app.state, "warm_up", None)
-    if (pool is not None and not pool.ready) or (warm_up is not None and not warm_up.done()):
-        raise ProblemError(503, "warming-up", "the planning workers are warming up",
-                           headers={"Retry-After": "1"})
+    # The lasting problems first (no job system, a store that takes no write or is corrupt),
+    # then the passing one (workers still warming up).
     backend: JobBackend | None = getattr(request.app.state, "jobs", None)
     if backend is None:
         raise ProblemError(503, "jobs-unavailable", "the job system is not running",
                            headers={"Retry-After": "5"})
-    if not getattr(backend, "workers_ready", True):
-        raise ProblemError(503, "warming-up", "the job workers are warming up",
-                           headers={"Retry-After": "1"})
     try:
         backend.check()
     except BackendUnavailable as exc:
         raise ProblemError(503, "jobs-unavailable", f"not ready: {exc}",
                            headers={"Retry-After": str(exc.retry_after)}) from None
+    pool = getattr(request.app.state, "planning_pool", None)
+    warm_up = getattr(request.app.state, "warm_up", None)
+    if (pool is not None and not pool.ready) or (warm_up is not None and not warm_up.done()):
+        raise ProblemError(503, "warming-up", "the planning workers are warming up",
+                           headers={"Retry-After": "1"})
+    if not getattr(backend, "workers_ready", True):
+        raise ProblemError(503, "warming-up", "the job workers are warming up",
+                           headers={"Retry-After": "1"})
     return Health(status="ready", version=__version__)
 
 
