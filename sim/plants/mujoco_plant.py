@@ -1,0 +1,299 @@
+"""The ``"mujoco"`` plant: the robots and the object in MuJoCo, driven by the paper's controller.
+
+:class:`MujocoPlant` holds the engine's model (:func:`sim.model.robots.build_scene`: the
+object, one robot per agent, each grasp a weld) and steps it at a fixed ``timestep``. At each
+step, in this order (``mj_step1`` computes the kinematics of the current state, then the
+torques are set, then ``mj_step2`` integrates):
+
+1. the controller reads the object's state ``(x_O, x_O_dot)`` (its pose ``p_O`` and ZYX
+   angles ``eta_O``, from the free body; ``eta_O_dot = J(eta_O)^{-1} omega``) and nothing
+   else: what the paper lets it see. Its law (:meth:`sim.controller.PPCController.\
+net_wrench_list`) gives the net wrench ``[F; T] = -g_v [a_f; J_O^{-T} a_t]`` about ``p_O``;
+   agent ``i``'s share is the paper's ``u_i = -c_i g_v J_Oi^{-T} a`` as a physical wrench at
+   its grasp point ``p_Ei``: the force ``f_i = c_i F`` and the torque
+   ``tau_i = c_i (T - rho_i x F)`` with ``rho_i = R_O r_i`` (:mod:`sim.input_law`);
+2. the joint torques are ``tau_q,i = J_i^T [f_i; tau_i] + (I - J_i^T J_i^{+T}) tau_i0``
+   with ``J_i`` (6 x n_i) the geometric Jacobian of the grasp point that the engine reports
+   (``mj_jac``, restricted to robot ``i``'s joints) and ``J_i^+`` its Moore-Penrose inverse.
+   The null-space torque ``tau_i0 = -k_p (q_i - q_i(0)) - k_d q_i_dot`` (``k_p = 5 N m/rad``
+   or N/m, ``k_d = 2``) holds a redundant robot near its start configuration; it does not
+   change the end-effector wrench (up to the Moore-Penrose inverse not being the dynamically
+   consistent one). For ``n_i <= 6`` with ``J_i`` of full column rank the projector is zero
+   and no term is added (the paper's robots);
+3. the disturbances of :mod:`sim.params` act as applied wrenches: ``w_O(t)`` on the object,
+   ``w_i(t)`` at each grasp. The agents' model error is the robots' own dynamics (links,
+   platforms, joint damping), which the controller does not know.
+
+The funnel is checked at every step: the law is undefined outside it, and the first step
+where some ``|xi| >= 1`` ends the run with a failure (:class:`StepLog` records where).
+Nothing is clipped. Contacts are off in the engine (see :mod:`sim.model.robots`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from sim.controller import PPCController
+from sim.errors import ParameterError
+from sim.funnel import Funnel
+from sim.kinematics import FloatArray, euler_from_rotation, euler_rate_jacobian_inv
+from sim.model.robots import Scene, build_scene
+from sim.params import CoupledSystem
+
+__all__ = ["EngineSettings", "MujocoPlant", "StepLog", "velocity_gains"]
+
+NULL_KP = 5.0
+"""Stiffness of the null-space posture torque (N m/rad, N/m)."""
+NULL_KD = 2.0
+_IMPLICIT = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
+"""Which DOFs' velocity gains the engine integrates implicitly: the forces. (The torques
+stay explicit: made implicit, the grasp welds' compliance destabilised the roll.)"""
+"""Damping of the null-space posture torque (N m s/rad, N s/m)."""
+
+
+@dataclass(frozen=True)
+class EngineSettings:
+    """The engine's fixed ``timestep`` (s), its ``integrator`` (``implicitfast`` or
+    ``Euler``), the rate (Hz) the run is recorded at for the verdicts (``record_rate``; the
+    funnel itself is checked at every step), ``max_steps`` (engine steps per run) and
+    ``gravity_compensation`` (the engine cancels the robots' own link weights; not in the
+    paper, off by default)."""
+
+    timestep: float = 0.0005
+    integrator: str = "implicitfast"
+    record_rate: float = 200.0
+    max_steps: int = 2_000_000
+    gravity_compensation: bool = False
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.timestep) and 1e-5 <= self.timestep <= 0.01):
+            raise ParameterError("timestep", f"must be in [1e-5, 0.01] s, got {self.timestep}")
+        if self.integrator not in ("implicitfast", "Euler"):
+            raise ParameterError("integrator", "must be implicitfast or Euler")
+        if not (math.isfinite(self.record_rate) and 0.0 < self.record_rate <= 1.0 / self.timestep):
+            raise ParameterError("record_rate", f"must be in (0, 1/timestep] Hz, got "
+                                 f"{self.record_rate}")
+        if self.max_steps < 1:
+            raise ParameterError("max_steps", f"must be >= 1, got {self.max_steps}")
+
+    def as_dict(self) -> dict[str, object]:
+        """Plain-JSON view."""
+        return {"engine": "mujoco", "timestep": self.timestep, "integrator": self.integrator,
+                "record_rate": self.record_rate, "max_steps": self.max_steps,
+                "gravity_compensation": self.gravity_compensation}
+
+
+@dataclass
+class StepLog:
+    """What one transition's stepping recorded: at the record times ``t``, the object's state
+    ``x`` (n, 12), the joints ``q`` and ``qd`` (n, N, n_i), the smallest singular value of
+    each robot's ``J_i`` (n, N), the part of each ``u_i`` no joint torque produces
+    (``|u_i - J_i J_i^+ u_i|``, force and moment, (n, N, 2)), the grasps' weld error (n, N)
+    and the geoms' segments (n, G, 2, 3); ``exit`` is ``(t, x)`` at the first step outside
+    the funnel, or ``None``."""
+
+    t: list[float] = field(default_factory=list)
+    x: list[FloatArray] = field(default_factory=list)
+    q: list[FloatArray] = field(default_factory=list)
+    qd: list[FloatArray] = field(default_factory=list)
+    sigma: list[FloatArray] = field(default_factory=list)
+    lost: list[FloatArray] = field(default_factory=list)
+    slip: list[FloatArray] = field(default_factory=list)
+    segments: list[FloatArray] = field(default_factory=list)
+    steps: int = 0
+    exit: tuple[float, FloatArray] | None = None
+    stopped: str = ""
+
+
+def velocity_gains(ctrl: PPCController, funnel: Funnel, t: float, x: FloatArray) -> FloatArray:
+    """``g_v d a_k / d e_v,k`` (6): how steeply the law's net wrench falls with the velocity
+    error, per DOF, inside the funnel (``(4 / rho_v^2) (1 + xi eps) / (1 - xi^2)^2`` times
+    ``g_v``). It only tells the engine's implicit integrator the law's local damping (the
+    wrench itself is the law's, exactly); the rotational ones are taken as torque-per-rate
+    gains about the world axes (``J_O ~ I`` near the paper's ``eta = 0``)."""
+    pd, vd = funnel.segment.scalar(t)
+    rs, rv = funnel.scalars(t)
+    ff, gs = ctrl.funnels.ff, ctrl.funnels.g_s_list
+    out = np.empty(6)
+    for k in range(6):
+        xi = (x[k] - pd[k]) / rs[k]
+        eps = math.log1p(xi) - math.log1p(-xi)
+        xv = (x[6 + k] - ff * vd[k] + gs[k] * eps) / rv[k]
+        ev = math.log1p(xv) - math.log1p(-xv)
+        out[k] = 4.0 * (1.0 + xv * ev) / ((1.0 - xv * xv) ** 2 * rv[k] * rv[k])
+    return np.asarray(ctrl.gains.g_v * out)
+
+
+class MujocoPlant:
+    """The engine's model and data for ``system`` held by robots of model ``robots``, the
+    object starting at ``pose`` (``[p_O; eta_O]``) at rest."""
+
+    def __init__(self, system: CoupledSystem, robots: str, pose: FloatArray,
+                 settings: EngineSettings | None = None) -> None:
+        import mujoco
+
+        self.settings = settings or EngineSettings()
+        self.system = system
+        self.scene: Scene = build_scene(
+            system, robots, pose, timestep=self.settings.timestep,
+            integrator=self.settings.integrator,
+            gravity_compensation=self.settings.gravity_compensation)
+        self.model = mujoco.MjModel.from_xml_string(self.scene.xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.n = len(system.agents)
+        self.obj = m.body("object").id
+        self.ee = [m.body(f"r{i + 1}_ee").id for i in range(self.n)]
+        self.ee_site = [m.site(f"r{i + 1}_ee").id for i in range(self.n)]
+        names = self.scene.model.joint_names
+        self.dofs = [np.array([m.joint(f"r{i + 1}_{j}").dofadr[0] for j in names])
+                     for i in range(self.n)]
+        self.qadr = [np.array([m.joint(f"r{i + 1}_{j}").qposadr[0] for j in names])
+                     for i in range(self.n)]
+        self.q_start = [self.data.qpos[a].copy() for a in self.qadr]
+        self.redundant = self.scene.model.dof > 6
+        self.geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != self.obj]
+        self.geom_robot = np.array([int(m.body(m.geom_bodyid[g]).name[1:].split("_")[0]) - 1
+                                    for g in self.geoms])
+        self.offsets = np.array([a.grasp.offset for a in system.agents])
+        self.shares = np.array(system.load_shares)
+        self._jacp = np.zeros((3, m.nv))
+        self._jacr = np.zeros((3, m.nv))
+        self._eta = np.asarray(pose, dtype=np.float64)[3:6].copy()
+        dist = [system.payload.disturbance, *(a.disturbance for a in system.agents)]
+        self._dist = (np.array([w.amplitude for w in dist]),
+                      np.array([w.frequency for w in dist]), np.array([w.phase for w in dist]))
+        self._dist_bodies = np.array([self.obj, *self.ee])
+        mujoco.mj_forward(m, self.data)
+
+    @property
+    def time(self) -> float:
+        """The engine's time (s)."""
+        return float(self.data.time)
+
+    def object_state(self) -> FloatArray:
+        """``[p_O, eta_O, p_O_dot, eta_O_dot]`` (12) from the free body; ``eta_O`` on the ZYX
+        branch nearest the previous one."""
+        d = self.data
+        rot = d.xmat[self.obj].reshape(3, 3)
+        eta = euler_from_rotation(rot, self._eta)
+        self._eta = eta
+        omega = rot @ d.qvel[3:6]  # the free joint's angular velocity is in the body frame
+        eta_dot = euler_rate_jacobian_inv(eta, math.radians(89.0)) @ omega
+        return np.concatenate([d.qpos[0:3], eta, d.qvel[0:3], eta_dot])
+
+    def step(self, ctrl: PPCController, funnel: Funnel, t_end: float, record_every: int,
+             log: StepLog) -> bool:
+        """Step until ``t_end`` (s) under the law of ``funnel``; ``False`` when it stopped
+        early (funnel exit, step cap, or a state past the Euler guard; ``log`` says)."""
+        import mujoco
+
+        m, d = self.model, self.data
+        dt = self.settings.timestep
+        n_steps = round((t_end - d.time) / dt)
+        for k in range(n_steps):
+            mujoco.mj_step1(m, d)
+            x = self.object_state()
+            t = float(d.time)
+            wrench = ctrl.net_wrench_list(t, x.tolist(), funnel)
+            if wrench is None:
+                log.exit = (t, x)
+                log.stopped = "funnel"
+                return False
+            record = k % record_every == 0
+            gains = velocity_gains(ctrl, funnel, t, x) * _IMPLICIT
+            self._apply(t, x, np.array(wrench), gains, log if record else None)
+            if record:
+                log.t.append(t)
+                log.x.append(x)
+            mujoco.mj_step2(m, d)
+            log.steps += 1
+            if log.steps >= self.settings.max_steps:
+                log.stopped = f"more than max_steps = {self.settings.max_steps} engine steps"
+                return False
+        mujoco.mj_forward(m, d)
+        return True
+
+    def _apply(self, t: float, x: FloatArray, wrench: FloatArray, gains: FloatArray,
+               log: StepLog | None) -> None:
+        """Set every robot's grasp wrench from the net wrench (its six actuators: ``ctrl =
+        u_i + k_i v_i`` with the bias ``-k_i v_i``, so the explicit force is exactly ``u_i``
+        and the engine integrates the law's velocity feedback ``k_i = c_i g`` implicitly),
+        the null-space torques of redundant robots, and the disturbances."""
+        m, d = self.model, self.data
+        rot = d.xmat[self.obj].reshape(3, 3)
+        force, torque = wrench[:3], wrench[3:]
+        levers = self.offsets @ rot.T  # rho_i = R_O r_i, (N, 3)
+        moment = torque[None, :] - np.cross(levers, force[None, :])
+        u = self.shares[:, None] * np.concatenate([np.broadcast_to(force, (self.n, 3)),
+                                                    moment], axis=1)  # (N, 6) physical
+        k = self.shares[:, None] * gains[None, :]
+        d.ctrl[:] = (u + k * d.actuator_velocity.reshape(self.n, 6)).reshape(-1)
+        m.actuator_biasprm[:, 2] = -k.reshape(-1)
+        if self.redundant or log is not None:
+            self._joint_terms(x, u, levers, log)
+        self._disturb(t)
+
+    def _joint_terms(self, x: FloatArray, u: FloatArray, levers: FloatArray,
+                     log: StepLog | None) -> None:
+        """``J_i`` from the engine: the null-space torque of a redundant robot, and at a
+        record step the joints, the smallest singular value, the wrench no torque produces
+        and the weld's error."""
+        import mujoco
+
+        m, d = self.model, self.data
+        jacp, jacr = self._jacp, self._jacr
+        if self.redundant:
+            d.qfrc_applied[:] = 0.0
+        rec: list[list[object]] = [[], [], [], [], []]
+        for i in range(self.n):
+            point = d.site_xpos[self.ee_site[i]]
+            mujoco.mj_jac(m, d, jacp, jacr, point, self.ee[i])
+            dofs = self.dofs[i]
+            jac = np.vstack([jacp[:, dofs], jacr[:, dofs]])
+            pinv = np.linalg.pinv(jac)
+            if self.redundant:
+                q, qd = d.qpos[self.qadr[i]], d.qvel[dofs]
+                tau0 = -NULL_KP * (q - self.q_start[i]) - NULL_KD * qd
+                d.qfrc_applied[dofs] = tau0 - jac.T @ (pinv.T @ tau0)
+            if log is not None:
+                miss = u[i] - jac @ (pinv @ u[i])
+                for store, value in zip(rec, (
+                        d.qpos[self.qadr[i]].copy(), d.qvel[dofs].copy(),
+                        float(np.linalg.svd(jac, compute_uv=False)[-1]),
+                        (float(np.linalg.norm(miss[:3])), float(np.linalg.norm(miss[3:]))),
+                        float(np.linalg.norm(point - x[:3] - levers[i]))), strict=True):
+                    store.append(value)
+        if log is not None:
+            log.q.append(np.array(rec[0]))
+            log.qd.append(np.array(rec[1]))
+            log.sigma.append(np.array(rec[2]))
+            log.lost.append(np.array(rec[3]))
+            log.slip.append(np.array(rec[4]))
+            log.segments.append(self.segments())
+
+    def _disturb(self, t: float) -> None:
+        a, w, p = self._dist
+        self.data.xfrc_applied[self._dist_bodies] = a * np.sin(w * t + p)
+
+    def segments(self) -> FloatArray:
+        """Each robot geom as a capsule: its axis as a segment (G, 2, 3) in the world (a
+        capsule's or a cylinder's axis, a sphere's centre twice; radii in :meth:`radii`). A
+        cylinder so drawn is a capsule around it: collisions are judged conservatively."""
+        m, d = self.model, self.data
+        out = np.empty((len(self.geoms), 2, 3))
+        for k, g in enumerate(self.geoms):
+            c = d.geom_xpos[g]
+            if m.geom_type[g] in (3, 5):  # capsule, cylinder: half-length along z
+                ax = d.geom_xmat[g].reshape(3, 3)[:, 2] * m.geom_size[g][1]
+                out[k, 0], out[k, 1] = c - ax, c + ax
+            else:
+                out[k, 0] = out[k, 1] = c
+        return out
+
+    def radii(self) -> FloatArray:
+        """Radius (m) of each robot geom of :meth:`segments` (a cylinder's in x-y)."""
+        return np.array([float(self.model.geom_size[g][0]) for g in self.geoms])
