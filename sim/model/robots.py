@@ -157,7 +157,8 @@ def _arm_xml(model: RobotModel, tag: str, q: FloatArray, with_ref: bool,
     for k, j in enumerate(model.arm):
         quat = _axis_angle_quat(j.axis, float(q[k]))
         ref = f' ref="{float(q[k]):.12g}"' if with_ref else ""
-        out.append(f'<body name="{tag}_{j.name}" pos="{_f(pos)}" quat="{_f(quat)}" gravcomp="{gravcomp:g}">'
+        out.append(f'<body name="{tag}_{j.name}" pos="{_f(pos)}" quat="{_f(quat)}" '
+                   f'gravcomp="{gravcomp:g}">'
                    f'<joint name="{tag}_{j.name}" type="hinge" axis="{_f(j.axis)}"{ref} '
                    f'damping="0.05" armature="0.01"/>')
         length = math.hypot(*j.link)
@@ -257,7 +258,10 @@ def build_scene(system: CoupledSystem, robots: str, pose: FloatArray, *,
     model = MODELS[robots]
     pose = np.asarray(pose, dtype=np.float64)
     r_o = rotation(pose[3:6])
-    placements, bodies, welds, motors = [], [], [], []
+    placements: list[RobotPlacement] = []
+    bodies: list[str] = []
+    welds: list[str] = []
+    motors: list[str] = []
     for i, agent in enumerate(system.agents):
         g = agent.grasp
         p_e = pose[:3] + r_o @ np.array(g.offset)

@@ -92,7 +92,8 @@ class StepLog:
     ``x`` (n, 12), the joints ``q`` and ``qd`` (n, N, n_i), the smallest singular value of
     each robot's ``J_i`` (n, N), the part of each ``u_i`` no joint torque produces
     (``|u_i - J_i J_i^+ u_i|``, force and moment, (n, N, 2)), the grasps' weld error (n, N)
-    and the geoms' segments (n, G, 2, 3); ``exit`` is ``(t, x)`` at the first step outside
+    the geoms' segments (n, G, 2, 3) and the engine's whole ``qpos`` (for the pictures);
+    ``exit`` is ``(t, x)`` at the first step outside
     the funnel, or ``None``."""
 
     t: list[float] = field(default_factory=list)
@@ -103,6 +104,7 @@ class StepLog:
     lost: list[FloatArray] = field(default_factory=list)
     slip: list[FloatArray] = field(default_factory=list)
     segments: list[FloatArray] = field(default_factory=list)
+    qpos: list[FloatArray] = field(default_factory=list)
     steps: int = 0
     exit: tuple[float, FloatArray] | None = None
     stopped: str = ""
@@ -274,6 +276,7 @@ class MujocoPlant:
             log.lost.append(np.array(rec[3]))
             log.slip.append(np.array(rec[4]))
             log.segments.append(self.segments())
+            log.qpos.append(d.qpos.copy())
 
     def _disturb(self, t: float) -> None:
         a, w, p = self._dist
