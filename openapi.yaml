@@ -836,6 +836,19 @@ paths:
           - tube
           - inputs
           - funnels
+          - scene_0
+          - scene_1
+          - scene_2
+          - scene_3
+          - scene_4
+          - scene_5
+          - scene_6
+          - scene_7
+          - scene_8
+          - scene_9
+          - scene_10
+          - scene_11
+          - animation
           title: Name
         description: The plot.
       responses:
@@ -904,6 +917,19 @@ paths:
           - tube
           - inputs
           - funnels
+          - scene_0
+          - scene_1
+          - scene_2
+          - scene_3
+          - scene_4
+          - scene_5
+          - scene_6
+          - scene_7
+          - scene_8
+          - scene_9
+          - scene_10
+          - scene_11
+          - animation
           title: Name
         description: The plot.
       responses:
@@ -913,6 +939,87 @@ paths:
             image/svg+xml:
               schema:
                 type: string
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{job_id}/plots/{name}.gif:
+    get:
+      tags:
+      - jobs
+      summary: Get an animation as GIF
+      description: An animation of a finished job, as GIF.
+      operationId: getJobPlotGif
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          description: The plot.
+          enum:
+          - workspace
+          - tracking
+          - tube
+          - inputs
+          - funnels
+          - scene_0
+          - scene_1
+          - scene_2
+          - scene_3
+          - scene_4
+          - scene_5
+          - scene_6
+          - scene_7
+          - scene_8
+          - scene_9
+          - scene_10
+          - scene_11
+          - animation
+          title: Name
+        description: The plot.
+      responses:
+        '200':
+          description: The animation of a run by robots (settings.plant 'mujoco') as an animated GIF.
+          content:
+            image/gif:
+              schema:
+                type: string
+                format: binary
         '401':
           description: Missing or wrong API key
           content:
@@ -3211,6 +3318,35 @@ components:
           minItems: 1
           title: Plot Formats
           description: 'Formats of the plots: PNG by default; add ''svg'' to get SVGs too.'
+        plant:
+          type: string
+          enum:
+          - lumped
+          - mujoco
+          title: Plant
+          description: 'The plant: ''lumped'' (the agents as task-space bodies, the paper''s coupled equations,
+            integrated by Radau) or ''mujoco'' (the robots of ''robots'' and the object in the MuJoCo
+            physics engine, grasps as welds, joint torques J_i^T u_i; adds the joint-space verdicts, the
+            joint trajectories and, with ''plots'', scene_k.png stills and animation.gif).'
+          default: lumped
+        robots:
+          type: string
+          enum:
+          - paper
+          - arm6
+          title: Robots
+          description: 'With plant ''mujoco'': ''paper'' (the paper''s mobile manipulator: a platform
+            moving in x-y and yaw, two joints, three links; 5 actuated DOF) or ''arm6'' (a 6-joint arm
+            on a holonomic base; 9 DOF).'
+          default: paper
+        timestep:
+          type: number
+          maximum: 0.01
+          minimum: 1.0e-05
+          title: Timestep
+          description: 'With plant ''mujoco'': the engine''s fixed step (s); the funnel is checked at
+            every step.'
+          default: 0.0005
       additionalProperties: false
       type: object
       title: SimulationSettingsIn

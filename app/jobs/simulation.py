@@ -196,13 +196,16 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     def sim_progress(fraction: float) -> None:
         progress((1.0 - share) * fraction)
 
+    common: dict[str, Any] = dict(
+        system=_system(settings), initial_state=x0, gains=gains, options=options,
+        cycles=cycles, formula=f, obstacles=frozenset(obstacles),
+        profile=settings.get("profile", "quintic"),
+        sample_rate=float(settings.get("sample_rate", 20.0)), progress=sim_progress)
     try:
-        result = execute(
-            run, ws, system=_system(settings), initial_state=x0, gains=gains, options=options,
-            cycles=cycles, formula=f, obstacles=frozenset(obstacles),
-            profile=settings.get("profile", "quintic"),
-            sample_rate=float(settings.get("sample_rate", 20.0)), progress=sim_progress,
-        )
+        if settings.get("plant", "lumped") == "mujoco":
+            result = _robots(run, ws, settings, common)
+        else:
+            result = execute(run, ws, **common)
     except SimulationError as exc:
         raise JobFailed(f"{type(exc).__name__}: {exc}") from None
     execution = result.as_dict(include_samples=bool(settings.get("include_samples", False)))
@@ -213,12 +216,55 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     out = {
         "plan": plan_out,
         "simulated_time": float(duration),
-        "outcome": outcome(result),
+        "outcome": _with_robots(outcome(result), summary),
         "warnings": notes,
         "execution": execution,
     }
     formats = list(dict.fromkeys(settings.get("plot_formats") or ["png"]))
-    return out, _plots(result, make_plots, formats, progress, 1.0 - share)
+    artifacts = _plots(result, make_plots, formats, progress, 1.0 - share)
+    if make_plots and settings.get("plant", "lumped") == "mujoco":
+        artifacts.update(_pictures(result, out))
+    return out, artifacts
+
+
+def _with_robots(found: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
+    """The outcome, or the joint-space failure (``settings.plant = "mujoco"``) when a robot
+    failed first: which robot, when and why."""
+    first = (summary.get("joint_space") or {}).get("first_failure")
+    if first is None or (found["time"] is not None and found["time"] <= first["time"]):
+        return found
+    return {"verdict": "violated", "failed_verdict": first["verdict"], "time": first["time"],
+            "cause": first["why"]}
+
+
+def _robots(run: Any, ws: Any, settings: dict[str, Any], common: dict[str, Any]) -> Any:
+    """The run executed by robots in MuJoCo (``settings.plant = "mujoco"``)."""
+    import numpy as np
+
+    from sim.plants.mujoco_plant import EngineSettings
+    from sim.run.robots import execute_robots
+
+    if common["initial_state"] is None:
+        c = ws.region(run.prefix[0].region).center
+        common["initial_state"] = np.array([float(v) for v in c] + [0.0] * 9)
+    engine = EngineSettings(timestep=float(settings.get("timestep", 0.0005)))
+    return execute_robots(run, ws, robots=settings.get("robots", "paper"), engine=engine,
+                          **common)
+
+
+def _pictures(result: Any, out: dict[str, Any]) -> Artifacts:
+    """The scene at the start, the switches and the end (``scene_k.png``) and the animation
+    (``animation.gif``), when offscreen rendering works here (else a warning says why)."""
+    from sim import render
+
+    why = render.available()
+    if why is not None:
+        out["warnings"].append(f"no robot pictures: {why}")
+        return {}
+    pictures: Artifacts = {f"scene_{k}.png": png
+                           for k, png in enumerate(render.stills(result).values())}
+    pictures["animation.gif"] = render.animation(result)
+    return pictures
 
 
 _WARM_UP = {

@@ -23,6 +23,21 @@ class PlotName(StrEnum):
     tube = "tube"
     inputs = "inputs"
     funnels = "funnels"
+    # settings.plant "mujoco": the scene at the start, the switches and the end (.png), and
+    # an animation of the run (.gif), rendered by sim.render
+    scene_0 = "scene_0"
+    scene_1 = "scene_1"
+    scene_2 = "scene_2"
+    scene_3 = "scene_3"
+    scene_4 = "scene_4"
+    scene_5 = "scene_5"
+    scene_6 = "scene_6"
+    scene_7 = "scene_7"
+    scene_8 = "scene_8"
+    scene_9 = "scene_9"
+    scene_10 = "scene_10"
+    scene_11 = "scene_11"
+    animation = "animation"
 
 
 class JobLinks(Out):
@@ -115,7 +130,7 @@ def _links(job: Job) -> JobLinks:
     return JobLinks(
         self=base, result=f"{base}/result", events=f"{base}/events", cancel=f"{base}/cancel",
         plots=[f"{base}/plots/{name}" for name in job.artifacts
-               if name.endswith((".png", ".svg"))],
+               if name.endswith((".png", ".svg", ".gif"))],
     )
 
 

@@ -197,6 +197,18 @@ class SimulationSettingsIn(Strict):
     plot_formats: list[PlotFormat] = Field(
         default_factory=lambda: list[PlotFormat](["png"]), min_length=1, max_length=2,
         description="Formats of the plots: PNG by default; add 'svg' to get SVGs too.")
+    plant: Literal["lumped", "mujoco"] = Field(
+        "lumped", description="The plant: 'lumped' (the agents as task-space bodies, the "
+        "paper's coupled equations, integrated by Radau) or 'mujoco' (the robots of "
+        "'robots' and the object in the MuJoCo physics engine, grasps as welds, joint "
+        "torques J_i^T u_i; adds the joint-space verdicts, the joint trajectories and, with "
+        "'plots', scene_k.png stills and animation.gif).")
+    robots: Literal["paper", "arm6"] = Field(
+        "paper", description="With plant 'mujoco': 'paper' (the paper's mobile manipulator: "
+        "a platform moving in x-y and yaw, two joints, three links; 5 actuated DOF) or "
+        "'arm6' (a 6-joint arm on a holonomic base; 9 DOF).")
+    timestep: float = Field(0.0005, ge=1e-5, le=0.01, description="With plant 'mujoco': "
+                            "the engine's fixed step (s); the funnel is checked at every step.")
 
     @model_validator(mode="after")
     def _agents(self) -> SimulationSettingsIn:

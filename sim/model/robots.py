@@ -41,7 +41,9 @@ reach raises :class:`~sim.errors.ParameterError` naming the agent.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -49,7 +51,16 @@ from sim.errors import ParameterError
 from sim.kinematics import FloatArray, rotation
 from sim.params import CoupledSystem, paper_rod_system
 
-__all__ = ["MODELS", "ArmJoint", "RobotModel", "RobotPlacement", "Scene", "build_scene"]
+__all__ = ["MODELS", "ArmJoint", "RobotModel", "RobotPlacement", "Scene", "build_scene", "engine"]
+
+
+def engine() -> Any:
+    """The ``mujoco`` module, imported on first use; offscreen rendering through EGL unless
+    ``MUJOCO_GL`` says otherwise (``osmesa``), set before the import as MuJoCo requires."""
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+
+    return mujoco
 
 PLATFORM_Z = 0.1
 """Height of the platforms' centres (m), the paper's ``p_c,i`` z."""
@@ -212,8 +223,7 @@ COLOURS = ("0.15 0.35 0.85 1", "0.85 0.2 0.2 1", "0.15 0.65 0.25 1", "0.85 0.6 0
 def _ik(model: RobotModel, target: FloatArray) -> FloatArray | None:
     """Arm angles putting the end effector at ``target`` (platform frame, from its centre), by
     damped least squares from the nominal angles; ``None`` when it does not converge."""
-    import mujoco
-
+    mujoco = engine()
     zero = np.zeros(3)
     xml = (_HEADER.format(name="ik", dt=0.001, g=0.0, integrator="Euler")
            + _robot_xml(model, "r", zero, np.zeros(len(model.arm)), False, COLOURS[0])
@@ -244,7 +254,8 @@ def _heading(rot: FloatArray) -> float:
 
 def build_scene(system: CoupledSystem, robots: str, pose: FloatArray, *,
                 timestep: float = 0.001, integrator: str = "implicitfast",
-                gravity_compensation: bool = False) -> Scene:
+                gravity_compensation: bool = False,
+                decor: tuple[tuple[FloatArray, FloatArray, str], ...] = ()) -> Scene:
     """The MJCF of the object (a free body: the system's mass and inertia, drawn as a rod of
     the paper's 0.4 m along its x axis) at ``pose`` (``[p_O; eta_O]``) and one robot of model
     ``robots`` per agent, each welded at its grasp. Each robot has six actuators at its grasp
@@ -252,7 +263,9 @@ def build_scene(system: CoupledSystem, robots: str, pose: FloatArray, *,
     the engine maps a wrench ``u`` to the joints as ``J_i^T u`` (its own Jacobian) and can
     treat the law's velocity feedback implicitly (:mod:`sim.plants.mujoco_plant`). With
     ``gravity_compensation`` the engine cancels the weight of the robots' own links (MuJoCo's
-    ``gravcomp``: not in the paper, whose agents' dynamics are unknown to the controller)."""
+    ``gravcomp``: not in the paper, whose agents' dynamics are unknown to the controller).
+    ``decor`` are visual-only boxes ``(centre, half-size, rgba)`` (the regions, for the
+    pictures)."""
     if robots not in MODELS:
         raise ParameterError("robots", f"must be one of {sorted(MODELS)}, got {robots!r}")
     model = MODELS[robots]
@@ -294,6 +307,8 @@ def build_scene(system: CoupledSystem, robots: str, pose: FloatArray, *,
         '<geom name="object" type="capsule" fromto="-0.2 0 0 0.2 0 0" size="0.02" '
         'rgba="0.05 0.05 0.05 1" mass="0"/></body>'
         + '<site name="world" pos="0 0 0" size="0.001"/>'
+        + "".join(f'<geom type="box" pos="{_f(c)}" size="{_f(h)}" rgba="{rgba}" '
+                  'contype="0" conaffinity="0" mass="0"/>' for c, h, rgba in decor)
         + "".join(bodies) + "</worldbody><equality>" + "".join(welds)
         + "</equality><actuator>" + "".join(motors) + "</actuator></mujoco>"
     )
@@ -302,8 +317,7 @@ def build_scene(system: CoupledSystem, robots: str, pose: FloatArray, *,
 
 def _quat_of(rot: FloatArray) -> tuple[float, float, float, float]:
     """Unit quaternion ``(w, x, y, z)`` of a rotation matrix."""
-    import mujoco
-
+    mujoco = engine()
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.ascontiguousarray(rot).reshape(-1))
     return (float(q[0]), float(q[1]), float(q[2]), float(q[3]))

@@ -40,7 +40,7 @@ from sim.controller import PPCController
 from sim.errors import ParameterError
 from sim.funnel import Funnel
 from sim.kinematics import FloatArray, euler_from_rotation, euler_rate_jacobian_inv
-from sim.model.robots import Scene, build_scene
+from sim.model.robots import Scene, build_scene, engine
 from sim.params import CoupledSystem
 
 __all__ = ["EngineSettings", "MujocoPlant", "StepLog", "velocity_gains"]
@@ -134,15 +134,15 @@ class MujocoPlant:
     object starting at ``pose`` (``[p_O; eta_O]``) at rest."""
 
     def __init__(self, system: CoupledSystem, robots: str, pose: FloatArray,
-                 settings: EngineSettings | None = None) -> None:
-        import mujoco
-
+                 settings: EngineSettings | None = None,
+                 decor: tuple[tuple[FloatArray, FloatArray, str], ...] = ()) -> None:
+        mujoco = engine()
         self.settings = settings or EngineSettings()
         self.system = system
         self.scene: Scene = build_scene(
             system, robots, pose, timestep=self.settings.timestep,
             integrator=self.settings.integrator,
-            gravity_compensation=self.settings.gravity_compensation)
+            gravity_compensation=self.settings.gravity_compensation, decor=decor)
         self.model = mujoco.MjModel.from_xml_string(self.scene.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
@@ -157,7 +157,7 @@ class MujocoPlant:
                      for i in range(self.n)]
         self.q_start = [self.data.qpos[a].copy() for a in self.qadr]
         self.redundant = self.scene.model.dof > 6
-        self.geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] != self.obj]
+        self.geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] not in (0, self.obj)]
         self.geom_robot = np.array([int(m.body(m.geom_bodyid[g]).name[1:].split("_")[0]) - 1
                                     for g in self.geoms])
         self.offsets = np.array([a.grasp.offset for a in system.agents])
@@ -191,8 +191,7 @@ class MujocoPlant:
              log: StepLog) -> bool:
         """Step until ``t_end`` (s) under the law of ``funnel``; ``False`` when it stopped
         early (funnel exit, step cap, or a state past the Euler guard; ``log`` says)."""
-        import mujoco
-
+        mujoco = engine()
         m, d = self.model, self.data
         dt = self.settings.timestep
         n_steps = round((t_end - d.time) / dt)
@@ -244,8 +243,7 @@ class MujocoPlant:
         """``J_i`` from the engine: the null-space torque of a redundant robot, and at a
         record step the joints, the smallest singular value, the wrench no torque produces
         and the weld's error."""
-        import mujoco
-
+        mujoco = engine()
         m, d = self.model, self.data
         jacp, jacr = self._jacp, self._jacr
         if self.redundant:

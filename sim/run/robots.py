@@ -124,7 +124,7 @@ def execute_robots(
     if t_total / engine.timestep > engine.max_steps:
         raise ParameterError("engine.max_steps", f"the run needs {t_total / engine.timestep:.0f}"
                              f" engine steps, over max_steps = {engine.max_steps}")
-    plant = MujocoPlant(system, robots, x[:6], engine)
+    plant = MujocoPlant(system, robots, x[:6], engine, _floor(workspace, obstacles))
     ctrl = PPCController(system.grasps, system.load_shares, gains, options,
                          l0=float(workspace.l0))
     height = float(x[2]) if workspace.planar else None
@@ -203,6 +203,30 @@ def execute_robots(
               np.array([q for lg in logs for q in lg.qpos]))
     return RobotExecution(**{f: getattr(result, f) for f in ExecutionResult.__dataclass_fields__},
                           robots=robots_out["data"], plant=plant, frames=frames)
+
+
+def _floor(workspace: Workspace, obstacles: frozenset[str] | set[str],
+           ) -> tuple[tuple[FloatArray, FloatArray, str], ...]:
+    """The regions as floor tiles for the pictures: obstacles red, other labelled regions
+    blue or green, the rest two greys (at most 400 tiles; none for larger grids)."""
+    if len(workspace.regions) > 400:
+        return ()
+    geo = Geometry.of(workspace)
+    out = []
+    for r in workspace.regions:
+        lo, hi = geo.lower[r.id - 1], geo.upper[r.id - 1]
+        c = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, -0.005])
+        h = np.array([(hi[0] - lo[0]) / 2 * 0.98, (hi[1] - lo[1]) / 2 * 0.98, 0.005])
+        if r.labels & frozenset(obstacles):
+            rgba = "0.85 0.25 0.25 1"
+        elif "green" in r.labels:
+            rgba = "0.3 0.75 0.35 1"
+        elif r.labels:
+            rgba = "0.35 0.5 0.9 1"
+        else:
+            rgba = "0.82 0.82 0.82 1" if sum(r.index) % 2 else "0.72 0.72 0.72 1"
+        out.append((c, h, rgba))
+    return tuple(out)
 
 
 def _robots_part(plant: MujocoPlant, logs: list[StepLog], workspace: Workspace,

@@ -263,6 +263,20 @@ def get_job_plot_svg(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Respons
     return _plot(jobs, job_id, name, "svg")
 
 
+@router.get(
+    "/jobs/{job_id}/plots/{name}.gif", operation_id="getJobPlotGif", response_class=Response,
+    summary="Get an animation as GIF",
+    responses={200: {"description": "The animation of a run by robots (settings.plant "
+                     "'mujoco') as an animated GIF.",
+                     "content": {"image/gif": {"schema": {"type": "string",
+                                                          "format": "binary"}}}},
+               **problem_responses(401, 404, 422, 503)},
+)
+def get_job_plot_gif(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Response:
+    """An animation of a finished job, as GIF."""
+    return _plot(jobs, job_id, name, "gif")
+
+
 @router.post("/test-jobs", operation_id="createTestJob", status_code=202,
              summary="Submit a test job",
              response_model=JobOut, include_in_schema=False)
