@@ -1,0 +1,202 @@
+"""The ``"mujoco"`` plant: the robots' scene, the torque mapping, the joint-space verdicts and
+the pictures (short runs: fractions of a second of simulated time)."""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+
+from planner import TimedRun, Visit
+from sim.controller import PPCController
+from sim.errors import ParameterError
+from sim.model.robots import MODELS, build_scene, engine
+from sim.paper import paper_initial_state, paper_workspace
+from sim.params import paper_rod_system
+from sim.plants.mujoco_plant import EngineSettings, MujocoPlant, StepLog, velocity_gains
+from sim.run.robots import execute_robots
+from sim.trajectory import Segment
+from sim.verdicts.joint_space import JointRecord, _segment_distance, joint_verdicts
+
+POSE = np.array([1.6, 2.0, 0.44, 0.0, 0.0, 0.0])
+
+
+def test_the_paper_robots_stand_where_section_v_puts_them() -> None:
+    scene = build_scene(paper_rod_system(), "paper", POSE)
+    mujoco = engine()
+    m = mujoco.MjModel.from_xml_string(scene.xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    assert [list(np.round(r.platform[:2], 9)) for r in scene.robots] == [
+        [1.06, 2.0], [2.14, 2.0], [1.6, 2.34]]
+    assert [round(float(r.platform[2]), 9) for r in scene.robots] == [
+        0.0, round(math.pi, 9), round(-math.pi / 2, 9)]
+    for r in scene.robots:
+        assert np.allclose(r.q0[3:], [math.pi / 4, math.pi / 4], atol=1e-9)
+    grasps = [(1.4, 2.0, 0.44), (1.8, 2.0, 0.44), (1.6, 2.0, 0.44)]
+    for i, g in enumerate(grasps):
+        assert np.allclose(d.site_xpos[m.site(f"r{i + 1}_ee").id], g, atol=1e-9)
+    assert m.neq == 3 and m.nu == 18  # a weld and six grasp actuators per robot
+    assert MODELS["paper"].dof == 5 and MODELS["arm6"].dof == 9
+
+
+def test_an_unreachable_grasp_is_refused_with_the_agent_named() -> None:
+    with pytest.raises(ParameterError, match=r"agents\[0\].grasp.*cannot reach"):
+        build_scene(paper_rod_system(), "paper", np.array([1.6, 2.0, 3.0, 0.0, 0.0, 0.0]))
+    with pytest.raises(ParameterError, match="robots"):
+        build_scene(paper_rod_system(), "puma", POSE)
+
+
+def test_the_engine_applies_j_transpose_u_at_each_grasp() -> None:
+    """The grasp actuators are the engine's own Jacobian: the torques are J_i^T u_i."""
+    system = paper_rod_system()
+    plant = MujocoPlant(system, "arm6", POSE)
+    mujoco = engine()
+    m, d = plant.model, plant.data
+    moment = np.zeros((m.nu, m.nv))
+    mujoco.mju_sparse2dense(moment, d.actuator_moment, d.moment_rownnz, d.moment_rowadr,
+                            d.moment_colind)
+    jp, jr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+    for i in range(3):
+        mujoco.mj_jac(m, d, jp, jr, d.site_xpos[plant.ee_site[i]], plant.ee[i])
+        assert np.allclose(moment[6 * i:6 * i + 6], np.vstack([jp, jr]), atol=1e-12)
+        assert len(plant.dofs[i]) == 9
+
+
+def test_velocity_gains_are_the_laws_slope() -> None:
+    system = paper_rod_system()
+    ctrl = PPCController(system.grasps, system.load_shares, l0=0.5)
+    seg = Segment((2.0, 2.0, 0.44), (6.0, 2.0, 0.44), 0.0, 5.0)
+    x = np.array([1.8, 2.0, 0.44, 0, 0, 0, 0.05, 0, 0, 0, 0, 0], dtype=float)
+    funnel = ctrl.start(0.0, x, seg)
+    t, h = 0.3, 1e-7
+    k = velocity_gains(ctrl, funnel, t, x)
+    for dof in range(3):
+        up, dn = x.copy(), x.copy()
+        up[6 + dof] += h
+        dn[6 + dof] -= h
+        w_up, w_dn = ctrl.net_wrench_list(t, up.tolist(), funnel), \
+            ctrl.net_wrench_list(t, dn.tolist(), funnel)
+        assert w_up is not None and w_dn is not None
+        slope = -(w_up[dof] - w_dn[dof]) / (2 * h)
+        assert slope == pytest.approx(k[dof], rel=1e-5)
+
+
+def _run(robots: str, seconds: str, *, start: tuple[float, float]) -> object:
+    ws = paper_workspace()
+    c1, c2 = ws.region(1), ws.region(2)
+    dur = Fraction(seconds)
+    run = TimedRun(prefix=(Visit(1, Fraction(0), c1.labels, c1.center),),
+                   cycle=(Visit(2, dur, c2.labels, c2.center),), period=2 * dur)
+    x0 = np.array([start[0], start[1], 0.44, *[0.0] * 9])
+    return execute_robots(run, ws, robots=robots, initial_state=x0, sample_rate=20,
+                          obstacles={"obs"})
+
+
+def test_a_short_run_reports_the_verdicts_and_the_joints() -> None:
+    """The paper's gains from the paper's 0.4 m start error: the funnel is held for a while,
+    then lost at the fixed step (docs/robots.md), a genuine failure; the joint trajectories
+    and the joint-space verdicts are there either way."""
+    result = _run("paper", "1/2", start=(1.6, 2.0))
+    data = result.as_dict(include_samples=False)
+    robots = data["robots"]
+    assert robots["model"] == "paper" and robots["dof"] == 5
+    assert len(robots["q"]) == 3 and len(robots["q"][0]) == 5
+    assert robots["t"][0] == 0.0 and len(robots["q"][0][0]) == len(robots["t"])
+    names = [v["name"] for v in data["summary"]["joint_space"]["verdicts"]]
+    assert names == ["joint_limits", "manipulability", "robot_collisions",
+                     "obstacle_collisions", "within_L_hat"]
+    assert data["settings"]["plant"] == "mujoco"
+    assert data["settings"]["solver"]["engine"] == "mujoco"
+    assert data["summary"]["solver"]["steps"] > 0
+    task = {v["name"] for v in data["summary"]["verdicts"]}
+    assert {"initial", "funnel_s", "tube", "containment", "obstacles"} <= task
+    fail = result.failure
+    assert fail is not None and fail.cause == "genuine" and 0.0 < fail.time < 0.5
+    assert result.frames is not None and len(result.frames[0]) > 10
+
+
+def test_joint_verdicts_fail_on_a_collision_and_name_the_robot() -> None:
+    t = np.array([0.0, 1.0, 2.0])
+    seg = np.zeros((3, 2, 2, 3))
+    seg[:, 0, 1] = [0.0, 0.0, 0.1]  # robot 1 at the origin
+    seg[:, 1, 0] = seg[:, 1, 1] = [[1.0, 0, 0], [0.5, 0, 0], [0.05, 0, 0]]  # robot 2 comes in
+    rec = JointRecord(t, np.zeros((3, 2, 5)), np.full((3, 2), 0.2), seg, np.array([0.1, 0.1]),
+                      np.array([0, 1]), np.zeros((3, 3)), np.array([[-1.0, 1.0], [-2, 2]]),
+                      ("x", "y", "yaw", "q1", "q2"))
+    verdicts, first = joint_verdicts(rec, obstacles=[], planar=True, l_hat=1.5)
+    by = {v.name: v for v in verdicts}
+    assert not by["robot_collisions"].holds and by["robot_collisions"].first_failure == 2.0
+    assert by["joint_limits"].holds and by["manipulability"].holds
+    assert first is not None and first["time"] == 2.0 and first["verdict"] == "robot_collisions"
+    assert "robot 1 failed first" in str(first["why"])
+
+
+def test_segment_distance() -> None:
+    a0 = np.array([[0.0, 0, 0], [0, 0, 0]])
+    a1 = np.array([[1.0, 0, 0], [0, 0, 0]])
+    b0 = np.array([[0.5, 1, 0], [3, 4, 0]])
+    b1 = np.array([[0.5, 2, 0], [3, 4, 0]])
+    assert np.allclose(_segment_distance(a0, a1, b0, b1), [1.0, 5.0])
+
+
+def test_engine_settings_are_checked() -> None:
+    with pytest.raises(ParameterError, match="timestep"):
+        EngineSettings(timestep=0.1)
+    log = StepLog()
+    assert log.exit is None and log.steps == 0
+
+
+def _render_reason() -> str | None:
+    from sim import render
+
+    return render.available()
+
+
+def test_pictures_are_bounded_pngs_and_a_gif() -> None:
+    """Rendering runs here: .ci/run installs libegl1 and libegl-mesa0 (MUJOCO_GL=egl)."""
+    why = _render_reason()
+    if why is not None:
+        pytest.skip(why)
+    from sim import render
+
+    result = _run("paper", "1/4", start=(2.0, 2.0))
+    stills = render.stills(result, [0.0, 0.1], width=160, height=120)
+    assert len(stills) == 2 and all(v.startswith(b"\x89PNG") for v in stills.values())
+    gif = render.animation(result, frames=4, width=64, height=48)
+    assert gif.startswith(b"GIF89a") and len(gif) < 200_000
+    with pytest.raises(ParameterError):
+        render.animation(result, frames=1000)
+
+
+def test_paper_initial_state_is_the_default_start() -> None:
+    assert np.allclose(paper_initial_state()[:3], POSE[:3])
+
+
+def test_the_simulation_job_runs_the_mujoco_plant_with_pictures() -> None:
+    """settings.plant 'mujoco' through the job runner: joint-space verdicts, joints, stills
+    and the animation among the artifacts (a 0.3 s run)."""
+    from app.jobs.simulation import simulate
+
+    request = {
+        "run": {"prefix": [{"region": 1, "time": 0}], "cycle": [{"region": 2, "time": 0.3}],
+                "period": 0.6},
+        "workspace": {"cells": [4, 4], "l_hat": "1.5", "l0": "0.5",
+                      "labels": {"6": ["obs"], "10": ["obs"]}},
+        "initial": {"position": [2.0, 2.0, 0.44]},
+        "formula": "G[0,inf) !obs", "cycles": 1,
+        "settings": {"sample_rate": 10, "plant": "mujoco", "robots": "paper", "plots": True},
+    }
+    limits = {"max_formula_length": 10_000, "max_formula_depth": 200, "max_grid_cells": 100,
+              "plan_max_states": 1000, "plan_time_budget_s": 10.0,
+              "max_simulation_seconds": 10.0}
+    out, artifacts = simulate({"request": request, "limits": limits}, lambda f: None)
+    execution = out["execution"]
+    assert execution["robots"]["model"] == "paper"
+    assert execution["summary"]["joint_space"]["verdicts"]
+    if _render_reason() is None:
+        assert "animation.gif" in artifacts and "scene_0.png" in artifacts
+    else:
+        assert any("no robot pictures" in w for w in out["warnings"])
