@@ -422,6 +422,27 @@ function renderSimulation(result, job) {
   $("sim-summary").hidden = false;
   setupPlayer(e.samples);
   loadPlots(job);
+  loadAnimation(job);
+}
+
+// settings.plant "mujoco": the robots' animation (animation.gif), shown after the plots
+// (the scene_k.png stills come with the plots); nothing when the job has none.
+async function loadAnimation(job) {
+  const path = (job.links.plots || []).find((p) => p.endsWith("/animation.gif"));
+  if (!path) return;
+  const fig = document.createElement("figure");
+  const img = document.createElement("img");
+  img.alt = "animation of the run by the robots";
+  img.dataset.plot = "animation";
+  const cap = document.createElement("figcaption");
+  cap.textContent = "robots (MuJoCo)";
+  fig.append(img, cap);
+  $("plots").appendChild(fig);
+  try {
+    img.src = URL.createObjectURL(await call("GET", path, undefined, { blob: true }));
+  } catch (err) {
+    cap.textContent = `animation: ${err.message}`;
+  }
 }
 
 async function loadPlots(job) {

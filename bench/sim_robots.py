@@ -1,0 +1,81 @@
+"""Real-time factor of the ``"mujoco"`` plant (the robots in MuJoCo) beside the lumped one.
+
+Run: ``python bench/sim_robots.py`` (``--repeats N``). Each row is the median over the
+repeats of one :func:`sim.run.robots.execute_robots` call on the paper's example (its run,
+its start, the paper's gains; no pictures): the simulated time actually executed (the
+engine stops at the first step outside the funnel, see docs/robots.md) over the wall time,
+and the engine steps per wall second. The lumped row is :func:`sim.execute.execute` on the
+same run, the baseline in the same process. Goal: >= 10x real time with the paper's robots.
+Writes ``bench/results/sim_robots.json``. Kept apart from ``bench/sim.py`` so that the two
+benches can change independently; ``mujoco_rows`` is the function to call from there.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from sim.execute import execute
+from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.run.robots import execute_robots
+
+
+def mujoco_rows(repeats: int = 3) -> list[dict[str, object]]:
+    """One row per plant/robot model: simulated s, median wall s, x real time, steps/s."""
+    ws = paper_workspace()
+    run = paper_run("paper", ws)
+    rows = []
+    cases = [("lumped", None), ("mujoco paper", "paper"), ("mujoco arm6", "arm6")]
+    for name, robots in cases:
+        walls, last = [], None
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            if robots is None:
+                last = execute(run, ws, initial_state=paper_initial_state(),
+                               formula=PAPER_FORMULA)
+            else:
+                last = execute_robots(run, ws, robots=robots,
+                                      initial_state=paper_initial_state(),
+                                      formula=PAPER_FORMULA)
+            walls.append(time.perf_counter() - t0)
+        assert last is not None
+        simulated = float(last.summary["simulated_time"])
+        med = statistics.median(walls)
+        steps = int(last.summary["solver"]["steps"])
+        rows.append({"case": name, "simulated_s": simulated, "median_wall_s": med,
+                     "x_real_time": simulated / med, "steps": steps,
+                     "steps_per_wall_s": steps / med, "ok": bool(last.ok),
+                     "stopped_at": None if last.failure is None else last.failure.time})
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeats", type=int, default=3)
+    args = ap.parse_args()
+    rows = mujoco_rows(args.repeats)
+    print(f"{'case':<14} {'sim s':>7} {'median wall s':>14} {'x real time':>12} {'steps':>7}"
+          f" {'steps/s':>9} {'stopped at':>11}")
+    for r in rows:
+        print(f"{r['case']:<14} {r['simulated_s']:>7.3f} {r['median_wall_s']:>14.3f} "
+              f"{r['x_real_time']:>12.3f} {r['steps']:>7} {r['steps_per_wall_s']:>9.0f} "
+              f"{r['stopped_at'] if r['stopped_at'] is not None else '-':>11}")
+    out = Path(__file__).resolve().parent / "results" / "sim_robots.json"
+    out.write_text(json.dumps({"bench": "sim_robots", "repeats": args.repeats,
+                               "machine": {"python": platform.python_version(),
+                                           "cpus": os.cpu_count(),
+                                           "load": os.getloadavg()[0]},
+                               "goal_x_real_time_paper_robots": 10.0, "rows": rows},
+                              indent=1) + "\n", encoding="utf-8")
+
+
+if __name__ == "__main__":
+    main()
