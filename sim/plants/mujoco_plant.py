@@ -37,9 +37,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sim.controller import PPCController
-from sim.errors import ParameterError
+from sim.errors import KinematicSingularityError, ParameterError
 from sim.funnel import Funnel
-from sim.kinematics import FloatArray, euler_from_rotation, euler_rate_jacobian_inv
+from sim.kinematics import FloatArray
 from sim.model.robots import Scene, build_scene, engine
 from sim.params import CoupledSystem
 
@@ -48,9 +48,6 @@ __all__ = ["EngineSettings", "MujocoPlant", "StepLog", "velocity_gains"]
 NULL_KP = 5.0
 """Stiffness of the null-space posture torque (N m/rad, N/m)."""
 NULL_KD = 2.0
-_IMPLICIT = np.array([1.0, 1.0, 1.0, 0.0, 0.0, 0.0])
-"""Which DOFs' velocity gains the engine integrates implicitly: the forces. (The torques
-stay explicit: made implicit, the grasp welds' compliance destabilised the roll.)"""
 """Damping of the null-space posture torque (N m s/rad, N s/m)."""
 
 
@@ -64,7 +61,7 @@ class EngineSettings:
 
     timestep: float = 0.0005
     integrator: str = "implicitfast"
-    record_rate: float = 200.0
+    record_rate: float = 100.0
     max_steps: int = 2_000_000
     gravity_compensation: bool = False
 
@@ -110,23 +107,25 @@ class StepLog:
     stopped: str = ""
 
 
-def velocity_gains(ctrl: PPCController, funnel: Funnel, t: float, x: FloatArray) -> FloatArray:
-    """``g_v d a_k / d e_v,k`` (6): how steeply the law's net wrench falls with the velocity
-    error, per DOF, inside the funnel (``(4 / rho_v^2) (1 + xi eps) / (1 - xi^2)^2`` times
-    ``g_v``). It only tells the engine's implicit integrator the law's local damping (the
-    wrench itself is the law's, exactly); the rotational ones are taken as torque-per-rate
-    gains about the world axes (``J_O ~ I`` near the paper's ``eta = 0``)."""
+def velocity_gains(ctrl: PPCController, funnel: Funnel, t: float, x: FloatArray) -> list[float]:
+    """``g_v d a_k / d e_v,k`` for the forces (k = x, y, z; 0 for the torques): how steeply
+    the law's net force falls with the velocity error, inside the funnel
+    (``g_v (4 / rho_v^2) (1 + xi eps) / (1 - xi^2)^2``). It only tells the engine's implicit
+    integrator the law's local damping (the wrench itself is the law's, exactly). The torques
+    stay explicit: made implicit, the welds' compliance destabilised the roll (the engine's
+    constraint forces do not see the implicit damping)."""
     pd, vd = funnel.segment.scalar(t)
     rs, rv = funnel.scalars(t)
     ff, gs = ctrl.funnels.ff, ctrl.funnels.g_s_list
-    out = np.empty(6)
-    for k in range(6):
+    gv = ctrl.gains.g_v
+    out = [0.0] * 6
+    for k in range(3):
         xi = (x[k] - pd[k]) / rs[k]
         eps = math.log1p(xi) - math.log1p(-xi)
         xv = (x[6 + k] - ff * vd[k] + gs[k] * eps) / rv[k]
         ev = math.log1p(xv) - math.log1p(-xv)
-        out[k] = 4.0 * (1.0 + xv * ev) / ((1.0 - xv * xv) ** 2 * rv[k] * rv[k])
-    return np.asarray(ctrl.gains.g_v * out)
+        out[k] = gv * 4.0 * (1.0 + xv * ev) / ((1.0 - xv * xv) ** 2 * rv[k] * rv[k])
+    return out
 
 
 class MujocoPlant:
@@ -160,11 +159,11 @@ class MujocoPlant:
         self.geoms = [g for g in range(m.ngeom) if m.geom_bodyid[g] not in (0, self.obj)]
         self.geom_robot = np.array([int(m.body(m.geom_bodyid[g]).name[1:].split("_")[0]) - 1
                                     for g in self.geoms])
-        self.offsets = np.array([a.grasp.offset for a in system.agents])
-        self.shares = np.array(system.load_shares)
+        self._offsets = [tuple(a.grasp.offset) for a in system.agents]
+        self._shares = [float(c) for c in system.load_shares]
         self._jacp = np.zeros((3, m.nv))
         self._jacr = np.zeros((3, m.nv))
-        self._eta = np.asarray(pose, dtype=np.float64)[3:6].copy()
+        self._eta = [float(v) for v in np.asarray(pose, dtype=np.float64)[3:6]]
         dist = [system.payload.disturbance, *(a.disturbance for a in system.agents)]
         self._dist = (np.array([w.amplitude for w in dist]),
                       np.array([w.frequency for w in dist]), np.array([w.phase for w in dist]))
@@ -177,15 +176,30 @@ class MujocoPlant:
         return float(self.data.time)
 
     def object_state(self) -> FloatArray:
-        """``[p_O, eta_O, p_O_dot, eta_O_dot]`` (12) from the free body; ``eta_O`` on the ZYX
-        branch nearest the previous one."""
+        """``[p_O, eta_O, p_O_dot, eta_O_dot]`` (12) from the free body; ``eta_O`` the ZYX
+        angles, each nearest the previous one (the pitch stays within the controller's
+        80 deg guard, so the principal branch is the one). Scalar code: called every step."""
         d = self.data
-        rot = d.xmat[self.obj].reshape(3, 3)
-        eta = euler_from_rotation(rot, self._eta)
-        self._eta = eta
-        omega = rot @ d.qvel[3:6]  # the free joint's angular velocity is in the body frame
-        eta_dot = euler_rate_jacobian_inv(eta, math.radians(89.0)) @ omega
-        return np.concatenate([d.qpos[0:3], eta, d.qvel[0:3], eta_dot])
+        r = d.xmat[self.obj].tolist()
+        phi = math.atan2(r[7], r[8])
+        theta = math.atan2(-r[6], math.hypot(r[0], r[3]))
+        psi = math.atan2(r[3], r[0])
+        ref = self._eta
+        two_pi = 2.0 * math.pi
+        phi += two_pi * round((ref[0] - phi) / two_pi)
+        psi += two_pi * round((ref[2] - psi) / two_pi)
+        self._eta = [phi, theta, psi]
+        wx, wy, wz = d.qvel[3:6].tolist()  # the free joint's angular velocity: body frame
+        ox = r[0] * wx + r[1] * wy + r[2] * wz
+        oy = r[3] * wx + r[4] * wy + r[5] * wz
+        oz = r[6] * wx + r[7] * wy + r[8] * wz
+        ct, st = math.cos(theta), math.sin(theta)
+        if ct < 1e-6:
+            raise KinematicSingularityError("object", theta, math.pi / 2)
+        cp, sp = math.cos(psi), math.sin(psi)
+        rate = ((cp * ox + sp * oy) / ct, -sp * ox + cp * oy,
+                (cp * ox + sp * oy) * st / ct + oz)
+        return np.array([*d.qpos[0:3].tolist(), phi, theta, psi, *d.qvel[0:3].tolist(), *rate])
 
     def step(self, ctrl: PPCController, funnel: Funnel, t_end: float, record_every: int,
              log: StepLog) -> bool:
@@ -205,8 +219,8 @@ class MujocoPlant:
                 log.stopped = "funnel"
                 return False
             record = k % record_every == 0
-            gains = velocity_gains(ctrl, funnel, t, x) * _IMPLICIT
-            self._apply(t, x, np.array(wrench), gains, log if record else None)
+            gains = velocity_gains(ctrl, funnel, t, x)
+            self._apply(t, x, wrench, gains, log if record else None)
             if record:
                 log.t.append(t)
                 log.x.append(x)
@@ -218,24 +232,36 @@ class MujocoPlant:
         mujoco.mj_forward(m, d)
         return True
 
-    def _apply(self, t: float, x: FloatArray, wrench: FloatArray, gains: FloatArray,
+    def _apply(self, t: float, x: FloatArray, wrench: list[float], gains: list[float],
                log: StepLog | None) -> None:
         """Set every robot's grasp wrench from the net wrench (its six actuators: ``ctrl =
         u_i + k_i v_i`` with the bias ``-k_i v_i``, so the explicit force is exactly ``u_i``
         and the engine integrates the law's velocity feedback ``k_i = c_i g`` implicitly),
-        the null-space torques of redundant robots, and the disturbances."""
+        the null-space torques of redundant robots, and the disturbances. Scalar code."""
         m, d = self.model, self.data
-        rot = d.xmat[self.obj].reshape(3, 3)
-        force, torque = wrench[:3], wrench[3:]
-        levers = self.offsets @ rot.T  # rho_i = R_O r_i, (N, 3)
-        moment = torque[None, :] - np.cross(levers, force[None, :])
-        u = self.shares[:, None] * np.concatenate([np.broadcast_to(force, (self.n, 3)),
-                                                    moment], axis=1)  # (N, 6) physical
-        k = self.shares[:, None] * gains[None, :]
-        d.ctrl[:] = (u + k * d.actuator_velocity.reshape(self.n, 6)).reshape(-1)
-        m.actuator_biasprm[:, 2] = -k.reshape(-1)
+        r = d.xmat[self.obj].tolist()
+        fx, fy, fz, tx, ty, tz = wrench
+        vel = d.actuator_velocity.tolist()
+        ctrl: list[float] = []
+        bias: list[float] = []
+        levers = []
+        for i, (ox, oy, oz) in enumerate(self._offsets):
+            c = self._shares[i]
+            rx = r[0] * ox + r[1] * oy + r[2] * oz
+            ry = r[3] * ox + r[4] * oy + r[5] * oz
+            rz = r[6] * ox + r[7] * oy + r[8] * oz
+            levers.append((rx, ry, rz))
+            u = (c * fx, c * fy, c * fz, c * (tx - (ry * fz - rz * fy)),
+                 c * (ty - (rz * fx - rx * fz)), c * (tz - (rx * fy - ry * fx)))
+            for k in range(6):
+                g = c * gains[k]
+                ctrl.append(u[k] + g * vel[6 * i + k])
+                bias.append(-g)
+        d.ctrl[:] = ctrl
+        m.actuator_biasprm[:, 2] = bias
         if self.redundant or log is not None:
-            self._joint_terms(x, u, levers, log)
+            u_all = np.array(ctrl) + np.array(bias) * np.array(vel)
+            self._joint_terms(x, u_all.reshape(self.n, 6), np.array(levers), log)
         self._disturb(t)
 
     def _joint_terms(self, x: FloatArray, u: FloatArray, levers: FloatArray,

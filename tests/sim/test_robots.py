@@ -115,7 +115,7 @@ def test_a_short_run_reports_the_verdicts_and_the_joints() -> None:
     assert {"initial", "funnel_s", "tube", "containment", "obstacles"} <= task
     fail = result.failure
     assert fail is not None and fail.cause == "genuine" and 0.0 < fail.time < 0.5
-    assert result.frames is not None and len(result.frames[0]) > 10
+    assert result.frames is not None and len(result.frames[0]) >= 5
 
 
 def test_joint_verdicts_fail_on_a_collision_and_name_the_robot() -> None:
