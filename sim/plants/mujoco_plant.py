@@ -57,13 +57,17 @@ class EngineSettings:
     ``Euler``), the rate (Hz) the run is recorded at for the verdicts (``record_rate``; the
     funnel itself is checked at every step), ``max_steps`` (engine steps per run) and
     ``gravity_compensation`` (the engine cancels the robots' own link weights; not in the
-    paper, off by default)."""
+    paper, off by default) and ``feedback``: ``"grasp"`` (default, the paper's Remark: each
+    agent computes the object's state from its own end effector through its grasp,
+    ``R_O = R_Ei Rbar_i^T``, ``p_O = p_Ei - R_O r_i``, ``omega_O = omega_Ei``) or
+    ``"object"`` (every agent reads the object's free body itself)."""
 
     timestep: float = 0.0005
     integrator: str = "implicitfast"
     record_rate: float = 100.0
     max_steps: int = 2_000_000
     gravity_compensation: bool = False
+    feedback: str = "grasp"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.timestep) and 1e-5 <= self.timestep <= 0.01):
@@ -73,6 +77,8 @@ class EngineSettings:
         if not (math.isfinite(self.record_rate) and 0.0 < self.record_rate <= 1.0 / self.timestep):
             raise ParameterError("record_rate", f"must be in (0, 1/timestep] Hz, got "
                                  f"{self.record_rate}")
+        if self.feedback not in ("grasp", "object"):
+            raise ParameterError("feedback", "must be grasp or object")
         if self.max_steps < 1:
             raise ParameterError("max_steps", f"must be >= 1, got {self.max_steps}")
 
@@ -80,7 +86,8 @@ class EngineSettings:
         """Plain-JSON view."""
         return {"engine": "mujoco", "timestep": self.timestep, "integrator": self.integrator,
                 "record_rate": self.record_rate, "max_steps": self.max_steps,
-                "gravity_compensation": self.gravity_compensation}
+                "gravity_compensation": self.gravity_compensation,
+                "feedback": self.feedback}
 
 
 @dataclass
@@ -107,19 +114,21 @@ class StepLog:
     stopped: str = ""
 
 
-def velocity_gains(ctrl: PPCController, funnel: Funnel, t: float, x: FloatArray) -> list[float]:
+def velocity_gains(ctrl: PPCController, funnel: Funnel, t: float, x: FloatArray | list[float],
+                   dofs: int = 3) -> list[float]:
     """``g_v d a_k / d e_v,k`` for the forces (k = x, y, z; 0 for the torques): how steeply
     the law's net force falls with the velocity error, inside the funnel
-    (``g_v (4 / rho_v^2) (1 + xi eps) / (1 - xi^2)^2``). It only tells the engine's implicit
-    integrator the law's local damping (the wrench itself is the law's, exactly). The torques
-    stay explicit: made implicit, the welds' compliance destabilised the roll (the engine's
-    constraint forces do not see the implicit damping)."""
+    (``g_v (4 / rho_v^2) (1 + xi eps) / (1 - xi^2)^2``); ``dofs = 6`` adds the torques' (per
+    Euler rate, taken about the world axes: ``J_O ~ I`` near ``eta = 0``). It only tells the
+    engine's implicit integrator the law's local damping (the wrench itself is the law's,
+    exactly). With ``feedback = "object"`` the torques stay explicit: the law then reads the
+    object across the welds' compliance, and made implicit that destabilised the roll."""
     pd, vd = funnel.segment.scalar(t)
     rs, rv = funnel.scalars(t)
     ff, gs = ctrl.funnels.ff, ctrl.funnels.g_s_list
     gv = ctrl.gains.g_v
     out = [0.0] * 6
-    for k in range(3):
+    for k in range(dofs):
         xi = (x[k] - pd[k]) / rs[k]
         eps = math.log1p(xi) - math.log1p(-xi)
         xv = (x[6 + k] - ff * vd[k] + gs[k] * eps) / rv[k]
@@ -169,6 +178,10 @@ class MujocoPlant:
                       np.array([w.frequency for w in dist]), np.array([w.phase for w in dist]))
         self._dist_bodies = np.array([self.obj, *self.ee])
         mujoco.mj_forward(m, self.data)
+        r_o = self.data.xmat[self.obj].reshape(3, 3)
+        self._r_off = [(self.data.site_xmat[s].reshape(3, 3).T @ r_o).reshape(-1).tolist()
+                       for s in self.ee_site]  # R_Ei^T R_O at the start, fixed by the weld
+        self._eta_agent = [list(self._eta) for _ in range(self.n)]
 
     @property
     def time(self) -> float:
@@ -213,14 +226,21 @@ class MujocoPlant:
             mujoco.mj_step1(m, d)
             x = self.object_state()
             t = float(d.time)
-            wrench = ctrl.net_wrench_list(t, x.tolist(), funnel)
-            if wrench is None:
-                log.exit = (t, x)
-                log.stopped = "funnel"
-                return False
             record = k % record_every == 0
-            gains = velocity_gains(ctrl, funnel, t, x)
-            self._apply(t, x, wrench, gains, log if record else None)
+            if self.settings.feedback == "grasp":
+                agent = self._apply_grasps(ctrl, funnel, t, x, log if record else None)
+                if agent is not None:
+                    log.exit = (t, x)
+                    log.stopped = f"funnel (as agent {agent + 1} sees the object)"
+                    return False
+            else:
+                wrench = ctrl.net_wrench_list(t, x.tolist(), funnel)
+                if wrench is None:
+                    log.exit = (t, x)
+                    log.stopped = "funnel"
+                    return False
+                gains = velocity_gains(ctrl, funnel, t, x)
+                self._apply(t, x, wrench, gains, log if record else None)
             if record:
                 log.t.append(t)
                 log.x.append(x)
@@ -231,6 +251,72 @@ class MujocoPlant:
                 return False
         mujoco.mj_forward(m, d)
         return True
+
+    def _apply_grasps(self, ctrl: PPCController, funnel: Funnel, t: float, x: FloatArray,
+                      log: StepLog | None) -> int | None:
+        """Each agent's own law on the object's state as it computes it from its end effector
+        (``feedback = "grasp"``), with all six velocity gains implicit (the feedback is
+        collocated); the index of an agent whose estimate left the funnel, else ``None``."""
+        m, d = self.model, self.data
+        vel = d.actuator_velocity.tolist()
+        ctrl_v: list[float] = []
+        bias: list[float] = []
+        levers = []
+        for i in range(self.n):
+            state, (rx, ry, rz) = self._agent_state(i, vel[6 * i:6 * i + 6])
+            w = ctrl.net_wrench_list(t, state, funnel)
+            if w is None:
+                return i
+            fx, fy, fz, tx, ty, tz = w
+            c = self._shares[i]
+            g = velocity_gains(ctrl, funnel, t, state, 6)
+            u = (c * fx, c * fy, c * fz, c * (tx - (ry * fz - rz * fy)),
+                 c * (ty - (rz * fx - rx * fz)), c * (tz - (rx * fy - ry * fx)))
+            levers.append((rx, ry, rz))
+            for k in range(6):
+                ctrl_v.append(u[k] + c * g[k] * vel[6 * i + k])
+                bias.append(-c * g[k])
+        d.ctrl[:] = ctrl_v
+        m.actuator_biasprm[:, 2] = bias
+        if self.redundant or log is not None:
+            u_all = np.array(ctrl_v) + np.array(bias) * np.array(vel)
+            self._joint_terms(x, u_all.reshape(self.n, 6), np.array(levers), log)
+        self._disturb(t)
+        return None
+
+    def _agent_state(self, i: int, vel: list[float]) -> tuple[list[float],
+                                                               tuple[float, float, float]]:
+        """Agent ``i``'s object state ``[p_O, eta_O, p_O_dot, eta_O_dot]`` from its end
+        effector (pose from the engine, twist ``vel`` = its actuators' velocities) and its
+        grasp, and its lever ``rho_i = R_O r_i``."""
+        d = self.data
+        b = d.site_xmat[self.ee_site[i]].tolist()
+        o = self._r_off[i]
+        r = [b[3 * a] * o[c] + b[3 * a + 1] * o[3 + c] + b[3 * a + 2] * o[6 + c]
+             for a in range(3) for c in range(3)]
+        ox, oy, oz = self._offsets[i]
+        rx = r[0] * ox + r[1] * oy + r[2] * oz
+        ry = r[3] * ox + r[4] * oy + r[5] * oz
+        rz = r[6] * ox + r[7] * oy + r[8] * oz
+        px, py, pz = d.site_xpos[self.ee_site[i]].tolist()
+        vx, vy, vz, wx, wy, wz = vel
+        ref = self._eta_agent[i]
+        two_pi = 2.0 * math.pi
+        phi = math.atan2(r[7], r[8])
+        theta = math.atan2(-r[6], math.hypot(r[0], r[3]))
+        psi = math.atan2(r[3], r[0])
+        phi += two_pi * round((ref[0] - phi) / two_pi)
+        psi += two_pi * round((ref[2] - psi) / two_pi)
+        self._eta_agent[i] = [phi, theta, psi]
+        ct, st = math.cos(theta), math.sin(theta)
+        if ct < 1e-6:
+            raise KinematicSingularityError("end-effector", theta, math.pi / 2)
+        cp, sp = math.cos(psi), math.sin(psi)
+        state = [px - rx, py - ry, pz - rz, phi, theta, psi,
+                 vx - (wy * rz - wz * ry), vy - (wz * rx - wx * rz), vz - (wx * ry - wy * rx),
+                 (cp * wx + sp * wy) / ct, -sp * wx + cp * wy,
+                 (cp * wx + sp * wy) * st / ct + wz]
+        return state, (rx, ry, rz)
 
     def _apply(self, t: float, x: FloatArray, wrench: list[float], gains: list[float],
                log: StepLog | None) -> None:
