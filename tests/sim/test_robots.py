@@ -200,3 +200,51 @@ def test_the_simulation_job_runs_the_mujoco_plant_with_pictures() -> None:
         assert "animation.gif" in artifacts and "scene_0.png" in artifacts
     else:
         assert any("no robot pictures" in w for w in out["warnings"])
+
+
+def test_the_paper_robots_hold_the_funnels_on_a_transition_with_feedforward() -> None:
+    """The paper's first transition (pi_1 -> pi_2, 5 s) from the paper's start, by the
+    paper's robots with feedforward (not in the paper): every task-space and joint-space
+    verdict holds; without feedforward the same transition leaves the funnel (a genuine
+    failure, docs/robots.md)."""
+    from sim.options import ControllerOptions
+
+    ws = paper_workspace()
+    c1, c2 = ws.region(1), ws.region(2)
+    run = TimedRun(prefix=(Visit(1, Fraction(0), c1.labels, c1.center),),
+                   cycle=(Visit(2, Fraction(5), c2.labels, c2.center),), period=Fraction(10))
+    engine_settings = EngineSettings(timestep=0.001)
+    ok = execute_robots(run, ws, robots="paper", initial_state=paper_initial_state(),
+                        options=ControllerOptions(feedforward=True), engine=engine_settings,
+                        sample_rate=10)
+    assert ok.failure is None, ok.failure
+    assert all(v["holds"] for v in ok.summary["verdicts"]), ok.summary["verdicts"]
+    assert all(v["holds"] for v in ok.summary["joint_space"]["verdicts"])
+    assert ok.summary["joint_space"]["first_failure"] is None and ok.ok
+    assert ok.summary["solver"]["steps"] == 5000  # fixed step: exactly 5 s / 1 ms
+    bad = execute_robots(run, ws, robots="paper", initial_state=paper_initial_state(),
+                         engine=engine_settings, sample_rate=10)
+    assert bad.failure is not None and bad.failure.cause == "genuine"
+    assert bad.failure.time < 1.0 and not bad.ok
+
+
+def test_the_new_rooms_import_one_way() -> None:
+    """sim.model <- (sim.plants, sim.verdicts) <- sim.run <- sim.render, read with ast."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2] / "sim"
+    order = {"sim.model": 0, "sim.plants": 1, "sim.verdicts": 1, "sim.run": 2, "sim.render": 3}
+
+    def room(name: str) -> str | None:
+        return next((r for r in order if name == r or name.startswith(r + ".")), None)
+
+    for path in [*root.glob("model/*.py"), *root.glob("plants/*.py"),
+                 *root.glob("verdicts/*.py"), *root.glob("run/*.py"), root / "render.py"]:
+        mine = room(".".join(path.relative_to(root.parent).with_suffix("").parts))
+        assert mine is not None
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                other = room(node.module)
+                if other is not None and other != mine:
+                    assert order[other] < order[mine], f"{path.name} imports {node.module}"
