@@ -836,19 +836,6 @@ paths:
           - tube
           - inputs
           - funnels
-          - scene_0
-          - scene_1
-          - scene_2
-          - scene_3
-          - scene_4
-          - scene_5
-          - scene_6
-          - scene_7
-          - scene_8
-          - scene_9
-          - scene_10
-          - scene_11
-          - animation
           title: Name
         description: The plot.
       responses:
@@ -917,19 +904,6 @@ paths:
           - tube
           - inputs
           - funnels
-          - scene_0
-          - scene_1
-          - scene_2
-          - scene_3
-          - scene_4
-          - scene_5
-          - scene_6
-          - scene_7
-          - scene_8
-          - scene_9
-          - scene_10
-          - scene_11
-          - animation
           title: Name
         description: The plot.
       responses:
@@ -971,13 +945,13 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-  /v1/jobs/{job_id}/plots/{name}.gif:
+  /v1/jobs/{job_id}/pictures/{name}.png:
     get:
       tags:
       - jobs
-      summary: Get an animation as GIF
-      description: An animation of a finished job, as GIF.
-      operationId: getJobPlotGif
+      summary: Get a still of the robots as PNG
+      description: A still of a finished job's robots, as PNG.
+      operationId: getJobPicturePng
       parameters:
       - name: job_id
         in: path
@@ -990,13 +964,8 @@ paths:
         required: true
         schema:
           type: string
-          description: The plot.
+          description: The picture.
           enum:
-          - workspace
-          - tracking
-          - tube
-          - inputs
-          - funnels
           - scene_0
           - scene_1
           - scene_2
@@ -1011,7 +980,83 @@ paths:
           - scene_11
           - animation
           title: Name
-        description: The plot.
+        description: The picture.
+      responses:
+        '200':
+          description: The scene at one time of a run by robots (settings.plant 'mujoco') as PNG.
+          content:
+            image/png:
+              schema:
+                type: string
+                format: binary
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{job_id}/pictures/{name}.gif:
+    get:
+      tags:
+      - jobs
+      summary: Get the animation of the robots as GIF
+      description: The animation of a finished job's robots, as GIF.
+      operationId: getJobPictureGif
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          description: The picture.
+          enum:
+          - scene_0
+          - scene_1
+          - scene_2
+          - scene_3
+          - scene_4
+          - scene_5
+          - scene_6
+          - scene_7
+          - scene_8
+          - scene_9
+          - scene_10
+          - scene_11
+          - animation
+          title: Name
+        description: The picture.
       responses:
         '200':
           description: The animation of a run by robots (settings.plant 'mujoco') as an animated GIF.
@@ -1827,6 +1872,12 @@ components:
           type: array
           title: Plots
           description: The job's plots (PNG and SVG).
+        pictures:
+          items:
+            type: string
+          type: array
+          title: Pictures
+          description: 'The robots'' pictures (settings.plant ''mujoco''): scene_k.png stills and animation.gif.'
       additionalProperties: false
       type: object
       required:

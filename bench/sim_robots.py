@@ -1,11 +1,11 @@
 """Real-time factor of the ``"mujoco"`` plant (the robots in MuJoCo) beside the lumped one.
 
 Run: ``python bench/sim_robots.py`` (``--repeats N``). Each row is the median over the
-repeats of one :func:`sim.run.robots.execute_robots` call on the paper's example (its run,
-its start, the paper's gains; no pictures): the simulated time actually executed (the
-engine stops at the first step outside the funnel, see docs/robots.md) over the wall time,
-and the engine steps per wall second. The lumped row is :func:`sim.execute.execute` on the
-same run, the baseline in the same process. Goal: >= 10x real time with the paper's robots.
+repeats of one :func:`sim.run.robots.execute_robots` call (no pictures) on the paper's first
+transitions (1 -> 2 -> 3 -> 2, 15 s, from the paper's start, with feedforward: with the
+paper's gains the engine leaves the funnel at 0.28 s, docs/robots.md): simulated time over
+wall time, and engine steps per wall second. The lumped rows are :func:`sim.execute.execute`
+on the same run, the baseline in the same process. Goal: >= 10x real time with the paper's robots.
 Writes ``bench/results/sim_robots.json``. Kept apart from ``bench/sim.py`` so that the two
 benches can change independently; ``mujoco_rows`` is the function to call from there.
 """
@@ -23,28 +23,47 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from fractions import Fraction
+
+from planner import TimedRun, Visit, Workspace
 from sim.execute import execute
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.options import ControllerOptions
+from sim.paper import paper_initial_state, paper_workspace
+from sim.plants.mujoco_plant import EngineSettings
 from sim.run.robots import execute_robots
 
 
+def _short_run(ws: Workspace) -> TimedRun:
+    """The paper's first transitions, 1 -> 2 -> 3 -> 2 at 0, 5, 10, 15 s."""
+    def visit(region: int, t: int) -> Visit:
+        reg = ws.region(region)
+        return Visit(region, Fraction(t), reg.labels, reg.center)
+
+    return TimedRun(prefix=(visit(1, 0), visit(2, 5)), cycle=(visit(3, 10), visit(2, 15)),
+                    period=Fraction(10))
+
+
+CASES = [("lumped, paper gains", None, False, 0.0), ("lumped, feedforward", None, True, 0.0),
+         ("mujoco paper, ff, 0.5 ms", "paper", True, 0.0005),
+         ("mujoco paper, ff, 1 ms", "paper", True, 0.001),
+         ("mujoco arm6, ff, 1 ms", "arm6", True, 0.001)]
+
+
 def mujoco_rows(repeats: int = 3) -> list[dict[str, object]]:
-    """One row per plant/robot model: simulated s, median wall s, x real time, steps/s."""
+    """One row per case: simulated s, median wall s, x real time, steps per wall second."""
     ws = paper_workspace()
-    run = paper_run("paper", ws)
+    run = _short_run(ws)
     rows = []
-    cases = [("lumped", None), ("mujoco paper", "paper"), ("mujoco arm6", "arm6")]
-    for name, robots in cases:
+    for name, robots, ff, dt in CASES:
         walls, last = [], None
+        options = ControllerOptions(feedforward=ff)
         for _ in range(repeats):
             t0 = time.perf_counter()
             if robots is None:
-                last = execute(run, ws, initial_state=paper_initial_state(),
-                               formula=PAPER_FORMULA)
+                last = execute(run, ws, initial_state=paper_initial_state(), options=options)
             else:
-                last = execute_robots(run, ws, robots=robots,
-                                      initial_state=paper_initial_state(),
-                                      formula=PAPER_FORMULA)
+                last = execute_robots(run, ws, robots=robots, initial_state=paper_initial_state(),
+                                      options=options, engine=EngineSettings(timestep=dt))
             walls.append(time.perf_counter() - t0)
         assert last is not None
         simulated = float(last.summary["simulated_time"])
@@ -62,10 +81,10 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     rows = mujoco_rows(args.repeats)
-    print(f"{'case':<14} {'sim s':>7} {'median wall s':>14} {'x real time':>12} {'steps':>7}"
+    print(f"{'case':<26} {'sim s':>7} {'median wall s':>14} {'x real time':>12} {'steps':>7}"
           f" {'steps/s':>9} {'stopped at':>11}")
     for r in rows:
-        print(f"{r['case']:<14} {r['simulated_s']:>7.3f} {r['median_wall_s']:>14.3f} "
+        print(f"{r['case']:<26} {r['simulated_s']:>7.3f} {r['median_wall_s']:>14.3f} "
               f"{r['x_real_time']:>12.3f} {r['steps']:>7} {r['steps_per_wall_s']:>9.0f} "
               f"{r['stopped_at'] if r['stopped_at'] is not None else '-':>11}")
     out = Path(__file__).resolve().parent / "results" / "sim_robots.json"

@@ -23,8 +23,13 @@ class PlotName(StrEnum):
     tube = "tube"
     inputs = "inputs"
     funnels = "funnels"
-    # settings.plant "mujoco": the scene at the start, the switches and the end (.png), and
-    # an animation of the run (.gif), rendered by sim.render
+
+
+class PictureName(StrEnum):
+    """The pictures of a simulation job with ``settings.plant: "mujoco"`` (and ``plots``), as
+    :mod:`sim.render` draws them: ``scene_k`` (``.png``: the start, every switch, the end; at
+    most 12) and ``animation`` (``.gif``)."""
+
     scene_0 = "scene_0"
     scene_1 = "scene_1"
     scene_2 = "scene_2"
@@ -48,6 +53,9 @@ class JobLinks(Out):
     events: str
     cancel: str
     plots: list[str] = Field(default_factory=list, description="The job's plots (PNG and SVG).")
+    pictures: list[str] = Field(default_factory=list, description="The robots' pictures "
+                                "(settings.plant 'mujoco'): scene_k.png stills and "
+                                "animation.gif.")
 
 
 class JobOutcome(Out):
@@ -125,12 +133,17 @@ def _time(t: float | None) -> datetime | None:
     return None if t is None else datetime.fromtimestamp(t, tz=UTC)
 
 
+def _is_picture(name: str) -> bool:
+    return name.rpartition(".")[0] in PictureName.__members__
+
+
 def _links(job: Job) -> JobLinks:
     base = f"/v1/jobs/{job.id}"
     return JobLinks(
         self=base, result=f"{base}/result", events=f"{base}/events", cancel=f"{base}/cancel",
         plots=[f"{base}/plots/{name}" for name in job.artifacts
-               if name.endswith((".png", ".svg", ".gif"))],
+               if name.endswith((".png", ".svg")) and not _is_picture(name)],
+        pictures=[f"{base}/pictures/{name}" for name in job.artifacts if _is_picture(name)],
     )
 
 

@@ -35,7 +35,8 @@ def test_a_mujoco_simulation_job_returns_joints_verdicts_and_pictures(tmp_path: 
         assert execution["robots"]["model"] == "paper"
         assert len(execution["robots"]["q"]) == 3
         assert execution["summary"]["joint_space"]["verdicts"]
-        links = done["links"]["plots"]
+        links = done["links"]["pictures"]
+        assert not any("scene_" in p for p in done["links"]["plots"])
         if render.available() is None:
             gif = next(p for p in links if p.endswith("/animation.gif"))
             got = c.get(gif)

@@ -21,7 +21,15 @@ from app.jobs import (
     QueueFull,
 )
 from app.jobs.base import MEDIA_TYPES
-from app.models.jobs import JobList, JobOut, PlotName, TestJobRequest, job_out, job_summary
+from app.models.jobs import (
+    JobList,
+    JobOut,
+    PictureName,
+    PlotName,
+    TestJobRequest,
+    job_out,
+    job_summary,
+)
 from app.models.results import SimulationResult
 
 router = APIRouter(prefix="/v1", tags=["jobs"], dependencies=[ApiKeyDep])
@@ -39,6 +47,9 @@ def jobs_backend(request: Request) -> JobBackend:
 JobsDep = Annotated[JobBackend, Depends(jobs_backend)]
 PlotNameParam = Annotated[
     str, Path(description="The plot.", json_schema_extra={"enum": [p.value for p in PlotName]})]
+PictureNameParam = Annotated[
+    str, Path(description="The picture.",
+              json_schema_extra={"enum": [p.value for p in PictureName]})]
 IdempotencyKey = Annotated[
     str | None,
     Header(alias="Idempotency-Key", min_length=1, max_length=255,
@@ -264,16 +275,30 @@ def get_job_plot_svg(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Respons
 
 
 @router.get(
-    "/jobs/{job_id}/plots/{name}.gif", operation_id="getJobPlotGif", response_class=Response,
-    summary="Get an animation as GIF",
+    "/jobs/{job_id}/pictures/{name}.png", operation_id="getJobPicturePng",
+    response_class=Response, summary="Get a still of the robots as PNG",
+    responses={200: {"description": "The scene at one time of a run by robots "
+                     "(settings.plant 'mujoco') as PNG.",
+                     "content": {"image/png": {"schema": {"type": "string",
+                                                          "format": "binary"}}}},
+               **problem_responses(401, 404, 422, 503)},
+)
+def get_job_picture_png(job_id: str, name: PictureNameParam, jobs: JobsDep) -> Response:
+    """A still of a finished job's robots, as PNG."""
+    return _plot(jobs, job_id, name, "png")
+
+
+@router.get(
+    "/jobs/{job_id}/pictures/{name}.gif", operation_id="getJobPictureGif",
+    response_class=Response, summary="Get the animation of the robots as GIF",
     responses={200: {"description": "The animation of a run by robots (settings.plant "
                      "'mujoco') as an animated GIF.",
                      "content": {"image/gif": {"schema": {"type": "string",
                                                           "format": "binary"}}}},
                **problem_responses(401, 404, 422, 503)},
 )
-def get_job_plot_gif(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Response:
-    """An animation of a finished job, as GIF."""
+def get_job_picture_gif(job_id: str, name: PictureNameParam, jobs: JobsDep) -> Response:
+    """The animation of a finished job's robots, as GIF."""
     return _plot(jobs, job_id, name, "gif")
 
 

@@ -422,50 +422,24 @@ function renderSimulation(result, job) {
   $("sim-summary").hidden = false;
   setupPlayer(e.samples);
   loadPlots(job);
-  loadAnimation(job);
+  loadPictures(job);
 }
 
-// settings.plant "mujoco": the robots' animation (animation.gif), shown after the plots
-// (the scene_k.png stills come with the plots); nothing when the job has none.
-async function loadAnimation(job) {
-  const path = (job.links.plots || []).find((p) => p.endsWith("/animation.gif"));
-  if (!path) return;
-  const fig = document.createElement("figure");
-  const img = document.createElement("img");
-  img.alt = "animation of the run by the robots";
-  img.dataset.plot = "animation";
-  const cap = document.createElement("figcaption");
-  cap.textContent = "robots (MuJoCo)";
-  fig.append(img, cap);
-  $("plots").appendChild(fig);
-  try {
-    img.src = URL.createObjectURL(await call("GET", path, undefined, { blob: true }));
-  } catch (err) {
-    cap.textContent = `animation: ${err.message}`;
-  }
-}
-
-async function loadPlots(job) {
-  const box = $("plots");
-  box.replaceChildren();
-  const all = job.links.plots || [];
-  const pngs = all.filter((p) => p.endsWith(".png"));
-  for (const path of pngs) {
-    const name = path.split("/").pop().replace(/\.png$/, "");
+// settings.plant "mujoco": the robots' stills (scene_k.png) and animation (animation.gif),
+// shown after the plots; nothing when the job has none.
+async function loadPictures(job) {
+  for (const path of job.links.pictures || []) {
+    const name = path.split("/").pop();
     const fig = document.createElement("figure");
     const img = document.createElement("img");
-    img.alt = name + " plot";
-    img.dataset.plot = name;
+    img.alt = "robots: " + name;
+    img.dataset.picture = name;
     const cap = document.createElement("figcaption");
-    const svg = path.replace(/\.png$/, ".svg");
-    // an SVG exists only when the simulation asked for it (settings.plot_formats)
-    cap.innerHTML = all.includes(svg)
-      ? `${escapeHtml(name)} · <a href="#" data-svg="${escapeHtml(svg)}">SVG</a>` : escapeHtml(name);
+    cap.textContent = "robots (MuJoCo) · " + name;
     fig.append(img, cap);
-    box.appendChild(fig);
+    $("plots").appendChild(fig);
     try {
-      const blob = await call("GET", path, undefined, { blob: true });
-      img.src = URL.createObjectURL(blob);
+      img.src = URL.createObjectURL(await call("GET", path, undefined, { blob: true }));
     } catch (err) {
       cap.textContent = `${name}: ${err.message}`;
     }
