@@ -7,8 +7,9 @@ Transition by transition, as :func:`~sim.execute.execute` does (the same
 :class:`~sim.verify.ExecutionResult` built by :func:`sim.verify.build_result` from the same
 records (the object's state at the record times, linearly interpolated between them for the
 samples), so the funnel, tube, containment, arrival, obstacle and MITL verdicts read it
-unchanged; it adds ``robots``: the joint trajectories at the samples, the joint-space
-verdicts (:mod:`sim.verdicts.joint_space`) and which robot failed first.
+unchanged; it adds ``robots``: the joint trajectories at the samples (at most
+:data:`MAX_JOINT_ROWS` rows, evenly thinned beyond), the joint-space verdicts
+(:mod:`sim.verdicts.joint_space`) and which robot failed first.
 
 The funnel is checked at every engine step (the run stops at the first step outside it, a
 ``"genuine"`` failure: the law is undefined there); the funnel verdicts' margins are the
@@ -40,7 +41,10 @@ from sim.trajectory import PROFILES, Profile, Segment
 from sim.verdicts.joint_space import JointRecord, joint_verdicts
 from sim.verify import ExecutionResult, Geometry, build_result, sample_times
 
-__all__ = ["RobotExecution", "execute_robots"]
+__all__ = ["MAX_JOINT_ROWS", "RobotExecution", "execute_robots"]
+
+MAX_JOINT_ROWS = 5000
+"""Most rows of the joint trajectories in a result (beyond: evenly thinned samples)."""
 
 
 @dataclass
@@ -255,6 +259,8 @@ def _robots_part(plant: MujocoPlant, logs: list[StepLog], workspace: Workspace,
                                      l_hat=float(workspace.l_hat))
     times = sample_times(float(t[0]), float(t[-1]), sample_rate, include_end=True) \
         if len(t) else np.zeros(0)
+    if len(times) > MAX_JOINT_ROWS:  # bound the result: evenly thinned
+        times = times[np.linspace(0, len(times) - 1, MAX_JOINT_ROWS).astype(int)]
     traj = [[np.interp(times, t, q[:, i, k]) for k in range(n_i)] for i in range(plant.n)] \
         if len(t) else []
     summary = {

@@ -248,3 +248,17 @@ def test_the_new_rooms_import_one_way() -> None:
                 other = room(node.module)
                 if other is not None and other != mine:
                     assert order[other] < order[mine], f"{path.name} imports {node.module}"
+
+
+def test_the_joint_trajectories_are_bounded(monkeypatch: pytest.MonkeyPatch) -> None:
+    import sim.run.robots as robots_run
+
+    monkeypatch.setattr(robots_run, "MAX_JOINT_ROWS", 8)
+    ws = paper_workspace()
+    c1, c2 = ws.region(1), ws.region(2)
+    run = TimedRun(prefix=(Visit(1, Fraction(0), c1.labels, c1.center),),
+                   cycle=(Visit(2, Fraction(1, 5), c2.labels, c2.center),),
+                   period=Fraction(2, 5))
+    out = execute_robots(run, ws, initial_state=paper_initial_state(), sample_rate=1000)
+    rows = out.as_dict(include_samples=False)["robots"]
+    assert len(rows["t"]) == 8 and len(rows["q"][0][0]) == 8
