@@ -28,6 +28,13 @@ ENV PATH=/opt/venv/bin:$PATH \
     MITL_HOST=0.0.0.0 \
     MITL_PORT=8000 \
     MITL_DATA_DIR=/data
+# libegl1 + libegl-mesa0: offscreen rendering of the robots' pictures (settings.plant
+# "mujoco"; without them a job still runs and warns that it has no pictures). Unpinned: the
+# base image's Debian release fixes their versions.
+# hadolint ignore=DL3008
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends libegl1 libegl-mesa0 \
+    && rm -rf /var/lib/apt/lists/*
 RUN groupadd --system --gid 10001 mitl \
     && useradd --system --uid 10001 --gid mitl --home-dir /data mitl \
     && mkdir -p /data && chown 10001:10001 /data
