@@ -14,6 +14,12 @@
 * :mod:`sim.execute`: execution of a timed run, one stiff integration per transition, with the
   integrator of :mod:`sim.solver` (:mod:`sim.radau`); :mod:`sim.verify` the verdicts;
   :mod:`sim.results` the records and the JSON result; :mod:`sim.plots` the plots;
+* the robots in a physics engine (``settings.plant = "mujoco"``, docs/robots.md):
+  :mod:`sim.model.robots` (the robot models and the MuJoCo scene),
+  :mod:`sim.plants.mujoco_plant` (the stepping loop), :mod:`sim.run.robots` (the run and
+  its result),
+  :mod:`sim.verdicts.joint_space` (joint limits, manipulability, collisions) and
+  :mod:`sim.render` (stills and the animation);
 * :mod:`sim.paper`: the paper's example; ``python -m sim`` runs it;
 * :mod:`sim.errors`: the errors, rooted at :class:`~sim.errors.SimulationError`.
 """
