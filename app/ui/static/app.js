@@ -421,8 +421,34 @@ function renderSimulation(result, job) {
   $("sim-summary").innerHTML = parts.join("");
   $("sim-summary").hidden = false;
   setupPlayer(e.samples);
-  loadPlots(job);
-  loadPictures(job);
+  loadPlots(job).then(() => loadPictures(job));
+}
+
+async function loadPlots(job) {
+  const box = $("plots");
+  box.replaceChildren();
+  const all = job.links.plots || [];
+  const pngs = all.filter((p) => p.endsWith(".png"));
+  for (const path of pngs) {
+    const name = path.split("/").pop().replace(/\.png$/, "");
+    const fig = document.createElement("figure");
+    const img = document.createElement("img");
+    img.alt = name + " plot";
+    img.dataset.plot = name;
+    const cap = document.createElement("figcaption");
+    const svg = path.replace(/\.png$/, ".svg");
+    // an SVG exists only when the simulation asked for it (settings.plot_formats)
+    cap.innerHTML = all.includes(svg)
+      ? `${escapeHtml(name)} · <a href="#" data-svg="${escapeHtml(svg)}">SVG</a>` : escapeHtml(name);
+    fig.append(img, cap);
+    box.appendChild(fig);
+    try {
+      const blob = await call("GET", path, undefined, { blob: true });
+      img.src = URL.createObjectURL(blob);
+    } catch (err) {
+      cap.textContent = `${name}: ${err.message}`;
+    }
+  }
 }
 
 // settings.plant "mujoco": the robots' stills (scene_k.png) and animation (animation.gif),
