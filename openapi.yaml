@@ -1024,6 +1024,158 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+  /v1/jobs/{job_id}/pictures/{name}.png:
+    get:
+      tags:
+      - jobs
+      summary: Get a still of the robots as PNG
+      description: A still of a finished job's robots, as PNG.
+      operationId: getJobPicturePng
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          description: The picture.
+          enum:
+          - scene_0
+          - scene_1
+          - scene_2
+          - scene_3
+          - scene_4
+          - scene_5
+          - scene_6
+          - scene_7
+          - scene_8
+          - scene_9
+          - scene_10
+          - scene_11
+          - animation
+          title: Name
+        description: The picture.
+      responses:
+        '200':
+          description: The scene at one time of a run by robots (settings.plant 'mujoco') as PNG.
+          content:
+            image/png:
+              schema:
+                type: string
+                format: binary
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+  /v1/jobs/{job_id}/pictures/{name}.gif:
+    get:
+      tags:
+      - jobs
+      summary: Get the animation of the robots as GIF
+      description: The animation of a finished job's robots, as GIF.
+      operationId: getJobPictureGif
+      parameters:
+      - name: job_id
+        in: path
+        required: true
+        schema:
+          type: string
+          title: Job Id
+      - name: name
+        in: path
+        required: true
+        schema:
+          type: string
+          description: The picture.
+          enum:
+          - scene_0
+          - scene_1
+          - scene_2
+          - scene_3
+          - scene_4
+          - scene_5
+          - scene_6
+          - scene_7
+          - scene_8
+          - scene_9
+          - scene_10
+          - scene_11
+          - animation
+          title: Name
+        description: The picture.
+      responses:
+        '200':
+          description: The animation of a run by robots (settings.plant 'mujoco') as an animated GIF.
+          content:
+            image/gif:
+              schema:
+                type: string
+                format: binary
+        '401':
+          description: Missing or wrong API key
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '404':
+          description: Not found
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+        '422':
+          description: Malformed request
+          content:
+            application/problem+json:
+              schema: *id001
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
 components:
   schemas:
     AgentIn:
@@ -1805,6 +1957,12 @@ components:
           - type: 'null'
           title: Samples
           description: The simulation's samples as NDJSON (when it was run with include_samples).
+        pictures:
+          items:
+            type: string
+          type: array
+          title: Pictures
+          description: 'The robots'' pictures (settings.plant ''mujoco''): scene_k.png stills and animation.gif.'
       additionalProperties: false
       type: object
       required:
@@ -3313,6 +3471,35 @@ components:
           minItems: 1
           title: Plot Formats
           description: 'Formats of the plots: PNG by default; add ''svg'' to get SVGs too.'
+        plant:
+          type: string
+          enum:
+          - lumped
+          - mujoco
+          title: Plant
+          description: 'The plant: ''lumped'' (the agents as task-space bodies, the paper''s coupled equations,
+            integrated by Radau) or ''mujoco'' (the robots of ''robots'' and the object in the MuJoCo
+            physics engine, grasps as welds, joint torques J_i^T u_i; adds the joint-space verdicts, the
+            joint trajectories and, with ''plots'', scene_k.png stills and animation.gif).'
+          default: lumped
+        robots:
+          type: string
+          enum:
+          - paper
+          - arm6
+          title: Robots
+          description: 'With plant ''mujoco'': ''paper'' (the paper''s mobile manipulator: a platform
+            moving in x-y and yaw, two joints, three links; 5 actuated DOF) or ''arm6'' (a 6-joint arm
+            on a holonomic base; 9 DOF).'
+          default: paper
+        timestep:
+          type: number
+          maximum: 0.01
+          minimum: 1.0e-05
+          title: Timestep
+          description: 'With plant ''mujoco'': the engine''s fixed step (s); the funnel is checked at
+            every step.'
+          default: 0.0005
       additionalProperties: false
       type: object
       title: SimulationSettingsIn

@@ -21,7 +21,8 @@ Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 STATUSES: tuple[Status, ...] = ("queued", "running", "succeeded", "failed", "cancelled")
 TERMINAL: frozenset[str] = frozenset({"succeeded", "failed", "cancelled"})
 
-MEDIA_TYPES = {"png": "image/png", "svg": "image/svg+xml", "ndjson": "application/x-ndjson"}
+MEDIA_TYPES = {"png": "image/png", "svg": "image/svg+xml", "gif": "image/gif",
+               "ndjson": "application/x-ndjson"}
 
 
 @dataclass

@@ -25,6 +25,26 @@ class PlotName(StrEnum):
     funnels = "funnels"
 
 
+class PictureName(StrEnum):
+    """The pictures of a simulation job with ``settings.plant: "mujoco"`` (and ``plots``), as
+    :mod:`sim.render` draws them: ``scene_k`` (``.png``: the start, every switch, the end; at
+    most 12) and ``animation`` (``.gif``)."""
+
+    scene_0 = "scene_0"
+    scene_1 = "scene_1"
+    scene_2 = "scene_2"
+    scene_3 = "scene_3"
+    scene_4 = "scene_4"
+    scene_5 = "scene_5"
+    scene_6 = "scene_6"
+    scene_7 = "scene_7"
+    scene_8 = "scene_8"
+    scene_9 = "scene_9"
+    scene_10 = "scene_10"
+    scene_11 = "scene_11"
+    animation = "animation"
+
+
 class JobLinks(Out):
     """Where to follow the job."""
 
@@ -35,6 +55,9 @@ class JobLinks(Out):
     plots: list[str] = Field(default_factory=list, description="The job's plots (PNG and SVG).")
     samples: str | None = Field(None, description="The simulation's samples as NDJSON (when "
                                 "it was run with include_samples).")
+    pictures: list[str] = Field(default_factory=list, description="The robots' pictures "
+                                "(settings.plant 'mujoco'): scene_k.png stills and "
+                                "animation.gif.")
 
 
 class JobOutcome(Out):
@@ -114,12 +137,17 @@ def _time(t: float | None) -> datetime | None:
     return None if t is None else datetime.fromtimestamp(t, tz=UTC)
 
 
+def _is_picture(name: str) -> bool:
+    return name.rpartition(".")[0] in PictureName.__members__
+
+
 def _links(job: Job) -> JobLinks:
     base = f"/v1/jobs/{job.id}"
     return JobLinks(
         self=base, result=f"{base}/result", events=f"{base}/events", cancel=f"{base}/cancel",
         plots=[f"{base}/plots/{name}" for name in job.artifacts
-               if name.endswith((".png", ".svg"))],
+               if name.endswith((".png", ".svg")) and not _is_picture(name)],
+        pictures=[f"{base}/pictures/{name}" for name in job.artifacts if _is_picture(name)],
         samples=f"{base}/samples" if "samples.ndjson" in job.artifacts else None,
     )
 

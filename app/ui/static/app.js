@@ -8,7 +8,7 @@ import { setupPlayer, showCloseup, showInstant, stopPlaying, togglePlay } from "
 import { $, state } from "./state.js";
 import { givenRun, initialRegion, layerChoices, obstacles } from "./view.js";
 import { renderPlan } from "./plan_view.js";
-import { clearPlots, loadPlots, renderSimulation, setupViewer } from "./sim_view.js";
+import { clearPlots, loadPictures, loadPlots, renderSimulation, setupViewer } from "./sim_view.js";
 
 // ---- the body and the formula --------------------------------------------------------------
 
@@ -328,7 +328,7 @@ async function simulate() {
       }
       renderSimulation($("sim-summary"), state.result, final);
       setupPlayer(state.result.execution.samples);
-      loadPlots($("plots"), final, report);
+      loadPlots($("plots"), final, report).then(() => loadPictures($("plots"), final, report));
       redraw();
     } else if (final && final.status === "failed") {
       showMessage("The simulation failed: " + (final.error || "no reason was given") + ".");

@@ -127,6 +127,33 @@ export async function loadPlots(box, job, onError) {
   }
 }
 
+// settings.plant "mujoco": the robots' stills (scene_k.png) and animation (animation.gif),
+// after the plots, each opening full size like them; nothing when the job has none.
+export async function loadPictures(box, job, onError) {
+  for (const path of job.links.pictures || []) {
+    const name = path.split("/").pop();
+    const fig = document.createElement("figure");
+    const button = document.createElement("button");
+    button.type = "button";
+    button.className = "plot-open";
+    button.title = "Open full size";
+    const img = document.createElement("img");
+    img.alt = "robots: " + name;
+    img.dataset.picture = name;
+    button.appendChild(img);
+    const cap = document.createElement("figcaption");
+    cap.textContent = "robots (MuJoCo) · " + name;
+    fig.append(button, cap);
+    box.appendChild(fig);
+    button.addEventListener("click", () => openViewer(name, path, null, onError));
+    try {
+      img.src = await blobUrl(path);
+    } catch (err) {
+      cap.textContent = `${name}: ${err.message}`;
+    }
+  }
+}
+
 function closeViewer() {
   const v = document.getElementById("viewer");
   if (v) v.hidden = true;
