@@ -217,8 +217,10 @@ def test_a_simulation_submission_does_not_build_a_huge_workspace(url: str) -> No
 
 def test_building_a_workspace_counts_against_the_plan_budget(
         tmp_path_factory: pytest.TempPathFactory) -> None:
-    with server(tmp_path_factory.mktemp("budget"), plan_time_budget_s=0.25) as base:
-        plan = {"workspace": {"cells": [200, 200], "l_hat": "1", "l0": "1"},
+    # The arrays build 316 x 316 cells in tens of milliseconds: a budget of 2 ms is gone
+    # before the search starts, on any machine.
+    with server(tmp_path_factory.mktemp("budget"), plan_time_budget_s=0.002) as base:
+        plan = {"workspace": {"cells": [316, 316], "l_hat": "1", "l0": "1"},
                 "transitions": {"duration": "1"}, "formula": "F[0,10] true"}
         p = _problem(replay(base, "POST", "/v1/plans", plan, timeout=60), 422,
                      "budget-exceeded")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import random
 import socket
 import subprocess
 import sys
@@ -67,20 +68,24 @@ def live_server(data_dir: Path, ready: bool = True, **env: str) -> Iterator[str]
             proc.kill()
             proc.wait()
 
-def slow_plan(n: int = 70) -> dict[str, Any]:
-    """W1 of bench/plan.py on an n x n grid: a plan that takes seconds at n = 70."""
-
-    def rid(x: int, y: int) -> int:
-        return 1 + x + n * y
-
-    labels: dict[str, list[str]] = {str(rid(n - 1, 0)): ["a"], str(rid(n - 1, n - 1)): ["b"],
-                                    str(rid(0, n - 1)): ["c"]}
-    for y in range(1, n - 1):
-        labels[str(rid(n // 2, y))] = ["o"]
+def slow_plan(n: int = 20, responses: int = 4, max_seconds: float = 15) -> dict[str, Any]:
+    """A plan that holds its planning slot until its budget ``max_seconds`` runs out (422
+    budget-exceeded): ``responses`` timed responses ``G (p_i -> F[0,3n+i] q_i)`` with their
+    triggers recurrent, on an ``n x n`` grid. Their distinct deadlines make the clock zones
+    multiply: at n = 20 with 4 responses the search stores 390,000 product states in 30 s
+    with no end in sight (at n = 12 it answers in about a second). Small ``n`` and
+    ``responses`` give a quick feasible plan."""
+    rng = random.Random(1)
+    labels: dict[str, list[str]] = {}
+    for i in range(responses):
+        for name in (f"p{i}", f"q{i}"):
+            labels.setdefault(str(rng.randint(1, n * n)), []).append(name)
+    formula = " & ".join([f"G (p{i} -> F[0,{3 * n + i}] q{i})" for i in range(responses)]
+                         + [f"G F p{i}" for i in range(responses)])
     return {
         "workspace": {"cells": [n, n], "l_hat": "0", "l0": "0.5", "numbering": "row-major",
                       "labels": labels},
         "transitions": {"duration": "1"},
-        "formula": "G F a & G F b & G F c & G !o",
-        "options": {"objective": "weighted", "alpha": "10"},
+        "formula": formula,
+        "options": {"max_seconds": max_seconds},
     }

@@ -31,14 +31,14 @@ def test_busy_planner_answers_503_and_health_stays_up(tmp_path: Path) -> None:
     with live_server(tmp_path / "data", **env) as url:
         slow: list[int] = []
         worker = threading.Thread(
-            target=lambda: slow.append(_post(url + "/v1/plans", slow_plan(70))[0])
+            target=lambda: slow.append(_post(url + "/v1/plans", slow_plan())[0])
         )
         worker.start()
         time.sleep(0.5)  # let the slow plan take the only slot first
         seen_busy = False
         deadline = time.monotonic() + 60
         while worker.is_alive() and time.monotonic() < deadline and not seen_busy:
-            status, headers, body = _post(url + "/v1/plans", slow_plan(4))
+            status, headers, body = _post(url + "/v1/plans", slow_plan(4, responses=1))
             if status == 503:
                 seen_busy = True
                 problem = json.loads(body)
@@ -49,4 +49,4 @@ def test_busy_planner_answers_503_and_health_stays_up(tmp_path: Path) -> None:
             time.sleep(0.05)
         worker.join(timeout=300)
     assert seen_busy, "the planner was never busy: the slow plan finished too quickly"
-    assert slow == [200]
+    assert slow == [422]  # it held the slot to the end of its budget, then said so
