@@ -31,6 +31,7 @@ gives all of an execution as ``{file name: bytes}``.
 from __future__ import annotations
 
 import io
+import math
 import textwrap
 from typing import Literal
 
@@ -44,6 +45,7 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
 from planner import Workspace
+from sim.decimate import extremes
 from sim.results import Trace
 from sim.verify import ExecutionResult
 
@@ -73,6 +75,34 @@ OTHERS = ("#ff7f0e", "#9467bd", "#8c564b", "#e377c2", "#17becf", "#bcbd22")
 OBSTACLE = "#5d6670"
 _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 _TIME = "t (s)"
+COLUMNS_PER_INCH = 110
+"""Columns a curve is decimated to per inch of its axes' width: one per pixel at
+:func:`render`'s default dpi (see :func:`sim.decimate.extremes`)."""
+
+
+def _grid(fig: Figure, rows: int, cols: int, *, left: float, right: float, bottom: float,
+          top: float, wgap: float = 0.0, hgap: float = 0.0) -> None:
+    """Fixed margins and gaps (inches) for the figure's ``rows x cols`` axes, set before they
+    are added. Not ``tight_layout``: it measures every tick label of every axes, and cost
+    about as much as drawing them."""
+    w, h = fig.get_size_inches()
+    aw = (w - left - right - (cols - 1) * wgap) / cols
+    ah = (h - top - bottom - (rows - 1) * hgap) / rows
+    fig.subplots_adjust(left=left / w, right=1.0 - right / w, bottom=bottom / h,
+                        top=1.0 - top / h, wspace=wgap / aw, hspace=hgap / ah)
+
+
+def _curve(ax: object, t: np.ndarray, y: np.ndarray, **style: object) -> None:
+    """``ax.plot(t, y)`` decimated to the axes' pixel columns by :func:`extremes`: at most
+    five points a column, every column's lowest and highest row drawn exactly."""
+    width = ax.get_position().width * ax.figure.get_figwidth()  # type: ignore[attr-defined]
+    rows = extremes(t, y, max(1, math.ceil(width * COLUMNS_PER_INCH)))
+    ax.plot(t[rows], y[rows], **style)  # type: ignore[attr-defined]
+
+
+def _title(ax: object, text: str, size: float) -> None:
+    """A title at a fixed height (the automatic placement measures the axes' ticks)."""
+    ax.set_title(text, fontsize=size, y=1.0, pad=4.0)  # type: ignore[attr-defined]
 
 
 def render(fig: Figure, fmt: ImageFormat = "png", dpi: int = 110) -> bytes:
@@ -111,7 +141,11 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None,
     if obstacles is None:
         obstacles = frozenset(result.settings.get("obstacles", ["obs"]) if result is not None
                               else ["obs"])
+    title = _workspace_title(workspace, result)
+    with_run = result is not None and len(result.samples) > 0
     fig = Figure(figsize=(6.4, 6.0))
+    _grid(fig, 1, 1, left=0.7, right=0.25, bottom=0.95 if with_run else 0.55,
+          top=0.2 + 0.16 * title.count("\n"))
     ax = fig.add_subplot(1, 1, 1)
     cells: dict[tuple[int, int], list[int]] = {}
     for r in workspace.regions:
@@ -140,9 +174,7 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None,
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    title = f"Workspace: {nx}x{ny}" + (f"x{workspace.cells[2]}" if not workspace.planar else "")
-    title += f" cells of side D = {side:g} m"
-    if result is not None and len(result.samples):
+    if result is not None and with_run:
         s = result.samples
         ax.plot(s.x_d[:, 0], s.x_d[:, 1], color="#2ca02c", lw=2.0, label="p_d")
         ax.plot(s.x[:, 0], s.x[:, 1], color="k", lw=1.0, label="p_O")
@@ -158,10 +190,19 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None,
         ax.plot([], [], color="#d62728", lw=0.8, label="B(p_d, l0)")
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=2, fontsize=7,
                   frameon=False)
-        title = "Executed run: " + " -> ".join(str(v.region) for v in result.visits)
-    ax.set_title("\n".join(textwrap.wrap(title, 78, break_on_hyphens=False)), fontsize=9)
-    fig.tight_layout()
+    _title(ax, title, 9)
     return fig
+
+
+def _workspace_title(workspace: Workspace, result: ExecutionResult | None) -> str:
+    """The workspace's size, or the executed run's regions, wrapped at 78 characters."""
+    if result is not None and len(result.samples):
+        title = "Executed run: " + " -> ".join(str(v.region) for v in result.visits)
+    else:
+        title = (f"Workspace: {workspace.cells[0]}x{workspace.cells[1]}"
+                 + (f"x{workspace.cells[2]}" if not workspace.planar else "")
+                 + f" cells of side D = {float(workspace.side):g} m")
+    return "\n".join(textwrap.wrap(title, 78, break_on_hyphens=False))
 
 
 def _switches(ax: object, result: ExecutionResult, *, label: bool = False) -> None:
@@ -184,6 +225,7 @@ def plot_tracking(result: ExecutionResult) -> Figure:
     s = result.samples
     l0 = float(result.workspace.l0)
     fig = Figure(figsize=(7.0, 7.0))
+    _grid(fig, 3, 1, left=0.8, right=0.2, bottom=0.5, top=0.62, hgap=0.55)
     axes = [fig.add_subplot(3, 1, k + 1) for k in range(3)]
     for k, ax in enumerate(axes):
         ax.fill_between(s.t, s.x_d[:, k] - s.rho_s[:, k], s.x_d[:, k] + s.rho_s[:, k],
@@ -199,7 +241,6 @@ def plot_tracking(result: ExecutionResult) -> Figure:
     _top_legend(fig, axes[0], 5)
     fig.suptitle("Object position against the desired trajectory and its funnel", fontsize=9,
                  y=0.955)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.93))
     return fig
 
 
@@ -224,11 +265,12 @@ def plot_tube(result: ExecutionResult) -> Figure:
     t, dist, bound = _tube_rows(result)
     l0 = float(result.workspace.l0)
     fig = Figure(figsize=(7.0, 3.8))
+    _grid(fig, 1, 1, left=0.8, right=0.2, bottom=0.5, top=0.6)
     ax = fig.add_subplot(1, 1, 1)
     ax.axhline(l0, color="#d62728", lw=1.2, label=f"l0 = {l0:g} m")
     if len(t):
-        ax.plot(t, bound, color="#ff7f0e", lw=0.8, ls="--", label="||rho_s|| (funnel bound)")
-        ax.plot(t, dist, color="k", lw=0.9, label="||p_O - p_d||")
+        _curve(ax, t, bound, color="#ff7f0e", lw=0.8, ls="--", label="||rho_s|| (funnel bound)")
+        _curve(ax, t, dist, color="k", lw=0.9, label="||p_O - p_d||")
         k = int(np.argmax(dist))
         ax.plot([t[k]], [dist[k]], "o", color="#1f77b4", ms=4,
                 label=f"max {dist[k]:.3g} m at t = {t[k]:.3g} s")
@@ -241,7 +283,6 @@ def plot_tube(result: ExecutionResult) -> Figure:
     _top_legend(fig, ax, 3)
     plane = " (x-y)" if result.workspace.planar else ""
     fig.suptitle(f"The tube: ||p_O - p_d||{plane} < l0 at all times", fontsize=9, y=0.89)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.86))
     return fig
 
 
@@ -280,29 +321,31 @@ def plot_inputs(result: ExecutionResult) -> Figure:
     cols = min(n, 4)
     rows = -(-n // cols)
     fig = Figure(figsize=(max(3.2 * cols, 5.0), 5.0 * rows + 0.4))
+    _grid(fig, 2 * rows, cols, left=0.75, right=0.15, bottom=0.45, top=0.85, wgap=0.75,
+          hgap=0.75)
     first = None
     for i in range(n):
         r, c = divmod(i, cols)
         top = fig.add_subplot(2 * rows, cols, 2 * r * cols + c + 1)
         bottom = fig.add_subplot(2 * rows, cols, (2 * r + 1) * cols + c + 1)
         for k in range(3):
-            top.plot(s.t, s.u[:, i, k], lw=0.8, color=f"C{k}",
-                     label=f"u({k + 1}) / u({k + 4}): {'xyz'[k]} / {_AXES[3 + k]}")
-            bottom.plot(s.t, s.u[:, i, 3 + k], lw=0.8, color=f"C{k}")
+            _curve(top, s.t, s.u[:, i, k], lw=0.8, color=f"C{k}",
+                   label=f"u({k + 1}) / u({k + 4}): {'xyz'[k]} / {_AXES[3 + k]}")
+            _curve(bottom, s.t, s.u[:, i, 3 + k], lw=0.8, color=f"C{k}")
         norm = np.linalg.norm(s.u[:, i, :3], axis=1)
-        top.plot(s.t, norm, lw=0.6, color="0.35", label="||f_i||")
+        _curve(top, s.t, norm, lw=0.6, color="0.35", label="||f_i||")
         _mark_peak(top, s.t, norm, "||f||", "N")
-        top.set_title(f"agent {i + 1}: force", fontsize=9)
-        bottom.set_title(f"agent {i + 1}: moment (Euler-rate dual)", fontsize=9)
+        _title(top, f"agent {i + 1}: force", 9)
+        _title(bottom, f"agent {i + 1}: moment (Euler-rate dual)", 9)
         top.set_ylabel("N")
         bottom.set_ylabel("N m")
         for ax in (top, bottom):
             ax.set_xlabel(_TIME, fontsize=8)
             ax.tick_params(labelsize=7)
+            ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
         first = first or top
     assert first is not None
     _top_legend(fig, first, 4)
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 1.0 - 0.5 / (5.0 * rows + 0.4)))
     return fig
 
 
@@ -310,9 +353,11 @@ def plot_funnels(result: ExecutionResult) -> Figure:
     """``e_s,k`` and ``e_v,k`` (black) against ``+/- rho_s,k``, ``+/- rho_v,k`` (red), and the
     normalized errors ``xi`` against ``+/- 1`` below each, the largest ``|xi|`` of each funnel
     marked (its ``1 - max |xi|`` is the verdict's margin). Drawn from
-    :func:`solver_resolution`, thinned to ~2500 rows that keep each bucket's largest ``|xi|``."""
-    s = _thin(solver_resolution(result), 2500)
+    :func:`solver_resolution`, each curve decimated by :func:`_curve` (every column's extremes
+    kept, the marked one among them)."""
+    s = solver_resolution(result)
     fig = Figure(figsize=(11.0, 8.2))
+    _grid(fig, 4, 6, left=0.45, right=0.15, bottom=0.35, top=0.5, wgap=0.5, hgap=0.55)
     first = None
     worst = [int(np.argmax(np.abs(x).max(axis=0))) if len(s) else -1 for x in (s.xi_s, s.xi_v)]
     for row, (name, err, rho, unit) in enumerate((
@@ -320,16 +365,16 @@ def plot_funnels(result: ExecutionResult) -> Figure:
     )):
         for k in range(6):
             ax = fig.add_subplot(4, 6, 12 * row + k + 1)
-            ax.plot(s.t, rho[:, k], color="#d62728", lw=0.8, label="+/- rho (funnel)")
-            ax.plot(s.t, -rho[:, k], color="#d62728", lw=0.8)
-            ax.plot(s.t, err[:, k], color="k", lw=0.8, label="error e")
-            ax.set_title(f"{name},{_AXES[k]} ({unit[0] if k < 3 else unit[1]})", fontsize=8)
+            _curve(ax, s.t, rho[:, k], color="#d62728", lw=0.8, label="+/- rho (funnel)")
+            _curve(ax, s.t, -rho[:, k], color="#d62728", lw=0.8)
+            _curve(ax, s.t, err[:, k], color="k", lw=0.8, label="error e")
+            _title(ax, f"{name},{_AXES[k]} ({unit[0] if k < 3 else unit[1]})", 8)
             low = fig.add_subplot(4, 6, 12 * row + k + 7)
             xi = err[:, k] / rho[:, k]
             for sign in (-1.0, 1.0):
                 low.axhline(sign, color="#d62728", lw=0.7, ls="--",
                             label="+/- 1" if sign > 0 else None)
-            low.plot(s.t, xi, color="#1f77b4", lw=0.8, label="xi = e / rho")
+            _curve(low, s.t, xi, color="#1f77b4", lw=0.8, label="xi = e / rho")
             if k == worst[row] and len(s):
                 j = int(np.argmax(np.abs(xi)))
                 low.plot([s.t[j]], [xi[j]], "o", color="#d62728", ms=4, zorder=5)
@@ -337,10 +382,12 @@ def plot_funnels(result: ExecutionResult) -> Figure:
                              f"{s.t[j]:.2f} s", (s.t[j], xi[j]), xytext=(0.03, 0.06),
                              textcoords="axes fraction", fontsize=6, color="#b3261e")
             low.set_ylim(-1.1, 1.1)
-            low.set_title(f"xi_{name[-1]},{_AXES[k]}", fontsize=8)
+            _title(low, f"xi_{name[-1]},{_AXES[k]}", 8)
             for a in (ax, low):
                 a.tick_params(labelsize=6)
+                a.locator_params(nbins=4)  # small panels: fewer ticks, each an artist to draw
                 a.set_xlabel(_TIME, fontsize=6, labelpad=1)
+            ax.ticklabel_format(axis="y", style="sci", scilimits=(-3, 4))
             if first is None:
                 first = (ax, low)
     assert first is not None
@@ -348,25 +395,7 @@ def plot_funnels(result: ExecutionResult) -> Figure:
     more_h, more_l = first[1].get_legend_handles_labels()
     fig.legend(handles + more_h, labels + more_l, loc="upper center", ncol=4, fontsize=7,
                frameon=False, bbox_to_anchor=(0.5, 0.998))
-    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.97))
     return fig
-
-
-def _thin(tr: Trace, most: int) -> Trace:
-    """At most about ``most`` rows: per bucket of rows, the one with the largest ``|xi|``
-    (over both funnels), so no peak is lost to the thinning."""
-    n = len(tr)
-    if n <= most:
-        return tr
-    size = -(-n // most)
-    score = np.maximum(np.abs(tr.xi_s).max(axis=1), np.abs(tr.xi_v).max(axis=1))
-    pad = np.full(size * -(-n // size) - n, -np.inf)
-    buckets = np.concatenate([score, pad]).reshape(-1, size)
-    keep = np.argmax(buckets, axis=1) + size * np.arange(buckets.shape[0])
-    # also each DOF's own largest |xi| (the marked peak of another DOF than the bucket's)
-    extra = np.concatenate([np.argmax(np.abs(tr.xi_s), axis=0), np.argmax(np.abs(tr.xi_v), axis=0)])
-    rows = np.unique(np.concatenate([keep[keep < n], extra]))
-    return tr.select(rows)
 
 
 def workspace_image(workspace: Workspace, result: ExecutionResult | None = None,

@@ -93,8 +93,20 @@ def test_the_plots_show_the_peaks_the_summary_reports(result: ExecutionResult) -
         (note,) = [t.get_text() for t in ax.texts]
         assert note == (f"peak ||f|| = {peak['force_norm']:.4g} N\n"
                         f"at t = {peak['force_at']:.2f} s")
-    # the solver's steps are drawn: more rows than the samples alone
-    assert len(forces[0].lines[0].get_xdata()) == len(result.samples) + len(result.steps)
+    # drawn from the solver-resolution record, decimated per pixel column: each curve's rows
+    # are rows of the record (the solver's steps among them), at most five a column, and the
+    # record's extremes are drawn exactly
+    record = plots.solver_resolution(result)
+    assert len(record) == len(result.samples) + len(result.steps)
+    sample_times = set(result.samples.t.tolist())
+    for i, ax in enumerate(forces):
+        width = ax.get_position().width * fig.get_figwidth() * plots.COLUMNS_PER_INCH
+        for k, line in enumerate(ax.lines[:3]):
+            t, y = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+            assert len(t) <= 5 * np.ceil(width)
+            assert set(t.tolist()) <= set(record.t.tolist())
+            assert not set(t.tolist()) <= sample_times  # the solver's steps are drawn
+            assert y.max() == record.u[:, i, k].max() and y.min() == record.u[:, i, k].min()
     funnels = plots.plot_funnels(result)
     notes = [t.get_text() for a in funnels.axes for t in a.texts]
     margin = {v["name"]: v["margin"] for v in result.summary["verdicts"]}
