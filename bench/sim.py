@@ -10,6 +10,10 @@ Cases:
 * ``N=1``, ``N=16``: the same run with 1 and 16 agents (paper gains);
 * ``short moves``: a 6 x 6 planar grid of 4 m cells, 18 moves of 4 s each along a
   boustrophedon (72 s, paper gains);
+* ``paper job``: the whole simulation job of ``POST /v1/simulations`` with the body of
+  ``GET /v1/examples/paper`` ``"simulation"``, in process (:func:`app.jobs.simulation.simulate`:
+  plan, simulate, verify, the five PNG plots; then the result's JSON text as the job store
+  encodes it), with the plots' and the JSON's shares; its target is 2 s (``--job-repeats``);
 * ``cold process``: a fresh interpreter importing the package and running the paper case
   once, against the compiled core's warm disk cache (total from process start, and the part
   after the imports); ``cold process, no cache`` builds the core into an empty cache dir
@@ -121,13 +125,69 @@ def cold(env: dict[str, str] | None = None) -> tuple[float, float, float]:
     return total, float(imports), float(first)
 
 
+JOB_TARGET_S = 2.0
+
+
+def paper_job(repeats: int) -> dict[str, Any]:
+    """The paper's simulation job in process: median wall and CPU time of the whole job, of its
+    plots and of its result's JSON text, over ``repeats`` runs after one warm run."""
+    from app.api.routes.plans import limits_of
+    from app.core.config import Settings
+    from app.jobs import simulation
+    from app.models.simulations import PAPER_SIMULATION_REQUEST, SimulationRequest
+
+    settings = Settings()
+    limits = {**limits_of(settings), "max_simulation_seconds": settings.max_simulation_seconds,
+              "max_result_bytes": settings.max_result_bytes,
+              "max_inline_sample_values": settings.max_inline_sample_values}
+    body = SimulationRequest.model_validate(PAPER_SIMULATION_REQUEST).model_dump(mode="json")
+    inputs = {"request": body, "limits": limits}
+    plots = simulation._plots
+    spent: dict[str, float] = {}
+
+    def timed_plots(*a: Any, **k: Any) -> Any:
+        t0 = time.perf_counter()
+        try:
+            return plots(*a, **k)
+        finally:
+            spent["plots"] = time.perf_counter() - t0
+
+    walls, cpus, plot_walls, json_walls = [], [], [], []
+    simulation._plots = timed_plots  # type: ignore[assignment]
+    try:
+        for k in range(repeats + 1):
+            t0, c0 = time.perf_counter(), time.process_time()
+            out, artifacts = simulation.simulate(inputs, lambda fraction: None)
+            t1 = time.perf_counter()
+            text = json.dumps(out, allow_nan=False, separators=(",", ":"))
+            t2 = time.perf_counter()
+            if k:  # the first run pays the process's one-time costs (the warm-up's)
+                walls.append(t2 - t0)
+                cpus.append(time.process_time() - c0)
+                plot_walls.append(spent["plots"])
+                json_walls.append(t2 - t1)
+    finally:
+        simulation._plots = plots  # type: ignore[assignment]
+    med = statistics.median(walls)
+    return {"case": "paper job", "repeats": repeats, "median_wall_s": med,
+            "min_wall_s": min(walls), "median_cpu_s": statistics.median(cpus),
+            "median_plots_s": statistics.median(plot_walls),
+            "plots_share": statistics.median(plot_walls) / med,
+            "median_json_s": statistics.median(json_walls), "result_bytes": len(text),
+            "plot_bytes": {name: len(data) for name, data in artifacts.items()},
+            "outcome": out["outcome"]["verdict"], "target": JOB_TARGET_S,
+            "meets_target": med <= JOB_TARGET_S}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--reference-repeats", type=int, default=1)
     ap.add_argument("--plan", choices=("fastest", "paper"), default="fastest")
     ap.add_argument("--no-cold", action="store_true", help="skip the cold-process rows")
-    ap.add_argument("--case", action="append", choices=list(TARGETS),
+    ap.add_argument("--job-repeats", type=int, default=5)
+    ap.add_argument("--no-job", action="store_true", help="skip the paper job row")
+    ap.add_argument("--case", action="append", choices=[*TARGETS, "none"],
                     help="run only this case (repeatable; default: all)")
     ap.add_argument("--output", default="sim.json", help="file name in bench/results")
     args = ap.parse_args()
@@ -159,6 +219,14 @@ def main() -> None:
               f"{row['cpu_real_time_factor']:>7.1f} {target or 0:>7.0f} {ref_med:>7.2f} "
               f"{row['speedup']:>8.1f} {res.summary['solver']['steps']:>6} "
               f"{res.summary['solver']['nfev']:>7} {'yes' if res.ok else 'no':>3}")
+    if not args.no_job:
+        job = paper_job(args.job_repeats)
+        rows.append(job)
+        print(f"{'paper job':<28} wall {job['median_wall_s']:.3f} s (cpu "
+              f"{job['median_cpu_s']:.3f} s, target {JOB_TARGET_S:g} s): plots "
+              f"{job['median_plots_s']:.3f} s ({100 * job['plots_share']:.0f}%), JSON "
+              f"{job['median_json_s']:.4f} s for {job['result_bytes']} bytes, "
+              f"{job['outcome']}")
     if not args.no_cold:
         with tempfile.TemporaryDirectory() as empty:
             for name, env in (("cold process", None),
