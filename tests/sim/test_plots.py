@@ -108,6 +108,15 @@ def test_the_plots_show_the_peaks_the_summary_reports(result: ExecutionResult) -
             assert not set(t.tolist()) <= sample_times  # the solver's steps are drawn
             assert y.max() == record.u[:, i, k].max() and y.min() == record.u[:, i, k].min()
     funnels = plots.plot_funnels(result)
+    # every funnel curve decimated to its axes' columns, its extremes those of the record
+    for ax in funnels.axes:
+        width = ax.get_position().width * funnels.get_figwidth() * plots.COLUMNS_PER_INCH
+        curves = [line for line in ax.lines if len(line.get_xdata()) > 2]
+        assert curves and all(len(c.get_xdata()) <= 5 * np.ceil(width) for c in curves)
+    xi = record.e_s[:, 0] / record.rho_s[:, 0]
+    (xi_axes,) = [a for a in funnels.axes if a.get_title() == "xi_s,x"]
+    drawn = next(line for line in xi_axes.lines if line.get_label() == "xi = e / rho")
+    assert drawn.get_ydata().max() == xi.max() and drawn.get_ydata().min() == xi.min()
     notes = [t.get_text() for a in funnels.axes for t in a.texts]
     margin = {v["name"]: v["margin"] for v in result.summary["verdicts"]}
     assert len(notes) == 2
