@@ -153,7 +153,7 @@ def paper_job(repeats: int) -> dict[str, Any]:
             spent["plots"] = time.perf_counter() - t0
 
     walls, cpus, plot_walls, json_walls = [], [], [], []
-    simulation._plots = timed_plots  # type: ignore[assignment]
+    simulation._plots = timed_plots
     try:
         for k in range(repeats + 1):
             t0, c0 = time.perf_counter(), time.process_time()
@@ -167,7 +167,7 @@ def paper_job(repeats: int) -> dict[str, Any]:
                 plot_walls.append(spent["plots"])
                 json_walls.append(t2 - t1)
     finally:
-        simulation._plots = plots  # type: ignore[assignment]
+        simulation._plots = plots
     med = statistics.median(walls)
     return {"case": "paper job", "repeats": repeats, "median_wall_s": med,
             "min_wall_s": min(walls), "median_cpu_s": statistics.median(cpus),
