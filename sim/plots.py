@@ -145,7 +145,7 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None,
     with_run = result is not None and len(result.samples) > 0
     fig = Figure(figsize=(6.4, 6.0))
     _grid(fig, 1, 1, left=0.7, right=0.25, bottom=0.95 if with_run else 0.55,
-          top=0.2 + 0.16 * title.count("\n"))
+          top=0.25 + 0.17 * title.count("\n"))
     ax = fig.add_subplot(1, 1, 1)
     cells: dict[tuple[int, int], list[int]] = {}
     for r in workspace.regions:
