@@ -93,9 +93,30 @@ def test_the_plots_show_the_peaks_the_summary_reports(result: ExecutionResult) -
         (note,) = [t.get_text() for t in ax.texts]
         assert note == (f"peak ||f|| = {peak['force_norm']:.4g} N\n"
                         f"at t = {peak['force_at']:.2f} s")
-    # the solver's steps are drawn: more rows than the samples alone
-    assert len(forces[0].lines[0].get_xdata()) == len(result.samples) + len(result.steps)
+    # drawn from the solver-resolution record, decimated per pixel column: each curve's rows
+    # are rows of the record (the solver's steps among them), at most five a column, and the
+    # record's extremes are drawn exactly
+    record = plots.solver_resolution(result)
+    assert len(record) == len(result.samples) + len(result.steps)
+    sample_times = set(result.samples.t.tolist())
+    for i, ax in enumerate(forces):
+        width = ax.get_position().width * fig.get_figwidth() * plots.COLUMNS_PER_INCH
+        for k, line in enumerate(ax.lines[:3]):
+            t, y = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+            assert len(t) <= 5 * np.ceil(width)
+            assert set(t.tolist()) <= set(record.t.tolist())
+            assert not set(t.tolist()) <= sample_times  # the solver's steps are drawn
+            assert y.max() == record.u[:, i, k].max() and y.min() == record.u[:, i, k].min()
     funnels = plots.plot_funnels(result)
+    # every funnel curve decimated to its axes' columns, its extremes those of the record
+    for ax in funnels.axes:
+        width = ax.get_position().width * funnels.get_figwidth() * plots.COLUMNS_PER_INCH
+        curves = [line for line in ax.lines if len(line.get_xdata()) > 2]
+        assert curves and all(len(c.get_xdata()) <= 5 * np.ceil(width) for c in curves)
+    xi = record.e_s[:, 0] / record.rho_s[:, 0]
+    (xi_axes,) = [a for a in funnels.axes if a.get_title() == "xi_s,x"]
+    drawn = next(line for line in xi_axes.lines if line.get_label() == "xi = e / rho")
+    assert drawn.get_ydata().max() == xi.max() and drawn.get_ydata().min() == xi.min()
     notes = [t.get_text() for a in funnels.axes for t in a.texts]
     margin = {v["name"]: v["margin"] for v in result.summary["verdicts"]}
     assert len(notes) == 2
