@@ -42,6 +42,7 @@ from sim.funnel import Funnel
 from sim.kinematics import FloatArray
 from sim.model.robots import Scene, build_scene, engine
 from sim.params import CoupledSystem
+from sim.plants.mujoco_fast import CompiledLaw
 
 __all__ = ["EngineSettings", "MujocoPlant", "StepLog", "velocity_gains"]
 
@@ -60,7 +61,9 @@ class EngineSettings:
     paper, off by default) and ``feedback``: ``"grasp"`` (default, the paper's Remark: each
     agent computes the object's state from its own end effector through its grasp,
     ``R_O = R_Ei Rbar_i^T``, ``p_O = p_Ei - R_O r_i``, ``omega_O = omega_Ei``) or
-    ``"object"`` (every agent reads the object's free body itself)."""
+    ``"object"`` (every agent reads the object's free body itself); ``law``: ``"compiled"``
+    (default, :mod:`sim.plants.mujoco_fast`: one compiled call per engine step) or
+    ``"reference"`` (this module's pure-Python loop, which the compiled one must match)."""
 
     timestep: float = 0.0005
     integrator: str = "implicitfast"
@@ -68,6 +71,7 @@ class EngineSettings:
     max_steps: int = 2_000_000
     gravity_compensation: bool = False
     feedback: str = "grasp"
+    law: str = "compiled"
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.timestep) and 1e-5 <= self.timestep <= 0.01):
@@ -79,6 +83,8 @@ class EngineSettings:
                                  f"{self.record_rate}")
         if self.feedback not in ("grasp", "object"):
             raise ParameterError("feedback", "must be grasp or object")
+        if self.law not in ("compiled", "reference"):
+            raise ParameterError("law", "must be compiled or reference")
         if self.max_steps < 1:
             raise ParameterError("max_steps", f"must be >= 1, got {self.max_steps}")
 
@@ -87,7 +93,7 @@ class EngineSettings:
         return {"engine": "mujoco", "timestep": self.timestep, "integrator": self.integrator,
                 "record_rate": self.record_rate, "max_steps": self.max_steps,
                 "gravity_compensation": self.gravity_compensation,
-                "feedback": self.feedback}
+                "feedback": self.feedback, "law": self.law}
 
 
 @dataclass
@@ -182,6 +188,7 @@ class MujocoPlant:
         self._r_off = [(self.data.site_xmat[s].reshape(3, 3).T @ r_o).reshape(-1).tolist()
                        for s in self.ee_site]  # R_Ei^T R_O at the start, fixed by the weld
         self._eta_agent = [list(self._eta) for _ in range(self.n)]
+        self._compiled: CompiledLaw | None = None
 
     @property
     def time(self) -> float:
@@ -219,6 +226,10 @@ class MujocoPlant:
         """Step until ``t_end`` (s) under the law of ``funnel``; ``False`` when it stopped
         early (funnel exit, step cap, or a state past the Euler guard; ``log`` says)."""
         mujoco = engine()
+        if self.settings.law == "compiled":
+            if self._compiled is None:
+                self._compiled = CompiledLaw(self, NULL_KP, NULL_KD)
+            return self._compiled.run(self, ctrl, funnel, t_end, record_every, log, mujoco)
         m, d = self.model, self.data
         dt = self.settings.timestep
         n_steps = round((t_end - d.time) / dt)

@@ -1,0 +1,191 @@
+"""The ``"mujoco"`` plant's per-step law, compiled: one call per engine step.
+
+The same arithmetic as the reference path of :class:`sim.plants.mujoco_plant.MujocoPlant`
+(``object_state``, ``_apply_grasps`` / ``_apply``, :func:`~sim.plants.mujoco_plant.\
+velocity_gains` and ``_disturb``) written for numba over the engine's own arrays (MuJoCo's
+numpy views of ``MjData`` / ``MjModel``, written in place) and preallocated buffers: nothing
+here allocates. The funnel's and the segment's numbers come packed in ``fp`` as for the
+lumped plant's compiled core (:mod:`sim.core_model`, whose ``_funnel_a`` computes the
+velocity funnel's ``a`` and its diagonal derivative here too).
+
+:func:`law` returns a code (:data:`OK`, :data:`EXIT`, :data:`SINGULAR_OBJECT`,
+:data:`SINGULAR_EE`, :data:`PITCH`) and ``info = [agent, angle]`` says which agent and which
+pitch; the caller raises the reference's exceptions from them.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from sim.core_model import FP_GV, IntArray, _funnel_a
+from sim.kinematics import FloatArray
+
+__all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "law", "null_space"]
+
+OK, EXIT, SINGULAR_OBJECT, SINGULAR_EE, PITCH = 0, 1, 2, 3, 4
+TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True)
+def _euler(r: FloatArray, ref: FloatArray, eta: FloatArray) -> float:
+    """ZYX angles of the row-major rotation ``r`` (9) into ``eta``, each nearest ``ref``
+    (``ref`` is updated); returns ``cos(theta)``."""
+    phi = math.atan2(r[7], r[8])
+    theta = math.atan2(-r[6], math.hypot(r[0], r[3]))
+    psi = math.atan2(r[3], r[0])
+    phi += TWO_PI * round((ref[0] - phi) / TWO_PI)
+    psi += TWO_PI * round((ref[2] - psi) / TWO_PI)
+    ref[0], ref[1], ref[2] = phi, theta, psi
+    eta[0], eta[1], eta[2] = phi, theta, psi
+    return math.cos(theta)
+
+
+@njit(cache=True)
+def _rates(eta: FloatArray, wx: float, wy: float, wz: float, out: FloatArray) -> None:
+    """ZYX angle rates of the world angular velocity ``w`` at ``eta`` into ``out`` (3)."""
+    ct, st = math.cos(eta[1]), math.sin(eta[1])
+    cp, sp = math.cos(eta[2]), math.sin(eta[2])
+    out[0] = (cp * wx + sp * wy) / ct
+    out[1] = -sp * wx + cp * wy
+    out[2] = (cp * wx + sp * wy) * st / ct + wz
+
+
+@njit(cache=True)
+def _net(t: float, x: FloatArray, fp: FloatArray, limit: float, w: FloatArray,
+         g: FloatArray, sc: FloatArray) -> int:
+    """The net wrench ``w`` (6) of the law at ``(t, x)`` and its velocity gains
+    ``g_v d a_k / d e_v,k`` (6) into ``g``: :data:`OK`, :data:`EXIT` outside the funnel,
+    :data:`PITCH` past the pitch guard (checked after the funnel, as the reference does)."""
+    a, dp, dv = sc[12:18], sc[18:24], sc[24:30]
+    if not _funnel_a(t, x, fp, math.inf, a, dp, dv, sc):
+        return EXIT
+    if not abs(x[4]) <= limit:
+        return PITCH
+    ct, st = math.cos(x[4]), math.sin(x[4])
+    cp, sp = math.cos(x[5]), math.sin(x[5])
+    gv = -fp[FP_GV]
+    a3, a4, a5 = a[3], a[4], a[5]
+    w[0], w[1], w[2] = gv * a[0], gv * a[1], gv * a[2]
+    w[3] = gv * (cp / ct * a3 - sp * a4 + cp * st / ct * a5)
+    w[4] = gv * (sp / ct * a3 + cp * a4 + sp * st / ct * a5)
+    w[5] = gv * a5
+    for k in range(6):
+        g[k] = fp[FP_GV] * dv[k]
+    return OK
+
+
+@njit(cache=True)
+def _share(i: int, c: float, w: FloatArray, rx: float, ry: float, rz: float, g: FloatArray,
+           dofs: int, vel: FloatArray, ctrl: FloatArray, biasprm: FloatArray) -> None:
+    """Agent ``i``'s six actuators: ``ctrl = u_i + k v`` and bias ``-k`` (``k = c g``)."""
+    fx, fy, fz = w[0], w[1], w[2]
+    u0, u1, u2 = c * fx, c * fy, c * fz
+    u3 = c * (w[3] - (ry * fz - rz * fy))
+    u4 = c * (w[4] - (rz * fx - rx * fz))
+    u5 = c * (w[5] - (rx * fy - ry * fx))
+    b = 6 * i
+    for k, u in enumerate((u0, u1, u2, u3, u4, u5)):
+        gk = c * g[k] if k < dofs else 0.0
+        ctrl[b + k] = u + gk * vel[b + k]
+        biasprm[b + k, 2] = -gk
+
+
+@njit(cache=True)
+def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: FloatArray,
+        qpos: FloatArray, qvel: FloatArray, sites: IntArray, site_xpos: FloatArray,
+        site_xmat: FloatArray, vel: FloatArray, r_off: FloatArray, offsets: FloatArray,
+        shares: FloatArray, eta_obj: FloatArray, eta_agent: FloatArray, dist: FloatArray,
+        dist_bodies: IntArray, x: FloatArray, levers: FloatArray, ctrl: FloatArray,
+        biasprm: FloatArray, xfrc: FloatArray, info: FloatArray, sc: FloatArray) -> int:
+    """One engine step's law (see the module): the object's state into ``x`` (12), then each
+    agent's actuators (``ctrl``, ``biasprm[:, 2]``; ``levers`` (N, 3) their ``rho_i``), then
+    the disturbances into ``xfrc`` (rows ``dist_bodies``). ``grasp``: each agent reads the
+    object through its own grasp (else all read the free body). ``sc`` scratch of 64."""
+    r = xmat[obj]
+    if _euler(r, eta_obj, x[3:6]) < 1e-6:
+        info[1] = x[4]
+        return SINGULAR_OBJECT
+    wx, wy, wz = qvel[3], qvel[4], qvel[5]  # the free joint's angular velocity: body frame
+    _rates(x[3:6], r[0] * wx + r[1] * wy + r[2] * wz, r[3] * wx + r[4] * wy + r[5] * wz,
+           r[6] * wx + r[7] * wy + r[8] * wz, x[9:12])
+    for k in range(3):
+        x[k] = qpos[k]
+        x[6 + k] = qvel[k]
+    n = offsets.shape[0]
+    w, g, st, ra = sc[30:36], sc[36:42], sc[42:54], sc[54:63]
+    if not grasp:
+        code = _net(t, x, fp, limit, w, g, sc)
+        if code != OK:
+            info[0] = -1.0
+            info[1] = x[4]
+            return code
+    for i in range(n):
+        o = offsets[i]
+        if grasp:
+            b, f = site_xmat[int(sites[i])], r_off[i]
+            for a in range(3):
+                for c in range(3):
+                    ra[3 * a + c] = (b[3 * a] * f[c] + b[3 * a + 1] * f[3 + c]
+                                     + b[3 * a + 2] * f[6 + c])
+        else:
+            for a in range(9):
+                ra[a] = r[a]
+        rx = ra[0] * o[0] + ra[1] * o[1] + ra[2] * o[2]
+        ry = ra[3] * o[0] + ra[4] * o[1] + ra[5] * o[2]
+        rz = ra[6] * o[0] + ra[7] * o[1] + ra[8] * o[2]
+        levers[i, 0], levers[i, 1], levers[i, 2] = rx, ry, rz
+        if grasp:
+            p = site_xpos[int(sites[i])]
+            bv = 6 * i
+            vx, vy, vz = vel[bv], vel[bv + 1], vel[bv + 2]
+            ex, ey, ez = vel[bv + 3], vel[bv + 4], vel[bv + 5]
+            if _euler(ra, eta_agent[i], st[3:6]) < 1e-6:
+                info[0] = i
+                info[1] = st[4]
+                return SINGULAR_EE
+            st[0], st[1], st[2] = p[0] - rx, p[1] - ry, p[2] - rz
+            st[6] = vx - (ey * rz - ez * ry)
+            st[7] = vy - (ez * rx - ex * rz)
+            st[8] = vz - (ex * ry - ey * rx)
+            _rates(st[3:6], ex, ey, ez, st[9:12])
+            code = _net(t, st, fp, limit, w, g, sc)
+            if code != OK:
+                info[0] = i
+                info[1] = st[4]
+                return code
+        _share(i, shares[i], w, rx, ry, rz, g, 6 if grasp else 3, vel, ctrl, biasprm)
+    for k in range(dist_bodies.shape[0]):
+        row = int(dist_bodies[k])
+        for j in range(6):
+            c = 6 * k + j
+            xfrc[row, j] = dist[0, c] * math.sin(dist[1, c] * t + dist[2, c])
+    return OK
+
+
+@njit(cache=True)
+def null_space(jac: FloatArray, dofs: IntArray, qadr: IntArray, q_start: FloatArray,
+               qpos: FloatArray, qvel: FloatArray, kp: float, kd: float,
+               qfrc: FloatArray) -> None:
+    """The redundant robots' posture torques ``(I - J_i^T J_i^{+T}) tau_i0`` into ``qfrc``
+    (zeroed first): ``jac`` (N, 6, n_i) each robot's grasp Jacobian on its joints, ``dofs``
+    and ``qadr`` (N, n_i) its velocity and position addresses, ``q_start`` its start."""
+    qfrc[:] = 0.0
+    n, m = dofs.shape
+    tau0 = np.empty(m)
+    for i in range(n):
+        for k in range(m):
+            tau0[k] = (-kp * (qpos[int(qadr[i, k])] - q_start[i, k])
+                       - kd * qvel[int(dofs[i, k])])
+        j = jac[i]
+        pinv = np.linalg.pinv(j)  # (m, 6)
+        for k in range(m):
+            s = 0.0
+            for a in range(6):
+                y = 0.0
+                for b in range(m):
+                    y += pinv[b, a] * tau0[b]
+                s += j[a, k] * y
+            qfrc[int(dofs[i, k])] = tau0[k] - s
