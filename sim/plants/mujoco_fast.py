@@ -6,8 +6,9 @@ Per engine step, Python makes three calls: ``mj_step1``, one call of the compile
 (:func:`sim.plants.mujoco_law.law`: the object's state, each agent's estimate through its
 grasp, the funnel law, the implicit gains, the actuators, the disturbances, all written into
 MuJoCo's own arrays) and ``mj_step2``. Redundant robots add one ``mj_jac`` per robot and one
-compiled call for the null-space torques. Record steps (``record_rate``) go through the
-reference's ``_joint_terms`` (the joints, ``J_i``'s singular values, the pictures' data).
+compiled call for the null-space torques; so do record steps (``record_rate``: the joints,
+``J_i``'s smallest singular value, the wrench no torque produces, the weld error, the geoms'
+segments), compiled as well (:func:`sim.plants.mujoco_law.joint_terms`, ``segments``).
 
 The machine code is cached on disk (numba's ``cache=True``) in a directory chosen as
 :func:`sim.core.cache_dir` chooses its own (the same bases, a leaf keyed by a hash of the
@@ -155,16 +156,37 @@ class CompiledLaw:
         self.qadr = np.array(plant.qadr, dtype=np.int64).reshape(n, ni)
         self.q_start = np.array(plant.q_start, dtype=np.float64).reshape(n, ni)
         self.jac = np.zeros((n, 6, ni))
+        self.u, self.q, self.qd = np.zeros((n, 6)), np.zeros((n, ni)), np.zeros((n, ni))
+        self.sigma, self.lost, self.slip = np.zeros(n), np.zeros((n, 2)), np.zeros(n)
+        self.geoms = np.array(plant.geoms, dtype=np.int64)
+        self.seg = np.zeros((len(plant.geoms), 2, 3))
 
-    def _null_space(self, plant: MujocoPlant, mujoco: Any) -> None:
+    def _joint_terms(self, plant: MujocoPlant, mujoco: Any, log: StepLog | None) -> None:
+        """The null-space torques (redundant robots) and, with ``log``, the record."""
         m, d = plant.model, plant.data
         jacp, jacr = plant._jacp, plant._jacr
         for i in range(plant.n):
             mujoco.mj_jac(m, d, jacp, jacr, d.site_xpos[plant.ee_site[i]], plant.ee[i])
             self.jac[i, :3] = jacp[:, self.dofs[i]]
             self.jac[i, 3:] = jacr[:, self.dofs[i]]
-        self.mod.null_space(self.jac, self.dofs, self.qadr, self.q_start, d.qpos, d.qvel,
-                            self.kp, self.kd, d.qfrc_applied)
+        rec = log is not None
+        if rec:
+            np.multiply(self.views[0][:, 2], d.actuator_velocity, out=self.u.reshape(-1))
+            self.u.reshape(-1)[:] += d.ctrl
+        self.mod.joint_terms(self.jac, self.dofs, self.qadr, self.q_start, d.qpos, d.qvel,
+                             self.kp, self.kd, plant.redundant, rec, self.u, self.x,
+                             self.levers, d.site_xpos, self.sites, d.qfrc_applied, self.q,
+                             self.qd, self.sigma, self.lost, self.slip)
+        if log is not None:
+            self.mod.segments(self.geoms, m.geom_type, m.geom_size, d.geom_xpos, d.geom_xmat,
+                              self.seg)
+            log.q.append(self.q.copy())
+            log.qd.append(self.qd.copy())
+            log.sigma.append(self.sigma.copy())
+            log.lost.append(self.lost.copy())
+            log.slip.append(self.slip.copy())
+            log.segments.append(self.seg.copy())
+            log.qpos.append(d.qpos.copy())
 
     def run(self, plant: MujocoPlant, ctrl: PPCController, funnel: Funnel, t_end: float,
             record_every: int, log: StepLog, mujoco: Any) -> bool:
@@ -188,30 +210,34 @@ class CompiledLaw:
         eta_obj, eta_agent, dist, dbod = self.eta_obj, self.eta_agent, self.dist, \
             self.dist_bodies
         x, levers, info, sc = self.x, self.levers, self.info, self.sc
-        redundant, n = plant.redundant, plant.n
+        redundant = plant.redundant
         max_steps = plant.settings.max_steps
         n_steps = round((t_end - d.time) / plant.settings.timestep)
-        for k in range(n_steps):
-            step1(m, d)
-            t = d.time
-            code = law(t, grasp, fp, limit, obj, xmat, qpos, qvel, sites, sxpos, sxmat, vel,
-                       r_off, offsets, shares, eta_obj, eta_agent, dist, dbod, x, levers,
-                       ctrl_v, biasprm, xfrc, info, sc)
-            if code:
-                self._stop(code, t, ctrl, log)
-                return False
-            if k % record_every == 0:
-                u_all = ctrl_v + biasprm[:, 2] * vel
-                plant._joint_terms(x, u_all.reshape(n, 6), levers.copy(), log)
-                log.t.append(t)
-                log.x.append(x.copy())
-            elif redundant:
-                self._null_space(plant, mujoco)
-            step2(m, d)
-            log.steps += 1
-            if log.steps >= max_steps:
-                log.stopped = f"more than max_steps = {max_steps} engine steps"
-                return False
+        left = max_steps - log.steps  # the reference stops once log.steps reaches max_steps
+        k = -1
+        try:
+            for k in range(n_steps):  # noqa: B007 - k counts the steps taken (finally)
+                step1(m, d)
+                t = d.time
+                code = law(t, grasp, fp, limit, obj, xmat, qpos, qvel, sites, sxpos, sxmat,
+                           vel, r_off, offsets, shares, eta_obj, eta_agent, dist, dbod, x,
+                           levers, ctrl_v, biasprm, xfrc, info, sc)
+                if code:
+                    k -= 1
+                    self._stop(code, t, ctrl, log)
+                    return False
+                if k % record_every == 0:
+                    self._joint_terms(plant, mujoco, log)
+                    log.t.append(t)
+                    log.x.append(x.copy())
+                elif redundant:
+                    self._joint_terms(plant, mujoco, None)
+                step2(m, d)
+                if k + 1 >= left:
+                    log.stopped = f"more than max_steps = {max_steps} engine steps"
+                    return False
+        finally:
+            log.steps += k + 1
         mujoco.mj_forward(m, d)
         return True
 

@@ -23,7 +23,8 @@ from numba import njit
 from sim.core_model import FP_GV, IntArray, _funnel_a
 from sim.kinematics import FloatArray
 
-__all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "law", "null_space"]
+__all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "joint_terms", "law",
+           "segments"]
 
 OK, EXIT, SINGULAR_OBJECT, SINGULAR_EE, PITCH = 0, 1, 2, 3, 4
 TWO_PI = 2.0 * math.pi
@@ -166,26 +167,83 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
 
 
 @njit(cache=True)
-def null_space(jac: FloatArray, dofs: IntArray, qadr: IntArray, q_start: FloatArray,
-               qpos: FloatArray, qvel: FloatArray, kp: float, kd: float,
-               qfrc: FloatArray) -> None:
-    """The redundant robots' posture torques ``(I - J_i^T J_i^{+T}) tau_i0`` into ``qfrc``
-    (zeroed first): ``jac`` (N, 6, n_i) each robot's grasp Jacobian on its joints, ``dofs``
-    and ``qadr`` (N, n_i) its velocity and position addresses, ``q_start`` its start."""
-    qfrc[:] = 0.0
+def joint_terms(jac: FloatArray, dofs: IntArray, qadr: IntArray, q_start: FloatArray,
+                qpos: FloatArray, qvel: FloatArray, kp: float, kd: float, redundant: bool,
+                record: bool, u: FloatArray, x: FloatArray, levers: FloatArray,
+                site_xpos: FloatArray, sites: IntArray, qfrc: FloatArray, q: FloatArray,
+                qd: FloatArray, sigma: FloatArray, lost: FloatArray, slip: FloatArray) -> None:
+    """``_joint_terms`` of the reference: ``jac`` (N, 6, n_i) each robot's grasp Jacobian on
+    its joints (``dofs``, ``qadr`` (N, n_i) its velocity and position addresses). Redundant
+    robots: the posture torques ``(I - J_i^T J_i^{+T}) tau_i0`` into ``qfrc`` (zeroed first).
+    ``record``: the joints ``q``, ``qd`` (N, n_i), the smallest singular value ``sigma`` (N),
+    the part of ``u`` (N, 6) no torque produces ``lost`` (N, 2) and the weld error ``slip``."""
+    if redundant:
+        qfrc[:] = 0.0
     n, m = dofs.shape
     tau0 = np.empty(m)
+    y = np.empty(6)
+    z = np.empty(m)
     for i in range(n):
-        for k in range(m):
-            tau0[k] = (-kp * (qpos[int(qadr[i, k])] - q_start[i, k])
-                       - kd * qvel[int(dofs[i, k])])
         j = jac[i]
         pinv = np.linalg.pinv(j)  # (m, 6)
-        for k in range(m):
-            s = 0.0
+        if redundant:
+            for k in range(m):
+                tau0[k] = (-kp * (qpos[qadr[i, k]] - q_start[i, k]) - kd * qvel[dofs[i, k]])
             for a in range(6):
-                y = 0.0
+                acc = 0.0
                 for b in range(m):
-                    y += pinv[b, a] * tau0[b]
-                s += j[a, k] * y
-            qfrc[int(dofs[i, k])] = tau0[k] - s
+                    acc += pinv[b, a] * tau0[b]
+                y[a] = acc
+            for k in range(m):
+                acc = 0.0
+                for a in range(6):
+                    acc += j[a, k] * y[a]
+                qfrc[dofs[i, k]] = tau0[k] - acc
+        if not record:
+            continue
+        for k in range(m):
+            q[i, k] = qpos[qadr[i, k]]
+            qd[i, k] = qvel[dofs[i, k]]
+        sv = np.linalg.svd(j, full_matrices=False)[1]
+        sigma[i] = sv[sv.shape[0] - 1]
+        for k in range(m):
+            acc = 0.0
+            for a in range(6):
+                acc += pinv[k, a] * u[i, a]
+            z[k] = acc
+        f2 = t2 = 0.0
+        for a in range(6):
+            acc = 0.0
+            for k in range(m):
+                acc += j[a, k] * z[k]
+            e = u[i, a] - acc
+            if a < 3:
+                f2 += e * e
+            else:
+                t2 += e * e
+        lost[i, 0], lost[i, 1] = math.sqrt(f2), math.sqrt(t2)
+        p = site_xpos[sites[i]]
+        s2 = 0.0
+        for a in range(3):
+            e = p[a] - x[a] - levers[i, a]
+            s2 += e * e
+        slip[i] = math.sqrt(s2)
+
+
+@njit(cache=True)
+def segments(geoms: IntArray, gtype: IntArray, gsize: FloatArray, gxpos: FloatArray,
+             gxmat: FloatArray, out: FloatArray) -> None:
+    """Each robot geom's axis as a segment into ``out`` (G, 2, 3), as
+    :meth:`~sim.plants.mujoco_plant.MujocoPlant.segments` does."""
+    for k in range(geoms.shape[0]):
+        g = geoms[k]
+        c = gxpos[g]
+        if gtype[g] == 3 or gtype[g] == 5:  # capsule, cylinder: half-length along z
+            h = gsize[g, 1]
+            for a in range(3):
+                ax = gxmat[g, 3 * a + 2] * h
+                out[k, 0, a] = c[a] - ax
+                out[k, 1, a] = c[a] + ax
+        else:
+            for a in range(3):
+                out[k, 0, a] = out[k, 1, a] = c[a]
