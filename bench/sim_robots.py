@@ -5,8 +5,9 @@ repeats of one :func:`sim.run.robots.execute_robots` call (no pictures) on the p
 transitions (1 -> 2 -> 3 -> 2, 15 s, from the paper's start, with feedforward: with the
 paper's gains the engine leaves the funnel at 0.28 s, docs/robots.md): simulated time over
 wall time, and engine steps per wall second; the ``ref`` rows step the pure-Python
-per-step law (``EngineSettings.law = "reference"``), the others the compiled one. The lumped rows are :func:`sim.execute.execute`
-on the same run, the baseline in the same process. Goal: >= 10x real time with the paper's robots.
+per-step law (``EngineSettings.law = "reference"``), the others the compiled one (the
+default). The lumped rows are :func:`sim.execute.execute` on the same run, the baseline in
+the same process. Goal: >= 10x real time with the paper's robots.
 Writes ``bench/results/sim_robots.json``. Kept apart from ``bench/sim.py`` so that the two
 benches can change independently; ``mujoco_rows`` is the function to call from there.
 """

@@ -216,7 +216,7 @@ class CompiledLaw:
         left = max_steps - log.steps  # the reference stops once log.steps reaches max_steps
         k = -1
         try:
-            for k in range(n_steps):  # noqa: B007 - k counts the steps taken (finally)
+            for k in range(n_steps):  # k counts the steps taken (see finally)
                 step1(m, d)
                 t = d.time
                 code = law(t, grasp, fp, limit, obj, xmat, qpos, qvel, sites, sxpos, sxmat,
