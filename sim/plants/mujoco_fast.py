@@ -34,7 +34,11 @@ from sim.kinematics import FloatArray
 
 if TYPE_CHECKING:
     from sim.controller import PPCController
-    from sim.plants.mujoco_plant import MujocoPlant, StepLog
+
+MujocoPlant = Any
+"""A :class:`sim.plants.mujoco_plant.MujocoPlant` (not imported: that module imports this one)."""
+StepLog = Any
+"""A :class:`sim.plants.mujoco_plant.StepLog`."""
 
 __all__ = ["CompiledLaw", "cache_dir", "pack_funnel"]
 
