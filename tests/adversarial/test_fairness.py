@@ -16,13 +16,11 @@ import pytest
 
 from tests.adversarial._live import server
 from tests.adversarial.test_inputs import PAPER_PLAN
+from tests.contract.live import slow_plan
 
-HOPELESS = {
-    "workspace": {"cells": [20, 20], "l_hat": "1", "l0": "1",
-                  "labels": {"1": ["p1"], "210": ["p2"], "400": ["p3"]}},
-    "transitions": {"duration": "1"}, "initial": {"region": 1},
-    "formula": "G (p1 -> F[0,300] p2) & G (p2 -> F[0,300] p3) & G (p3 -> F[0,300] p1) & G F p1",
-}
+HOPELESS = slow_plan()
+"""A plan that runs to its budget (the issue's own case, three responses on a 20x20 grid,
+now answers in a tenth of a second)."""
 
 
 @pytest.fixture(scope="module")
