@@ -39,11 +39,11 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from planner import TimedRun, Visit, Workspace
-from sim.execute import ExecutionResult, execute
-from sim.options import ControllerOptions
-from sim.paper import PAPER_FORMULA, PlanName, paper_initial_state, paper_run, paper_workspace
-from sim.params import paper_rod_system
-from sim.solver import SolverSettings
+from sim.control.options import ControllerOptions
+from sim.integrator.solver import SolverSettings
+from sim.model.paper import PAPER_FORMULA, PlanName, paper_initial_state, paper_run, paper_workspace
+from sim.model.params import paper_rod_system
+from sim.run.execute import ExecutionResult, execute
 
 TARGETS = {"paper gains": 100.0, "feedforward": 300.0, "N=1": None, "N=16": 50.0,
            "short moves": 30.0}
@@ -98,8 +98,8 @@ def timed(kw: dict[str, Any], core: str, repeats: int) -> tuple[list[float], lis
 COLD = """
 import time
 t0 = time.perf_counter()
-from sim.execute import execute
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.run.execute import execute
+from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 t1 = time.perf_counter()
 ws = paper_workspace()
 res = execute(paper_run("fastest", ws), ws, initial_state=paper_initial_state(),

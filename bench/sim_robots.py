@@ -4,7 +4,7 @@ Run: ``python bench/sim_robots.py`` (``--repeats N``). Each row is the median ov
 repeats of one :func:`sim.run.robots.execute_robots` call (no pictures) on the paper's first
 transitions (1 -> 2 -> 3 -> 2, 15 s, from the paper's start, with feedforward: with the
 paper's gains the engine leaves the funnel at 0.28 s, docs/robots.md): simulated time over
-wall time, and engine steps per wall second. The lumped rows are :func:`sim.execute.execute`
+wall time, and engine steps per wall second. The lumped rows are :func:`sim.run.execute.execute`
 on the same run, the baseline in the same process. Goal: >= 10x real time with the paper's robots.
 Writes ``bench/results/sim_robots.json``. Kept apart from ``bench/sim.py`` so that the two
 benches can change independently; ``mujoco_rows`` is the function to call from there.
@@ -26,10 +26,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from fractions import Fraction
 
 from planner import TimedRun, Visit, Workspace
-from sim.execute import execute
-from sim.options import ControllerOptions
-from sim.paper import paper_initial_state, paper_workspace
+from sim.control.options import ControllerOptions
+from sim.model.paper import paper_initial_state, paper_workspace
 from sim.plants.mujoco_plant import EngineSettings
+from sim.run.execute import execute
 from sim.run.robots import execute_robots
 
 

@@ -14,12 +14,12 @@ import json
 import sys
 from pathlib import Path
 
-from sim import plots
-from sim.execute import execute
-from sim.options import ControllerOptions
-from sim.outcome import outcome, warnings
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
-from sim.results import plain
+from sim.control.options import ControllerOptions
+from sim.figures import plots
+from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.run.execute import execute
+from sim.verdicts.outcome import outcome, warnings
+from sim.verdicts.results import plain
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -2,6 +2,9 @@
 
 * imports run one way: ``grammar`` <- ``planner`` (``logic`` <- ``automata`` <- ``search``)
   <- ``sim`` <- ``app``, and the three core packages never import the web stack;
+* inside ``sim``, its rooms import one way too: ``errors`` <- ``model`` <- (``control``,
+  ``integrator``) <- (``plants``, ``verdicts``) <- ``run`` <- ``figures`` (:data:`SIM_ROOMS`),
+  and no module sits outside a room but ``sim.errors`` and the entry points;
 * no two modules import each other, not even lazily inside a function;
 * no module of ``planner/``, ``sim/`` or ``app/`` is over 450 lines.
 
@@ -23,6 +26,21 @@ MAX_LINES = 450
 # Lower layers first: a module may import its own layer and those before it.
 LAYERS = ("grammar", "planner.errors", "planner.logic", "planner.automata", "planner.search",
           "planner", "sim", "app")
+# The rooms of ``sim`` and the rooms each may import (besides its own): a DAG, lowest first.
+# ``sim`` itself is its ``__init__`` and ``__main__`` (``python -m sim``), above every room.
+SIM_ROOMS: dict[str, tuple[str, ...]] = {
+    "sim.errors": (),
+    "sim.model": ("sim.errors",),
+    "sim.control": ("sim.errors", "sim.model"),
+    "sim.integrator": ("sim.errors", "sim.model"),
+    "sim.plants": ("sim.errors", "sim.model", "sim.control"),
+    "sim.verdicts": ("sim.errors", "sim.model", "sim.control", "sim.integrator"),
+    "sim.run": ("sim.errors", "sim.model", "sim.control", "sim.integrator", "sim.plants",
+                "sim.verdicts"),
+    "sim.figures": ("sim.errors", "sim.model", "sim.control", "sim.integrator", "sim.plants",
+                    "sim.verdicts", "sim.run"),
+}
+SIM_FLAT = {"sim", "sim.__main__", "sim.errors"}
 WEB = ("fastapi", "pydantic", "pydantic_settings", "starlette", "uvicorn", "httpx", "app")
 
 
@@ -86,6 +104,36 @@ def test_imports_run_one_way(name: str) -> None:
     if mine < _layer("planner") and "planner" in _internal(name):
         upward.append("planner")
     assert not upward, f"{name} imports higher layers: {upward}"
+
+
+def _room(name: str) -> str:
+    """The room of a ``sim`` module: the longest :data:`SIM_ROOMS` key it is in, else ``sim``."""
+    inside = [r for r in SIM_ROOMS if name == r or name.startswith(r + ".")]
+    return max(inside, key=len, default="sim")
+
+
+def test_the_sim_rooms_form_a_dag_lowest_first() -> None:
+    rooms = list(SIM_ROOMS)
+    for i, room in enumerate(rooms):
+        assert set(SIM_ROOMS[room]) <= set(rooms[:i]), room
+        for lower in SIM_ROOMS[room]:  # what a lower room may import, so may this one
+            assert set(SIM_ROOMS[lower]) <= set(SIM_ROOMS[room]), (room, lower)
+
+
+def test_every_sim_module_is_in_a_room() -> None:
+    sim = {m for m in MODULES if m == "sim" or m.startswith("sim.")}
+    assert set(SIM_ROOMS) - {"sim.errors"} <= sim, "a room has no package"
+    flat = sorted(m for m in sim if _room(m) == "sim" and m not in SIM_FLAT)
+    assert not flat, f"sim modules outside the rooms of SIM_ROOMS: {flat}"
+
+
+@pytest.mark.parametrize("name", sorted(m for m in MODULES if m.startswith("sim.")))
+def test_the_sim_rooms_import_one_way(name: str) -> None:
+    mine = _room(name)
+    allowed = {mine, *SIM_ROOMS.get(mine, SIM_ROOMS)}
+    sim = {m for m in _internal(name) if m == "sim" or m.startswith("sim.")}
+    against = sorted(m for m in sim if _room(m) not in allowed)
+    assert not against, f"{name} (in {mine}) imports against the rooms' order: {against}"
 
 
 @pytest.mark.parametrize("name", sorted(m for m in MODULES if not m.startswith("app")))

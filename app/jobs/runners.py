@@ -8,7 +8,7 @@ requeued while its attempts last).
 
 Kinds:
 
-* ``simulation``: plan (optionally) and execute a timed run with :func:`sim.execute.execute`;
+* ``simulation``: plan (optionally) and execute a timed run with :func:`sim.run.execute.execute`;
   the inputs are a ``SimulationRequest`` body plus the server's limits.
 * ``test``: sleep ``seconds`` in ``steps`` steps reporting progress, then fail with
   ``fail`` as the reason when given, else return ``{"slept": seconds, "echo": echo}`` and,
@@ -89,18 +89,19 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
 
 def preload() -> None:
     """Import what the runners need (numpy, scipy, the planner, the simulation), load the
-    simulation's compiled core (:func:`sim.core.warm_up`: from its disk cache, or built once)
+    simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once)
     and run one tiny simulation: a worker calls this when it starts, so no job pays for the
     set-up."""
     import contextlib
     import importlib
 
-    for name in ("app.jobs.simulation", "app.services.convert", "sim.execute", "sim.plots"):
+    for name in ("app.jobs.simulation", "app.services.convert", "sim.run.execute",
+                 "sim.figures.plots"):
         importlib.import_module(name)
     from app.jobs.simulation import warm_up
 
     with contextlib.suppress(Exception):  # without it the first job loads the core
-        from sim.core import warm_up as warm_up_core
+        from sim.run.core import warm_up as warm_up_core
 
         warm_up_core()
     warm_up()

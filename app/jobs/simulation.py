@@ -1,10 +1,10 @@
-"""The ``simulation`` runner: plan (when asked), then :func:`sim.execute.execute` the run.
+"""The ``simulation`` runner: plan (when asked), then :func:`sim.run.execute.execute` the run.
 
 Inputs are ``{"request": <SimulationRequest body>, "limits": {...}}``. The result is
 ``{"plan": <PlanResponse body> | None, "simulated_time": s, "outcome": {...}, "warnings":
 [...], "execution": <ExecutionResult.as_dict()>}`` (``outcome`` from
-:func:`sim.outcome.outcome`: ``satisfied`` or ``violated`` with the first failed verdict; the
-job backends keep it next to the job's status). The plots come from :mod:`sim.plots`
+:func:`sim.verdicts.outcome.outcome`: ``satisfied`` or ``violated`` with the first failed verdict;
+the job backends keep it next to the job's status). The plots come from :mod:`sim.figures.plots`
 (``workspace``, ``tracking``, ``tube``, ``inputs`` and ``funnels``), as ``.png`` and, when
 ``settings.plot_formats`` asks, ``.svg``.
 """
@@ -65,8 +65,8 @@ def _system(settings: dict[str, Any]) -> Any:
     the request's fields replace its values, and the shares are the request's or equal.
     """
     from sim.errors import ParameterError
-    from sim.kinematics import Grasp
-    from sim.params import RigidObject, paper_rod_system
+    from sim.model.kinematics import Grasp
+    from sim.model.params import RigidObject, paper_rod_system
 
     agents = settings.get("agents")
     seed = int(settings.get("seed", 0))
@@ -102,8 +102,8 @@ def _system(settings: dict[str, Any]) -> Any:
 def _controller(settings: dict[str, Any]) -> tuple[Any, Any]:
     import math
 
-    from sim.funnel import Gains
-    from sim.options import ControllerOptions, WrenchLimit
+    from sim.control.funnel import Gains
+    from sim.control.options import ControllerOptions, WrenchLimit
 
     g = dict(settings.get("gains") or {})
     fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in g.items()}
@@ -125,10 +125,10 @@ def _plots(result: Any, make: bool, formats: list[str], progress: Progress,
            start: float) -> Artifacts:
     """The execution's figures (``workspace``, ``tracking``, ``tube``, ``inputs``,
     ``funnels``) in ``formats`` (PNG by default; SVG only when asked), from
-    :func:`sim.plots.figure`; progress goes from ``start`` to 1 as they render."""
+    :func:`sim.figures.plots.figure`; progress goes from ``start`` to 1 as they render."""
     if not make:
         return {}
-    from sim import plots
+    from sim.figures import plots
 
     names = plots.FIGURES
     out: Artifacts = {}
@@ -158,8 +158,8 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     from app.services.convert import number, parse_task, run_plan, workspace_from
     from planner.search import obstacles_of
     from sim.errors import SimulationError
-    from sim.execute import execute
-    from sim.outcome import DEFAULT_MAX_FORCE, outcome, warnings
+    from sim.run.execute import execute
+    from sim.verdicts.outcome import DEFAULT_MAX_FORCE, outcome, warnings
 
     request, limits = inputs["request"], inputs["limits"]
     plan_out = None
@@ -273,7 +273,7 @@ def _robots(run: Any, ws: Any, settings: dict[str, Any], common: dict[str, Any])
 def _pictures(result: Any, out: dict[str, Any]) -> Artifacts:
     """The scene at the start, the switches and the end (``scene_k.png``) and the animation
     (``animation.gif``), when offscreen rendering works here (else a warning says why)."""
-    from sim import render
+    from sim.figures import render
 
     why = render.available()
     if why is not None:

@@ -16,7 +16,7 @@ JobStatus = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 
 class PlotName(StrEnum):
     """The plots of a simulation job (``.png``; ``.svg`` too when the simulation asked for it
-    in ``settings.plot_formats``), as :data:`sim.plots.FIGURES` draws them."""
+    in ``settings.plot_formats``), as :data:`sim.figures.plots.FIGURES` draws them."""
 
     workspace = "workspace"
     tracking = "tracking"
@@ -27,8 +27,8 @@ class PlotName(StrEnum):
 
 class PictureName(StrEnum):
     """The pictures of a simulation job with ``settings.plant: "mujoco"`` (and ``plots``), as
-    :mod:`sim.render` draws them: ``scene_k`` (``.png``: the start, every switch, the end; at
-    most 12) and ``animation`` (``.gif``)."""
+    :mod:`sim.figures.render` draws them: ``scene_k`` (``.png``: the start, every switch, the end;
+    at most 12) and ``animation`` (``.gif``)."""
 
     scene_0 = "scene_0"
     scene_1 = "scene_1"

@@ -94,7 +94,7 @@ def preview_workspace(request: dict[str, Any], limits: dict[str, Any]) -> bytes:
             raise BudgetExceededError(
                 f"building the workspace took the whole time budget of {budget:g} s",
                 budget="max_seconds", limit=budget)
-        from sim.plots import workspace_image
+        from sim.figures.plots import workspace_image
 
         data = workspace_image(ws, fmt=fmt)
         if fmt == "svg":

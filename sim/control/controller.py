@@ -3,22 +3,22 @@
 :class:`PPCController` is the decentralized law of the paper for ``N`` rigid grasps with load
 shares ``c_i`` summing to 1, per transition ``pi_j -> pi_j'`` starting at ``t0``:
 
-* the first level, the position and velocity funnels (:mod:`sim.funnel`): ``rho_s``
+* the first level, the position and velocity funnels (:mod:`sim.control.funnel`): ``rho_s``
   (``rho_s0 = l0`` on positions, Step I-a), ``xi_s = e_s / rho_s``, the reference velocity
   ``x*_d_dot = -g_s eps_s``, ``rho_v`` with ``rho_v0 = 2 |e_v(t0)| + 0.1``, ``xi_v``, and
   ``a = P_v^{-1} R_v eps_v``;
-* the second level, the input law (:mod:`sim.input_law`): ``u_i = -c_i g_v J_Oi^{-T} a``, hence
-  ``G^T u = -g_v a`` whatever the grasps.
+* the second level, the input law (:mod:`sim.control.input_law`): ``u_i = -c_i g_v J_Oi^{-T} a``,
+  hence ``G^T u = -g_v a`` whatever the grasps.
 
 The controller reads only the object's state ``(x_O, x_O_dot)`` and the grasp geometry; it
 never touches the plant. Outside the funnel (``|xi| >= 1``) the law is undefined and
 :meth:`PPCController.evaluate` returns ``None``. The options that are not in the paper
-(:class:`~sim.options.ControllerOptions`: feedforward, internal force, euclidean funnel,
-wrench limits, all off by default) are in :mod:`sim.options`; the analytic Jacobians the
-implicit solver needs in :mod:`sim.jacobians`.
+(:class:`~sim.control.options.ControllerOptions`: feedforward, internal force, euclidean funnel,
+wrench limits, all off by default) are in :mod:`sim.control.options`; the analytic Jacobians the
+implicit solver needs in :mod:`sim.control.jacobians`.
 
->>> from sim.params import paper_rod_system
->>> from sim.trajectory import Segment
+>>> from sim.model.params import paper_rod_system
+>>> from sim.model.trajectory import Segment
 >>> system = paper_rod_system()
 >>> ctrl = PPCController(system.grasps, system.load_shares, l0=0.5)
 >>> seg = Segment((2.0, 2.0, 0.44), (2.0, 6.0, 0.44), 0.0, 5.0)
@@ -36,12 +36,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.errors import KinematicSingularityError, ParameterError
-from sim.funnel import Funnel, FunnelErrors, FunnelLaw, Gains
-from sim.input_law import InputLaw
-from sim.jacobians import a_jacobian, input_jacobian, net_wrench_jacobian
-from sim.kinematics import PITCH_LIMIT, FloatArray, Grasp
-from sim.options import (
+from sim.control.funnel import Funnel, FunnelErrors, FunnelLaw, Gains
+from sim.control.input_law import InputLaw
+from sim.control.jacobians import a_jacobian, input_jacobian, net_wrench_jacobian
+from sim.control.options import (
     ControllerOptions,
     add_internal_force,
     check_options,
@@ -49,7 +47,9 @@ from sim.options import (
     internal_force_many,
     position_rho_s0,
 )
-from sim.trajectory import Segment
+from sim.errors import KinematicSingularityError, ParameterError
+from sim.model.kinematics import PITCH_LIMIT, FloatArray, Grasp
+from sim.model.trajectory import Segment
 
 __all__ = ["ControlSignals", "PPCController"]
 
@@ -77,8 +77,8 @@ class PPCController:
 
     ``l0`` (m) gives ``rho_s0`` on positions unless :attr:`Gains.rho_s0_position` is set;
     ``pitch_limit`` (rad) guards the object and end-effector Euler angles. ``funnels`` is the
-    first level (:class:`~sim.funnel.FunnelLaw`), ``law`` the second
-    (:class:`~sim.input_law.InputLaw`).
+    first level (:class:`~sim.control.funnel.FunnelLaw`), ``law`` the second
+    (:class:`~sim.control.input_law.InputLaw`).
     """
 
     def __init__(
@@ -117,8 +117,8 @@ class PPCController:
 
     def start(self, t0: float, x: FloatArray, segment: Segment) -> Funnel:
         """The funnels of the transition starting at ``t0`` from the state ``x`` (12)
-        (:meth:`sim.funnel.FunnelLaw.start`); raises :class:`~sim.funnel.FunnelStartError`
-        when ``|xi_s(t0)| >= 1`` on some DOF."""
+        (:meth:`sim.control.funnel.FunnelLaw.start`); raises
+        :class:`~sim.control.funnel.FunnelStartError` when ``|xi_s(t0)| >= 1`` on some DOF."""
         return self.funnels.start(t0, x, segment)
 
     def xi(self, t: float, x: FloatArray, funnel: Funnel) -> FloatArray:
@@ -129,7 +129,7 @@ class PPCController:
 
     def poses_ok(self, x: FloatArray) -> np.ndarray:
         """For each state of ``x`` (n, 12): the object and every end effector within the pitch
-        guard (:meth:`sim.input_law.InputLaw.poses_ok`)."""
+        guard (:meth:`sim.control.input_law.InputLaw.poses_ok`)."""
         return self.law.poses_ok(x)
 
     def _inputs(self, a: FloatArray, eta: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -218,17 +218,17 @@ class PPCController:
         self, t: float, x: FloatArray, funnel: Funnel
     ) -> tuple[FunnelErrors, FloatArray, FloatArray, FloatArray]:
         """``a`` and its diagonal derivatives along ``x_O`` and ``x_O_dot``
-        (:func:`sim.jacobians.a_jacobian`)."""
+        (:func:`sim.control.jacobians.a_jacobian`)."""
         return a_jacobian(self.funnels, t, x, funnel)
 
     def net_wrench_jacobian(self, t: float, x: FloatArray,
                             funnel: Funnel) -> tuple[FloatArray, FloatArray]:
         """:meth:`net_wrench` and its analytic derivative along ``x`` (6 x 12)
-        (:func:`sim.jacobians.net_wrench_jacobian`)."""
+        (:func:`sim.control.jacobians.net_wrench_jacobian`)."""
         return net_wrench_jacobian(self.funnels, t, x, funnel)
 
     def jacobian(self, t: float, x: FloatArray, funnel: Funnel) -> tuple[FloatArray, FloatArray]:
         """``u`` (6N) and the analytic ``du/dx`` (6N x 12) inside the funnel
-        (:func:`sim.jacobians.input_jacobian`)."""
+        (:func:`sim.control.jacobians.input_jacobian`)."""
         _, a, da_dp, da_dv = self._a_jacobian(t, x, funnel)
         return input_jacobian(self.law, a, da_dp, da_dv, x[3:6], self.options.internal_force)

@@ -10,7 +10,7 @@ positions in m, angles in rad, times in s):
 * ``e_v = x_O_dot - x*_d_dot``, ``rho_v`` like ``rho_s`` with ``rho_v0 = 2 |e_v(t0)| + 0.1``
   (the paper's simulation choice), ``xi_v = e_v / rho_v``, ``eps_v`` as ``eps_s``,
   ``R_v = diag(2 / (1 - xi_v^2))``, and ``a = P_v^{-1} R_v eps_v`` (``P_v = diag(rho_v)``),
-  which the input law (:mod:`sim.input_law`) turns into the agents' inputs.
+  which the input law (:mod:`sim.control.input_law`) turns into the agents' inputs.
 
 :class:`Gains` holds the paper's PPC constants (defaults = the paper's simulation),
 :class:`Funnel` the performance functions ``rho_s(t)``, ``rho_v(t)`` of one transition (m, rad,
@@ -33,8 +33,8 @@ from typing import NamedTuple
 import numpy as np
 
 from sim.errors import ParameterError, SimulationError
-from sim.kinematics import FloatArray
-from sim.trajectory import Segment
+from sim.model.kinematics import FloatArray
+from sim.model.trajectory import Segment
 
 __all__ = [
     "Funnel",
@@ -227,7 +227,7 @@ class FunnelErrors(NamedTuple):
 
 class FunnelLaw:
     """The funnels with the gains ``gains``, ``rho_s0`` (6) at each start, and the factor
-    ``ff`` of ``x_d_dot`` in ``x*_d_dot`` (0 in the paper, see :mod:`sim.options`)."""
+    ``ff`` of ``x_d_dot`` in ``x*_d_dot`` (0 in the paper, see :mod:`sim.control.options`)."""
 
     def __init__(self, gains: Gains, rho_s0: FloatArray, ff: float) -> None:
         self.gains = gains

@@ -1,6 +1,6 @@
 """The paper's input law, the second level of the PPC: ``u_i = -c_i g_v J_Oi^{-T} a``.
 
-Given ``a = P_v^{-1} R_v eps_v = [a_f; a_t]`` (from the velocity funnel, :mod:`sim.funnel`),
+Given ``a = P_v^{-1} R_v eps_v = [a_f; a_t]`` (from the velocity funnel, :mod:`sim.control.funnel`),
 each agent ``i`` with load share ``c_i`` (the ``c_i`` sum to 1) applies
 
 * ``u_i = -c_i g_v J_Oi^{-T} a``, dual to ``x_Ei_dot``: rows 1-3 the force ``-c_i g_v a_f`` (N,
@@ -10,11 +10,12 @@ each agent ``i`` with load share ``c_i`` (the ``c_i`` sum to 1) applies
 Hence ``G^T u = -g_v a``: the net generalized force does not depend on the grasps, and the forces
 are exactly proportional to ``c_i``. The grasp geometry at the object orientation ``eta_O``
 (:class:`GraspGeometry`) is ``J_O^{-T}``, the levers ``rho_i = R(eta_O) r_i`` and the end-effector
-``J_Ei``, with the end-effector angles on the ZYX branch of :func:`sim.kinematics.grasp_state`.
+``J_Ei``, with the end-effector angles on the ZYX branch of
+:func:`sim.model.kinematics.grasp_state`.
 
->>> from sim.params import paper_rod_system
+>>> from sim.model.params import paper_rod_system
 >>> system = paper_rod_system()
->>> from sim.kinematics import PITCH_LIMIT
+>>> from sim.model.kinematics import PITCH_LIMIT
 >>> law = InputLaw(system.grasps, np.asarray(system.load_shares), 2.5, PITCH_LIMIT)
 >>> a = np.array([1.0, 0.0, 0.0, 0.0, 0.0, 0.0])
 >>> u, tau = law.inputs(a, law.geometry(np.zeros(3)))
@@ -31,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.errors import KinematicSingularityError
-from sim.kinematics import FloatArray, Grasp, check_pitch, cross, rotation
+from sim.model.kinematics import FloatArray, Grasp, check_pitch, cross, rotation
 
 __all__ = [
     "GraspGeometry",
@@ -108,7 +109,7 @@ class InputLaw:
 
     def end_effector_jacobians(self, r_e: FloatArray, ref: FloatArray) -> FloatArray:
         """``J_Ei`` for the rotations ``r_e`` (..., 3, 3), on the ZYX branch nearest ``ref``
-        (..., 3) ``= eta_O + alpha_i``, the convention of :func:`sim.kinematics.grasp_state`;
+        (..., 3) ``= eta_O + alpha_i``, the convention of :func:`sim.model.kinematics.grasp_state`;
         raises :class:`~sim.errors.KinematicSingularityError` past the pitch guard."""
         angles = euler_nearest(r_e, ref)
         pitch = angles[..., 1]
@@ -125,7 +126,7 @@ class InputLaw:
 
     def poses_ok(self, x: FloatArray) -> np.ndarray:
         """For each state of ``x`` (n, 12): the object and every end effector within the pitch
-        guard (end-effector angles on the branch of :func:`sim.kinematics.grasp_state`)."""
+        guard (end-effector angles on the branch of :func:`sim.model.kinematics.grasp_state`)."""
         eta = x[:, 3:6]
         r_e = np.einsum("tij,njk->tnik", rotations(eta), self.rbar)
         pitch = euler_nearest(r_e, eta[:, None, :] + self.alpha[None, :, :])[..., 1]
@@ -173,7 +174,7 @@ def rotations(eta: FloatArray) -> FloatArray:
 def euler_nearest(rot: FloatArray, ref: FloatArray) -> FloatArray:
     """ZYX angles of each rotation in ``rot`` (..., 3, 3): of the two solutions, each angle
     shifted by multiples of 2 pi, the one nearest ``ref`` (..., 3), as
-    :func:`sim.kinematics.euler_from_rotation` does (ties keep the principal one)."""
+    :func:`sim.model.kinematics.euler_from_rotation` does (ties keep the principal one)."""
     phi = np.arctan2(rot[..., 2, 1], rot[..., 2, 2])
     theta = np.arctan2(-rot[..., 2, 0], np.hypot(rot[..., 0, 0], rot[..., 1, 0]))
     psi = np.arctan2(rot[..., 1, 0], rot[..., 0, 0])

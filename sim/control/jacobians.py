@@ -1,18 +1,18 @@
 """The law linearised: analytic derivatives of the PPC inputs along the object state.
 
-Not a step of the paper: the implicit (Radau) integration of :mod:`sim.execute` needs the
+Not a step of the paper: the implicit (Radau) integration of :mod:`sim.run.execute` needs the
 Jacobian of the closed loop, whose stiff part is the controller's (see
-:class:`sim.closed_loop.ClosedLoop`). With ``a = P_v^{-1} R_v eps_v`` of the velocity funnel
-(:mod:`sim.funnel`):
+:class:`sim.plants.closed_loop.ClosedLoop`). With ``a = P_v^{-1} R_v eps_v`` of the velocity funnel
+(:mod:`sim.control.funnel`):
 
 * ``a_k`` depends on ``x_O,k`` and ``x_O_dot,k`` only (diagonal blocks):
   ``da_k/dx_O_dot,k = 4 (1 + xi_v eps_v) / ((1 - xi_v^2)^2 rho_v^2)`` and
   ``da_k/dx_O,k = da_k/dx_O_dot,k g_s 2 / ((1 - xi_s^2) rho_s)`` (through ``x*_d_dot``);
 * the net wrench ``-g_v [a_f; J_O^{-T} a_t]`` (:func:`net_wrench_jacobian`) adds the pitch and
   yaw derivatives of ``J_O^{-T}``;
-* the inputs ``u_i = -c_i g_v J_Oi^{-T} a`` of :mod:`sim.input_law` (:func:`input_jacobian`)
+* the inputs ``u_i = -c_i g_v J_Oi^{-T} a`` of :mod:`sim.control.input_law` (:func:`input_jacobian`)
   add the ``eta_O`` derivatives of ``J_O``, ``rho_i`` and ``J_Ei`` (:func:`eta_terms`); the
-  internal-force term's (an option, :mod:`sim.options`) by central differences.
+  internal-force term's (an option, :mod:`sim.control.options`) by central differences.
 
 >>> euler_jacobian(1.0, 0.0, 1.0, 0.0).tolist()
 [[1.0, -0.0, 0.0], [0.0, 1.0, 0.0], [-0.0, 0.0, 1.0]]
@@ -24,11 +24,11 @@ import math
 
 import numpy as np
 
+from sim.control.funnel import Funnel, FunnelErrors, FunnelLaw, transformed_error
+from sim.control.input_law import GraspGeometry, InputLaw, skews
+from sim.control.options import add_internal_force, internal_force_term
 from sim.errors import SimulationError
-from sim.funnel import Funnel, FunnelErrors, FunnelLaw, transformed_error
-from sim.input_law import GraspGeometry, InputLaw, skews
-from sim.kinematics import FloatArray, cross, rotation_partials
-from sim.options import add_internal_force, internal_force_term
+from sim.model.kinematics import FloatArray, cross, rotation_partials
 
 __all__ = [
     "a_jacobian",

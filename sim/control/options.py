@@ -1,7 +1,8 @@
 """The controller's options that are **not in the paper**, all off by default.
 
 :class:`ControllerOptions` holds them; this module also holds what each changes in the law
-(see :mod:`sim.funnel` for the paper's funnels and :mod:`sim.input_law` for its input law):
+(see :mod:`sim.control.funnel` for the paper's funnels and :mod:`sim.control.input_law` for its
+input law):
 
 * ``feedforward``: ``x*_d_dot = x_d_dot - g_s eps_s`` (the paper has no ``x_d_dot`` term):
   :func:`feedforward_factor`;
@@ -12,7 +13,7 @@
   really keeps ``||e|| < l0`` (with the paper's ``rho_s0 = l0`` it only gives ``sqrt(3) l0``):
   :func:`position_rho_s0`;
 * ``wrench_limits``: per-agent bounds on ``||force||`` (N) and ``||tau||`` (N m), only checked
-  (a verdict of :mod:`sim.verify`), never applied.
+  (a verdict of :mod:`sim.verdicts.verify`), never applied.
 
 >>> ControllerOptions().as_dict()["not_in_paper"]
 ['feedforward', 'internal_force', 'euclidean_funnel', 'wrench_limits']
@@ -27,9 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.control.input_law import GraspGeometry
 from sim.errors import ParameterError
-from sim.input_law import GraspGeometry
-from sim.kinematics import FloatArray, cross
+from sim.model.kinematics import FloatArray, cross
 
 __all__ = [
     "ControllerOptions",

@@ -44,8 +44,8 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
 from planner import Workspace
-from sim.results import Trace
-from sim.verify import ExecutionResult
+from sim.verdicts.results import Trace
+from sim.verdicts.verify import ExecutionResult
 
 __all__ = [
     "FIGURES",

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from sim.errors import ParameterError
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
 from sim.model.robots import engine
 from sim.run.robots import RobotExecution
 

@@ -38,7 +38,7 @@ import numpy as np
 from scipy.integrate import DenseOutput
 from scipy.linalg import lapack
 
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
 
 __all__ = ["MU_COMPLEX", "MU_REAL", "TI", "C", "E", "P", "RadauIIA", "RadauInterpolant", "T"]
 
@@ -115,7 +115,7 @@ def _rms(v: FloatArray) -> float:
 class RadauIIA:
     """Radau IIA of order 5 from ``t0`` to ``t_bound`` for ``y' = fun(t, y)`` with the dense
     Jacobian ``jac(t, y)`` (the constructor's signature is SciPy's); the interface of
-    :class:`scipy.integrate.OdeSolver` that :mod:`sim.execute` uses (``step``, ``status``,
+    :class:`scipy.integrate.OdeSolver` that :mod:`sim.run.execute` uses (``step``, ``status``,
     ``t``, ``y``, ``step_size``, ``dense_output``, ``nfev``, ``njev``, ``nlu``).
     """
 

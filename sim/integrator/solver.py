@@ -1,9 +1,9 @@
 """The integrator of the closed loop and its settings (not a step of the paper).
 
 :class:`SolverSettings` chooses the method, tolerances and stall limits of the integration that
-:func:`sim.execute.execute` runs per transition; :data:`SOLVERS` maps the method names to the
-solver classes: the in-project Radau IIA of :mod:`sim.radau` (default), SciPy's Radau with its
-LU calls made straight to LAPACK (:class:`LapackRadau`), and SciPy's BDF and LSODA.
+:func:`sim.run.execute.execute` runs per transition; :data:`SOLVERS` maps the method names to the
+solver classes: the in-project Radau IIA of :mod:`sim.integrator.radau` (default), SciPy's Radau
+with its LU calls made straight to LAPACK (:class:`LapackRadau`), and SciPy's BDF and LSODA.
 
 >>> SolverSettings().integrator().__name__
 'RadauIIA'
@@ -22,8 +22,8 @@ from scipy.integrate import BDF, LSODA, Radau
 from scipy.linalg import lapack
 
 from sim.errors import ParameterError, SimulationError
-from sim.kinematics import FloatArray
-from sim.radau import RadauIIA
+from sim.integrator.radau import RadauIIA
+from sim.model.kinematics import FloatArray
 
 __all__ = ["SOLVERS", "LapackRadau", "SolverSettings"]
 
@@ -61,8 +61,8 @@ class LapackRadau(Radau):
 
 SOLVERS: dict[str, Any] = {"Radau": RadauIIA, "scipy-Radau": LapackRadau, "BDF": BDF,
                             "LSODA": LSODA}
-"""``Radau`` is the in-project Radau IIA (:mod:`sim.radau`, same method and step control as
-SciPy's, less overhead); ``scipy-Radau`` is :class:`scipy.integrate.Radau` itself. The
+"""``Radau`` is the in-project Radau IIA (:mod:`sim.integrator.radau`, same method and step control
+as SciPy's, less overhead); ``scipy-Radau`` is :class:`scipy.integrate.Radau` itself. The
 in-project one needs an analytic Jacobian: with ``jacobian="finite-difference"``, ``Radau``
 runs SciPy's (and its difference quotients)."""
 
@@ -72,11 +72,11 @@ class SolverSettings:
     """Integrator settings: ``method`` (``Radau``, ``scipy-Radau``, ``BDF`` or ``LSODA``;
     see :data:`SOLVERS`), tolerances,
     ``max_step`` (s), ``first_step`` (s) after each switch, ``jacobian`` (``"fused"``,
-    ``"plant"`` or ``"finite-difference"``, see :class:`~sim.closed_loop.ClosedLoop`),
+    ``"plant"`` or ``"finite-difference"``, see :class:`~sim.plants.closed_loop.ClosedLoop`),
     ``boundary_tolerance`` (a stall or crossing with ``1 - max |xi|`` below it counts as a
     genuine exit), ``boundary_band`` (so does a stall within it), ``min_step`` (s) and
     ``max_steps`` (per transition): a solver below the one or past the other has stalled.
-    ``core`` is ``"compiled"`` (default: the numba core of :mod:`sim.core` runs the
+    ``core`` is ``"compiled"`` (default: the numba core of :mod:`sim.run.core` runs the
     integration when it applies, see :meth:`compiled`) or ``"reference"`` (the pure-Python
     path, always)."""
 

@@ -26,7 +26,7 @@ from typing import Literal
 import numpy as np
 
 from planner import TimedRun, Visit, Workspace
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
 
 __all__ = ["PAPER_FORMULA", "PAPER_PLANS", "paper_initial_state", "paper_run", "paper_workspace"]
 

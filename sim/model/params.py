@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from sim.errors import ParameterError
-from sim.kinematics import FloatArray, Grasp
+from sim.model.kinematics import FloatArray, Grasp
 
 __all__ = [
     "MAX_AGENTS",

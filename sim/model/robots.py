@@ -48,8 +48,8 @@ from typing import Any
 import numpy as np
 
 from sim.errors import ParameterError
-from sim.kinematics import FloatArray, rotation
-from sim.params import CoupledSystem, paper_rod_system
+from sim.model.kinematics import FloatArray, rotation
+from sim.model.params import CoupledSystem, paper_rod_system
 
 __all__ = ["MODELS", "ArmJoint", "RobotModel", "RobotPlacement", "Scene", "build_scene", "engine"]
 

@@ -29,7 +29,7 @@ from typing import Literal
 import numpy as np
 
 from sim.errors import ParameterError
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
 
 __all__ = ["PROFILES", "Profile", "Segment", "timing_law"]
 

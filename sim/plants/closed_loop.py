@@ -2,8 +2,8 @@
 
 The grasps are rigid, so the agents' inputs act on the coupled body only through their
 wrench about ``p_O``; for the paper's law that wrench is ``-g_v [a_f; J_O^{-T} a_t]``
-(:meth:`~sim.controller.PPCController.net_wrench`), whatever the load shares.
-:class:`FastDynamics` evaluates :class:`~sim.plant.CoupledPlant`'s Newton-Euler equations
+(:meth:`~sim.control.controller.PPCController.net_wrench`), whatever the load shares.
+:class:`FastDynamics` evaluates :class:`~sim.plants.plant.CoupledPlant`'s Newton-Euler equations
 (same parameters, same model) under that wrench in scalar Python (about 11 us per call
 against 500 us for ``CoupledPlant.rhs(t, x, u)`` here); the tests check both agree to
 rounding.
@@ -18,11 +18,11 @@ from collections.abc import Callable
 import numpy as np
 from scipy.linalg import lapack
 
-from sim.controller import PPCController
+from sim.control.controller import PPCController
+from sim.control.funnel import Funnel
 from sim.errors import KinematicSingularityError
-from sim.funnel import Funnel
-from sim.kinematics import FloatArray, cross, grasp_state, rotation
-from sim.plant import CoupledPlant
+from sim.model.kinematics import FloatArray, cross, grasp_state, rotation
+from sim.plants.plant import CoupledPlant
 
 __all__ = ["ClosedLoop", "FastDynamics"]
 
@@ -33,13 +33,13 @@ _SKEW_SIGN = np.array([[0.0, -1.0, 1.0], [1.0, 0.0, -1.0], [-1.0, 1.0, 0.0]])
 
 
 class FastDynamics:
-    """The dynamics of :meth:`CoupledPlant.rhs <sim.plant.CoupledPlant.rhs>`, driven by the
+    """The dynamics of :meth:`CoupledPlant.rhs <sim.plants.plant.CoupledPlant.rhs>`, driven by the
     net wrench of the agents and vectorised over them.
 
     The grasps are rigid, so the inputs act on the coupled body only through their wrench
     about ``p_O``, ``W = sum_i [f_i; J_Ei^{-T} m_i + rho_i x f_i]`` (N, N m). This class
     evaluates the plant's Newton-Euler form (same parameters, same equations) with ``W`` in
-    place of ``u``; the tests check it against :class:`~sim.plant.CoupledPlant` to rounding.
+    place of ``u``; the tests check it against :class:`~sim.plants.plant.CoupledPlant` to rounding.
     """
 
     def __init__(self, plant: CoupledPlant) -> None:

@@ -1,11 +1,12 @@
 """The closed loop of one transition, compiled: right-hand side, Jacobian and event function.
 
-The same arithmetic as the reference path (:func:`sim.closed_loop.fused_wrench`,
-:meth:`sim.closed_loop.FastDynamics.rhs_lists`, :func:`sim.jacobians.net_wrench_jacobian`,
-:meth:`sim.closed_loop.ClosedLoop.jac` and :meth:`~sim.closed_loop.ClosedLoop.gap`) written
-for numba over flat float arrays, so that :mod:`sim.core_radau` can run a whole transition
-without returning to Python. Nothing here allocates: every intermediate lives in a scratch
-array the caller passes. The arrays (packed by :func:`sim.core.pack`):
+The same arithmetic as the reference path (:func:`sim.plants.closed_loop.fused_wrench`,
+:meth:`sim.plants.closed_loop.FastDynamics.rhs_lists`,
+:func:`sim.control.jacobians.net_wrench_jacobian`, :meth:`sim.plants.closed_loop.ClosedLoop.jac`
+and :meth:`~sim.plants.closed_loop.ClosedLoop.gap`) written for numba over flat float arrays, so
+that :mod:`sim.run.core_radau` can run a whole transition without returning to Python. Nothing
+here allocates: every intermediate lives in a scratch array the caller passes. The arrays
+(packed by :func:`sim.run.core.pack`):
 
 * ``fp`` (funnel and segment, :data:`FP_SIZE`): see the ``FP_*`` offsets;
 * ``mp`` (plant): pitch limit, ``Ibar`` (6 upper entries), ``1 / diag(M_total)`` (3), the
@@ -29,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 from numba import njit
 
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
 
 IntArray = npt.NDArray[np.int64]
 
@@ -73,7 +74,7 @@ def desired(t: float, fp: FloatArray, pd: FloatArray, vd: FloatArray) -> None:
 @njit(cache=True)
 def gap(t: float, x: FloatArray, fp: FloatArray, sc: FloatArray) -> float:
     """``1 - max |xi|`` at ``(t, x)``, ``-inf`` where some ``|xi_s| >= 1``
-    (:meth:`sim.closed_loop.ClosedLoop.gap`); ``sc`` scratch of 12."""
+    (:meth:`sim.plants.closed_loop.ClosedLoop.gap`); ``sc`` scratch of 12."""
     pd, vd = sc[0:6], sc[6:12]
     desired(t, fp, pd, vd)
     dt = t - fp[FP_T0F]
@@ -163,7 +164,7 @@ def disturbance(t: float, dist: FloatArray, out: FloatArray) -> None:
 def dynamics(x: FloatArray, wl: FloatArray, dv: FloatArray, mp: FloatArray, ag: FloatArray,
              out: FloatArray) -> bool:
     """``x_dot`` (12) under the net wrench ``wl`` (6) with the disturbances ``dv`` at the same
-    time (:meth:`sim.closed_loop.FastDynamics.rhs_lists`, same operations); ``False`` past
+    time (:meth:`sim.plants.closed_loop.FastDynamics.rhs_lists`, same operations); ``False`` past
     the pitch guard."""
     th = x[4]
     if not abs(th) <= mp[0]:
@@ -269,7 +270,7 @@ def dynamics(x: FloatArray, wl: FloatArray, dv: FloatArray, mp: FloatArray, ag: 
 def _mass_inverse(x: FloatArray, mp: FloatArray, ag: FloatArray, big: FloatArray, inv: FloatArray
               ) -> None:
     """``Mb^{-1}`` (6x6) about ``p_O`` into ``inv`` (Gauss-Jordan, partial pivoting); ``big``
-    scratch 6x6 (:meth:`sim.closed_loop.FastDynamics.wrench_matrix`)."""
+    scratch 6x6 (:meth:`sim.plants.closed_loop.FastDynamics.wrench_matrix`)."""
     cf, sf, ct, st = math.cos(x[3]), math.sin(x[3]), math.cos(x[4]), math.sin(x[4])
     cp, sp = math.cos(x[5]), math.sin(x[5])
     rot = ((cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf),
@@ -330,7 +331,7 @@ def jacobian(t: float, x: FloatArray, fp: FloatArray, mp: FloatArray, ag: FloatA
              dist: FloatArray, smooth: FloatArray, meta: FloatArray, out: FloatArray,
              sc: FloatArray, dv: FloatArray, big: FloatArray, inv: FloatArray) -> int:
     """The fused closed-loop Jacobian (12x12) into ``out``
-    (:meth:`sim.closed_loop.ClosedLoop.jac`): the analytic ``(df/dW) (dW/dx)`` plus forward
+    (:meth:`sim.plants.closed_loop.ClosedLoop.jac`): the analytic ``(df/dW) (dW/dx)`` plus forward
     differences of the plant at a frozen ``W``, kept in ``smooth`` and refreshed when ``t``
     moved by more than ``fp[FP_REFRESH]`` from ``meta[1]`` (or ``meta[0] == 0``). Scratch:
     ``sc`` (>= 120), ``dv`` (6 (N + 1)), ``big``, ``inv`` (6x6). A ``JAC_*`` code."""

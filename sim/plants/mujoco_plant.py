@@ -36,12 +36,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.controller import PPCController
+from sim.control.controller import PPCController
+from sim.control.funnel import Funnel
 from sim.errors import KinematicSingularityError, ParameterError
-from sim.funnel import Funnel
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
+from sim.model.params import CoupledSystem
 from sim.model.robots import Scene, build_scene, engine
-from sim.params import CoupledSystem
 
 __all__ = ["EngineSettings", "MujocoPlant", "StepLog", "velocity_gains"]
 

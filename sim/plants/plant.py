@@ -10,8 +10,9 @@ The dynamics are the paper's
 with ``M~ = M_O + sum J_Oi^T M_i J_Oi``, ``C~ = C_O + sum J_Oi^T (M_i J_Oi_dot + C_i J_Oi)``,
 ``h~ = g_O + sum J_Oi^T (g_i + f_i)``, ``w~ = w_O + sum J_Oi^T w_i``.
 
-Modelling assumptions (the parameters live in :mod:`sim.params`, with the paper's rod in
-:func:`~sim.params.paper_rod_system`; the numbers there are plausible choices, not the paper's):
+Modelling assumptions (the parameters live in :mod:`sim.model.params`, with the paper's rod in
+:func:`~sim.model.params.paper_rod_system`; the numbers there are plausible choices, not the
+paper's):
 
 * The object is a rigid body: mass, principal inertia in its own frame, weight.
 * Agent ``i`` is a lumped task-space body at the grasp point ``p_Ei``, rigidly attached:
@@ -46,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from sim.errors import ParameterError, StateError
-from sim.kinematics import (
+from sim.model.kinematics import (
     PITCH_LIMIT,
     FloatArray,
     euler_from_rotation,
@@ -60,7 +61,7 @@ from sim.kinematics import (
     rotation_partials,
     skew,
 )
-from sim.params import (
+from sim.model.params import (
     STANDARD_GRAVITY,
     Agent,
     CoupledSystem,

@@ -1,2 +1,4 @@
-"""Execution of a timed run (this room will also hold execute, the solver and Radau when
-``sim/`` is reorganised): :mod:`sim.run.robots`, the run executed by robots in MuJoCo."""
+"""Execution of a timed run (imports every room but :mod:`sim.figures`):
+:mod:`sim.run.execute` (one integration per transition of the lumped plant),
+:mod:`sim.run.core` and :mod:`sim.run.core_radau` (the compiled core) and :mod:`sim.run.robots`
+(the run executed by robots in MuJoCo)."""

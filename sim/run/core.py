@@ -1,12 +1,12 @@
 """The compiled core of the simulation: where it is cached, what it is given, how it is run.
 
-:func:`integrate_transition` runs one transition of :func:`sim.execute.execute` through
-:func:`sim.core_radau.integrate` (numba): right-hand side, Jacobian, Newton iteration, step
+:func:`integrate_transition` runs one transition of :func:`sim.run.execute.execute` through
+:func:`sim.run.core_radau.integrate` (numba): right-hand side, Jacobian, Newton iteration, step
 control, event and stall checks all compiled, the Python side only packing the closed loop
 into arrays (:func:`pack`) and unpacking the steps. It applies to the default integration
 (``SolverSettings(method="Radau", jacobian="fused", core="compiled")``, see
-:meth:`sim.solver.SolverSettings.compiled`); every other setting, and ``core="reference"``,
-runs the pure-Python reference path, which the tests compare it against.
+:meth:`sim.integrator.solver.SolverSettings.compiled`); every other setting, and
+``core="reference"``, runs the pure-Python reference path, which the tests compare it against.
 
 The machine code is cached on disk (numba's ``cache=True``) in a directory keyed by a hash of
 the compiled sources, numba's version and Python's (:func:`cache_dir`): an edit or an
@@ -30,14 +30,15 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from sim.errors import SimulationError
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
 
 if TYPE_CHECKING:
-    from sim.closed_loop import ClosedLoop
+    from sim.plants.closed_loop import ClosedLoop
 
 __all__ = ["StepPolynomials", "cache_dir", "integrate_transition", "pack", "warm_up"]
 
-_SOURCES = ("core_model.py", "core_radau.py", "radau.py")
+_SOURCES = ("plants/core_model.py", "run/core_radau.py", "integrator/radau.py")
+"""The compiled sources, relative to ``sim/``: the cache key hashes them."""
 _PROFILES = {"quintic": 0.0, "cubic": 1.0, "linear": 2.0}
 
 
@@ -45,7 +46,7 @@ def _digest() -> str:
     import numba
 
     h = hashlib.sha256(f"{numba.__version__} {sys.version} {platform.machine()}".encode())
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]
     for name in _SOURCES:
         h.update((here / name).read_bytes())
     return h.hexdigest()[:16]
@@ -83,7 +84,7 @@ def _load() -> Any:
     old = getattr(config, "CACHE_DIR")  # noqa: B009 - numba's config has no stub for it
     setattr(config, "CACHE_DIR", str(cache_dir()))  # noqa: B010
     try:
-        from sim import core_radau
+        from sim.run import core_radau
     finally:
         setattr(config, "CACHE_DIR", old)  # noqa: B010
     return core_radau
@@ -94,8 +95,8 @@ S = _radau
 
 
 def pack(loop: ClosedLoop) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
-    """``fp``, ``mp``, ``ag``, ``dist`` of :mod:`sim.core_model` for the closed loop."""
-    from sim.core_model import (
+    """``fp``, ``mp``, ``ag``, ``dist`` of :mod:`sim.plants.core_model` for the closed loop."""
+    from sim.plants.core_model import (
         FP_DELTA,
         FP_DS,
         FP_DUR,
@@ -161,7 +162,7 @@ class StepPolynomials:
 
 
 class Stepped:
-    """What one transition's stepping gives :func:`sim.execute._integrate`."""
+    """What one transition's stepping gives :func:`sim.run.execute._integrate`."""
 
     def __init__(self, ts: FloatArray, ys: FloatArray, dense: StepPolynomials,
                  stall: tuple[float, FloatArray, str] | None, event: bool,
@@ -216,7 +217,7 @@ def integrate_transition(loop: ClosedLoop, t0: float, t1: float, x0: FloatArray,
             qs = np.concatenate([qs, np.empty((cap - qs.shape[0], n, 3))])
     stall: tuple[float, FloatArray, str] | None = None
     if status == S.FAILED:
-        from sim.radau import TOO_SMALL_STEP
+        from sim.integrator.radau import TOO_SMALL_STEP
         stall = (float(ts[count]), ys[count].copy(), TOO_SMALL_STEP)
     elif status == S.STALL_MIN:
         stall = (float(ts[count]), ys[count].copy(), f"step size {st[S.S_STEP]:.3g} s below "
@@ -236,12 +237,12 @@ def warm_up() -> float:
     transition; returns the seconds it took."""
     import time
 
-    from sim.closed_loop import ClosedLoop, FastDynamics
-    from sim.controller import PPCController
-    from sim.params import paper_rod_system
-    from sim.plant import CoupledPlant
-    from sim.solver import SolverSettings
-    from sim.trajectory import Segment
+    from sim.control.controller import PPCController
+    from sim.integrator.solver import SolverSettings
+    from sim.model.params import paper_rod_system
+    from sim.model.trajectory import Segment
+    from sim.plants.closed_loop import ClosedLoop, FastDynamics
+    from sim.plants.plant import CoupledPlant
 
     tic = time.perf_counter()
     system = paper_rod_system()

@@ -1,11 +1,11 @@
 """The Radau IIA integration of one transition, compiled: every step, without Python.
 
-:func:`integrate` runs the method of :class:`sim.radau.RadauIIA` (same decisions, same order
-of operations: simplified Newton in the eigenbasis of ``A^{-1}`` with the Jacobian frozen
+:func:`integrate` runs the method of :class:`sim.integrator.radau.RadauIIA` (same decisions, same
+order of operations: simplified Newton in the eigenbasis of ``A^{-1}`` with the Jacobian frozen
 over steps and the factorisations reused until ``h`` changes by 20 %, the filtered error
 estimate, the predictive step-size controller) on the compiled closed loop of
-:mod:`sim.core_model`, and checks the event ``1 - max |xi|`` and the stall limits of
-:func:`sim.execute._integrate` after each accepted step. It writes each accepted step's time,
+:mod:`sim.plants.core_model`, and checks the event ``1 - max |xi|`` and the stall limits of
+:func:`sim.run.execute._integrate` after each accepted step. It writes each accepted step's time,
 state and collocation polynomial into the caller's buffers and returns when the transition
 ends or fails, when the buffers are full or when ``t`` passes ``t_pause`` (progress reports);
 the solver state lives in the arrays it is given, so a second call resumes. Scratch arrays are
@@ -21,9 +21,20 @@ import math
 import numpy as np
 from numba import njit
 
-from sim.core_model import JAC_OK, IntArray, disturbance, dynamics, gap, jacobian, wrench
-from sim.kinematics import FloatArray
-from sim.radau import MAX_FACTOR, MIN_FACTOR, MU_COMPLEX, MU_REAL, NEWTON_MAXITER, TI, C, E, P, T
+from sim.integrator.radau import (
+    MAX_FACTOR,
+    MIN_FACTOR,
+    MU_COMPLEX,
+    MU_REAL,
+    NEWTON_MAXITER,
+    TI,
+    C,
+    E,
+    P,
+    T,
+)
+from sim.model.kinematics import FloatArray
+from sim.plants.core_model import JAC_OK, IntArray, disturbance, dynamics, gap, jacobian, wrench
 
 __all__ = ["S_SIZE", "integrate"]
 
@@ -94,7 +105,7 @@ def _solve(a: FloatArray, piv: IntArray, b: FloatArray) -> None:
 
 @njit(cache=True)
 def _factor_step(h_abs: float, h_abs_old: float, error_norm: float, error_norm_old: float) -> float:
-    """:func:`sim.radau._factor` (``nan`` for an unknown previous step)."""
+    """:func:`sim.integrator.radau._factor` (``nan`` for an unknown previous step)."""
     if error_norm == 0.0:
         return math.inf
     mult = 1.0
@@ -226,7 +237,7 @@ def integrate(fp: FloatArray, mp: FloatArray, ag: FloatArray, dist: FloatArray, 
                     _factor(jm, h, lur, pivr, luc, pivc)
                     st[S_NLU] += 2.0
                     st[S_LU] = 1.0
-                # --- simplified Newton (sim.radau.RadauIIA._newton)
+                # --- simplified Newton (sim.integrator.radau.RadauIIA._newton)
                 a, b = _MU_CR / h, _MU_CI / h
                 for s in range(3):
                     for i in range(n):

@@ -2,7 +2,7 @@
 
 :func:`execute` takes the planner's :class:`~planner.search.run.TimedRun` (its prefix, then
 ``cycles`` copies of its cycle), the :class:`~planner.search.workspace.Workspace` and the coupled
-system, and integrates plant + :class:`~sim.controller.PPCController` transition by
+system, and integrates plant + :class:`~sim.control.controller.PPCController` transition by
 transition: at each switch ``t_j`` the desired segment and both funnels restart
 (``rho_s`` first, then ``rho_v0 = 2 |e_v(t_j)| + 0.1``), and the solver restarts from the
 state reached.
@@ -10,10 +10,10 @@ state reached.
 Numerics. With the paper's gains the loop is very stiff near the funnel boundary (the
 position error rides within ~1e-8 m of ``rho_s`` at the fastest part of a segment), so the
 default is Radau (rtol 1e-6, atol 1e-9) on ``(x_O, x_O_dot)`` with the analytic closed-loop
-Jacobian (see :class:`~sim.closed_loop.ClosedLoop`), integrated by the in-project Radau IIA
-of :mod:`sim.radau` (SciPy's method and step control without its per-step overhead;
-``SolverSettings(method="scipy-Radau")``, :mod:`sim.solver`, runs SciPy's own). Outside the
-funnel the law is undefined: the right-hand side returns ``nan`` there and the solver retries
+Jacobian (see :class:`~sim.plants.closed_loop.ClosedLoop`), integrated by the in-project Radau IIA
+of :mod:`sim.integrator.radau` (SciPy's method and step control without its per-step overhead;
+``SolverSettings(method="scipy-Radau")``, :mod:`sim.integrator.solver`, runs SciPy's own). Outside
+the funnel the law is undefined: the right-hand side returns ``nan`` there and the solver retries
 with a smaller step.
 ``1 - max |xi|`` is watched at every accepted step (a terminal event, located by bisection
 on the step's interpolant). Causes of a failure:
@@ -49,18 +49,18 @@ from scipy.integrate import OdeSolution
 from grammar import parse
 from grammar.ast import Formula
 from planner import TimedRun, Visit, Workspace
-from sim.closed_loop import ClosedLoop, FastDynamics
-from sim.controller import PPCController
+from sim.control.controller import PPCController
+from sim.control.funnel import Funnel, FunnelStartError, Gains
+from sim.control.options import ControllerOptions
 from sim.errors import ParameterError, SimulationError
-from sim.funnel import Funnel, FunnelStartError, Gains
-from sim.kinematics import FloatArray
-from sim.options import ControllerOptions
-from sim.params import CoupledSystem, paper_rod_system
-from sim.plant import CoupledPlant
-from sim.results import DOF_NAMES, Cause, Failure, TransitionRecord
-from sim.solver import SolverSettings
-from sim.trajectory import PROFILES, Profile, Segment
-from sim.verify import ExecutionResult, build_result
+from sim.integrator.solver import SolverSettings
+from sim.model.kinematics import FloatArray
+from sim.model.params import CoupledSystem, paper_rod_system
+from sim.model.trajectory import PROFILES, Profile, Segment
+from sim.plants.closed_loop import ClosedLoop, FastDynamics
+from sim.plants.plant import CoupledPlant
+from sim.verdicts.results import DOF_NAMES, Cause, Failure, TransitionRecord
+from sim.verdicts.verify import ExecutionResult, build_result
 
 __all__ = [
     "ExecutionResult",
@@ -134,13 +134,13 @@ def _integrate(
     on_step: Callable[[float], None], pauses: list[float],
 ) -> tuple[FloatArray, FloatArray, Any, Failure | None]:
     """Step the solver from ``rec.t0`` to ``rec.t1``: steps, their interpolant (callable on
-    times, ``(12, n)``) and any failure; the compiled core (:mod:`sim.core`) or the reference
+    times, ``(12, n)``) and any failure; the compiled core (:mod:`sim.run.core`) or the reference
     path (:func:`_step_reference`) does the stepping."""
     stall: tuple[float, FloatArray, str] | None
     exit_: tuple[float, FloatArray, float] | None = None
     dense: Any
     if solver.compiled():
-        from sim.core import integrate_transition
+        from sim.run.core import integrate_transition
 
         run = integrate_transition(loop, rec.t0, rec.t1, x0, solver, pauses, on_step)
         ts, ys, dense, stall = run.ts, run.ys, run.dense, run.stall
@@ -206,7 +206,8 @@ def _step_reference(
     on_step: Callable[[float], None],
 ) -> tuple[list[float], list[FloatArray], list[Any], tuple[float, FloatArray, str] | None,
            tuple[float, FloatArray, float] | None]:
-    """The pure-Python stepping: solver objects of :mod:`sim.solver`, checks in Python."""
+    """The pure-Python stepping: solver objects of :mod:`sim.integrator.solver`, checks in
+    Python."""
     cls = solver.integrator()
     kwargs: dict[str, Any] = {"rtol": solver.rtol, "atol": solver.atol,
                               "max_step": solver.max_step}
@@ -283,14 +284,14 @@ def execute(
 ) -> ExecutionResult:
     """Execute ``run`` (its prefix, then ``cycles`` copies of its cycle) in ``workspace``.
 
-    ``system`` defaults to :func:`~sim.params.paper_rod_system` (seed 0), ``initial_state``
+    ``system`` defaults to :func:`~sim.model.params.paper_rod_system` (seed 0), ``initial_state``
     (12: m, rad, m/s, rad/s) to the object at rest at the centre of the first region (at the
     workspace height in 3-D). ``formula`` (MITL text or AST) is checked on the lasso word of
     the execution; ``obstacles`` are the propositions whose regions the system must never
     touch. Samples are taken at ``sample_rate`` (Hz). ``progress`` receives the fraction of
     simulated time done.
 
-    Raises :class:`~sim.funnel.FunnelStartError` when the initial pose is outside the
+    Raises :class:`~sim.control.funnel.FunnelStartError` when the initial pose is outside the
     first funnels (e.g. the paper's ``p_O(0) = (1.6, 2, 0.44)`` against a 3-D centre at
     ``z = 2``); a failure later in the run is reported in the result instead.
     """

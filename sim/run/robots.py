@@ -1,12 +1,12 @@
 """Execution of a timed run by robots in MuJoCo: :func:`execute_robots`, the ``"mujoco"``
-plant's counterpart of :func:`sim.execute.execute`.
+plant's counterpart of :func:`sim.run.execute.execute`.
 
-Transition by transition, as :func:`~sim.execute.execute` does (the same
-:class:`~sim.controller.PPCController`, funnels restarting at each switch), but the plant is
+Transition by transition, as :func:`~sim.run.execute.execute` does (the same
+:class:`~sim.control.controller.PPCController`, funnels restarting at each switch), but the plant is
 :class:`~sim.plants.mujoco_plant.MujocoPlant` stepped at its fixed timestep. The result is an
-:class:`~sim.verify.ExecutionResult` built by :func:`sim.verify.build_result` from the same
-records (the object's state at the record times, linearly interpolated between them for the
-samples), so the funnel, tube, containment, arrival, obstacle and MITL verdicts read it
+:class:`~sim.verdicts.verify.ExecutionResult` built by :func:`sim.verdicts.verify.build_result`
+from the same records (the object's state at the record times, linearly interpolated between them
+for the samples), so the funnel, tube, containment, arrival, obstacle and MITL verdicts read it
 unchanged; it adds ``robots``: the joint trajectories at the samples (at most
 :data:`MAX_JOINT_ROWS` rows, evenly thinned beyond), the joint-space verdicts
 (:mod:`sim.verdicts.joint_space`) and which robot failed first.
@@ -28,18 +28,18 @@ import numpy as np
 from grammar import parse
 from grammar.ast import Formula
 from planner import TimedRun, Workspace
-from sim.controller import PPCController
+from sim.control.controller import PPCController
+from sim.control.funnel import FunnelStartError, Gains
+from sim.control.options import ControllerOptions
 from sim.errors import KinematicSingularityError, ParameterError
-from sim.funnel import FunnelStartError, Gains
-from sim.kinematics import FloatArray
-from sim.options import ControllerOptions
-from sim.params import CoupledSystem, paper_rod_system
+from sim.integrator.solver import SolverSettings
+from sim.model.kinematics import FloatArray
+from sim.model.params import CoupledSystem, paper_rod_system
+from sim.model.trajectory import PROFILES, Profile, Segment
 from sim.plants.mujoco_plant import EngineSettings, MujocoPlant, StepLog
-from sim.results import DOF_NAMES, Failure, TransitionRecord, plain
-from sim.solver import SolverSettings
-from sim.trajectory import PROFILES, Profile, Segment
 from sim.verdicts.joint_space import JointRecord, joint_verdicts
-from sim.verify import ExecutionResult, Geometry, build_result, sample_times
+from sim.verdicts.results import DOF_NAMES, Failure, TransitionRecord, plain
+from sim.verdicts.verify import ExecutionResult, Geometry, build_result, sample_times
 
 __all__ = ["MAX_JOINT_ROWS", "RobotExecution", "execute_robots"]
 
@@ -49,7 +49,7 @@ MAX_JOINT_ROWS = 5000
 
 @dataclass
 class RobotExecution(ExecutionResult):
-    """An :class:`~sim.verify.ExecutionResult` with the robots: ``robots`` (plain data: the
+    """An :class:`~sim.verdicts.verify.ExecutionResult` with the robots: ``robots`` (plain data: the
     model, joint names, joint trajectories at the samples, the joint-space verdicts and the
     first robot failure) and, for the pictures, the engine's plant and its recorded
     ``frames`` (times and ``qpos``)."""
@@ -100,11 +100,11 @@ def execute_robots(
 ) -> RobotExecution:
     """Execute ``run`` with robots of model ``robots`` holding the object (see the module).
 
-    Arguments as :func:`sim.execute.execute`; ``engine`` the engine's settings. The object
+    Arguments as :func:`sim.run.execute.execute`; ``engine`` the engine's settings. The object
     starts at rest at ``initial_state``'s pose (its velocity must be zero: the robots start
     at rest), by default the centre of the first region.
     """
-    from sim.execute import transitions_of
+    from sim.run.execute import transitions_of
 
     wall0 = time.perf_counter()
     if profile not in PROFILES:

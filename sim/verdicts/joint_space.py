@@ -1,6 +1,6 @@
 """Verdicts in joint space, on what the ``"mujoco"`` plant recorded (:class:`JointRecord`).
 
-Beside the task-space verdicts of :mod:`sim.verify` (which judge the object's ball
+Beside the task-space verdicts of :mod:`sim.verdicts.verify` (which judge the object's ball
 ``B(p_O, L_hat)``), these judge the robots themselves, at the record times:
 
 * ``joint_limits``: every arm joint inside its range (the model's, :mod:`sim.model.robots`;
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.kinematics import FloatArray
-from sim.results import Verdict
+from sim.model.kinematics import FloatArray
+from sim.verdicts.results import Verdict
 
 __all__ = ["SINGULAR", "JointRecord", "first_failure", "joint_verdicts"]
 

@@ -15,7 +15,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from sim.verify import ExecutionResult
+    from sim.verdicts.verify import ExecutionResult
 
 __all__ = ["DEFAULT_MAX_FORCE", "MARGIN_WARNING", "outcome", "warnings"]
 

@@ -1,5 +1,5 @@
 """What an execution's inputs did: peak norms per agent, the force ratios between agents, and
-an independent check of the net wrench (:func:`sim.verify.build_result` puts them in the
+an independent check of the net wrench (:func:`sim.verdicts.verify.build_result` puts them in the
 summary; the peaks come from the solver's steps and the samples together, so a 10 ms spike
 after a switch is not missed).
 """
@@ -10,10 +10,10 @@ from typing import Any
 
 import numpy as np
 
-from sim.controller import PPCController
-from sim.kinematics import FloatArray, net_wrench
-from sim.params import CoupledSystem
-from sim.results import Trace
+from sim.control.controller import PPCController
+from sim.model.kinematics import FloatArray, net_wrench
+from sim.model.params import CoupledSystem
+from sim.verdicts.results import Trace
 
 __all__ = ["force_ratios", "net_wrench_check", "peaks"]
 
@@ -60,7 +60,7 @@ def net_wrench_check(ctrl: PPCController, system: CoupledSystem,
                       samples: Trace) -> float | None:
     """``max |sum_i J_Oi^T u_i + g_v a| / max |g_v a|`` on up to 50 samples, at most 150
     grasp evaluations (independent of the controller's own algebra, and slow:
-    :func:`sim.kinematics.net_wrench`; the internal-force term, when on, is in the null space
+    :func:`sim.model.kinematics.net_wrench`; the internal-force term, when on, is in the null space
     of ``G^T`` and does not change it)."""
     if len(samples) == 0:
         return None

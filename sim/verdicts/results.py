@@ -19,8 +19,8 @@ from typing import Literal
 
 import numpy as np
 
-from sim.funnel import Funnel
-from sim.kinematics import FloatArray
+from sim.control.funnel import Funnel
+from sim.model.kinematics import FloatArray
 
 __all__ = [
     "DOF_NAMES",

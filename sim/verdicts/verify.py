@@ -36,12 +36,13 @@ import numpy as np
 from grammar.ast import Formula
 from grammar.printers import to_ascii
 from planner import TimedRun, Visit, Workspace
-from sim.controller import PPCController
-from sim.kinematics import FloatArray
-from sim.mitl_verdict import mitl_verdict
-from sim.params import CoupledSystem
-from sim.peaks import force_ratios, net_wrench_check, peaks
-from sim.results import (
+from sim.control.controller import PPCController
+from sim.integrator.solver import SolverSettings
+from sim.model.kinematics import FloatArray
+from sim.model.params import CoupledSystem
+from sim.verdicts.mitl_verdict import mitl_verdict
+from sim.verdicts.peaks import force_ratios, net_wrench_check, peaks
+from sim.verdicts.results import (
     Failure,
     StepRecord,
     Trace,
@@ -50,7 +51,6 @@ from sim.results import (
     plain,
     project_version,
 )
-from sim.solver import SolverSettings
 
 __all__ = ["ExecutionResult", "Geometry", "build_result", "sample_times"]
 

@@ -131,7 +131,7 @@ def test_paper_example_bodies_plan(client: TestClient) -> None:
     assert client.post("/v1/plans", json=example["plan"]).json()["objective"]["value"] == 40
     # the paper's printed run beside it: a valid simulation body of the run it prints
     from app.models.simulations import SimulationRequest
-    from sim.paper import PAPER_PLANS
+    from sim.model.paper import PAPER_PLANS
 
     printed = SimulationRequest.model_validate(example["printed_run"])
     assert printed.run is not None and printed.plan is None

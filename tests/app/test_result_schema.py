@@ -71,6 +71,6 @@ def test_the_result_route_and_the_plot_names_are_documented() -> None:
 
 def test_the_plot_name_enum_is_the_list_of_figures_the_simulation_draws() -> None:
     from app.models.jobs import PlotName
-    from sim.plots import FIGURES
+    from sim.figures.plots import FIGURES
 
     assert sorted(p.value for p in PlotName) == sorted(FIGURES)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from sim import render
+from sim.figures import render
 from tests.app.conftest import job_app, wait_job
 
 BODY = {

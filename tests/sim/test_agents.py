@@ -15,10 +15,8 @@ from functools import partial
 import numpy as np
 import pytest
 
-from sim.closed_loop import ClosedLoop, FastDynamics
-from sim.controller import PPCController
-from sim.execute import execute
-from sim.kinematics import (
+from sim.control.controller import PPCController
+from sim.model.kinematics import (
     FloatArray,
     Grasp,
     end_effector_frame,
@@ -30,10 +28,12 @@ from sim.kinematics import (
     object_to_agent_jacobian,
     object_to_agent_jacobian_dot,
 )
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
-from sim.params import CoupledSystem, paper_rod_system
-from sim.plant import CoupledPlant
-from sim.trajectory import Segment
+from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.model.params import CoupledSystem, paper_rod_system
+from sim.model.trajectory import Segment
+from sim.plants.closed_loop import ClosedLoop, FastDynamics
+from sim.plants.plant import CoupledPlant
+from sim.run.execute import execute
 
 WS = paper_workspace()
 H = 1e-6

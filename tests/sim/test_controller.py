@@ -14,24 +14,24 @@ import math
 import numpy as np
 import pytest
 
-import sim.closed_loop
-import sim.controller
-import sim.funnel
-import sim.input_law
-import sim.jacobians
-import sim.options
-import sim.paper
-import sim.solver
-import sim.trajectory
-from sim.closed_loop import FastDynamics
-from sim.controller import PPCController
+import sim.control.controller
+import sim.control.funnel
+import sim.control.input_law
+import sim.control.jacobians
+import sim.control.options
+import sim.integrator.solver
+import sim.model.paper
+import sim.model.trajectory
+import sim.plants.closed_loop
+from sim.control.controller import PPCController
+from sim.control.funnel import Funnel, FunnelStartError, Gains, transformed_error
+from sim.control.options import ControllerOptions, WrenchLimit
 from sim.errors import ParameterError
-from sim.funnel import Funnel, FunnelStartError, Gains, transformed_error
-from sim.kinematics import FloatArray, grasp_state, net_wrench
-from sim.options import ControllerOptions, WrenchLimit
-from sim.params import paper_rod_system
-from sim.plant import CoupledPlant
-from sim.trajectory import Segment, timing_law
+from sim.model.kinematics import FloatArray, grasp_state, net_wrench
+from sim.model.params import paper_rod_system
+from sim.model.trajectory import Segment, timing_law
+from sim.plants.closed_loop import FastDynamics
+from sim.plants.plant import CoupledPlant
 
 SYSTEM = paper_rod_system(seed=5)
 X0 = np.array([1.6, 2.0, 0.44, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])
@@ -55,8 +55,9 @@ def inside_state(ctrl: PPCController, funnel: Funnel, t: float, seed: int) -> Fl
 
 
 def test_doctests() -> None:
-    for mod in (sim.controller, sim.funnel, sim.input_law, sim.jacobians, sim.options,
-                sim.solver, sim.trajectory, sim.paper):
+    for mod in (sim.control.controller, sim.control.funnel, sim.control.input_law,
+                sim.control.jacobians, sim.control.options, sim.integrator.solver,
+                sim.model.trajectory, sim.model.paper):
         assert doctest.testmod(mod).failed == 0
 
 
@@ -259,8 +260,8 @@ def test_closed_loop_jacobian_against_the_plant() -> None:
     ctrl = controller()
     f = ctrl.start(0.0, X0, SEG)
     x = inside_state(ctrl, f, 0.1, 7)
-    fused = sim.closed_loop.ClosedLoop(plant, fast, ctrl, f, "fused", refresh=0.0)
-    ref = sim.closed_loop.ClosedLoop(plant, fast, ctrl, f, "plant")
+    fused = sim.plants.closed_loop.ClosedLoop(plant, fast, ctrl, f, "fused", refresh=0.0)
+    ref = sim.plants.closed_loop.ClosedLoop(plant, fast, ctrl, f, "plant")
     assert np.allclose(fused.rhs(0.1, x), ref.rhs(0.1, x), rtol=1e-11, atol=1e-9)
     j1, j2 = fused.jac(0.1, x), ref.jac(0.1, x)
     assert np.allclose(j1, j2, rtol=1e-5, atol=1e-6 * np.abs(j2).max())
@@ -269,7 +270,7 @@ def test_closed_loop_jacobian_against_the_plant() -> None:
 def test_end_effector_branch_follows_the_kinematics() -> None:
     """Grasps with roll and pitch offsets: J_Ei on the branch of grasp_state, so that the
     Euler-rate moments u_i(4..6) mean the same torques to the plant."""
-    from sim.kinematics import Grasp
+    from sim.model.kinematics import Grasp
 
     grasps = (Grasp((-0.2, 0.0, 0.0), (0.4, -0.3, 2.5)), Grasp((0.2, 0.0, 0.0), (-1.0, 0.5, -2.9)))
     ctrl = PPCController(grasps, (0.6, 0.4), l0=0.5)

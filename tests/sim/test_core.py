@@ -1,4 +1,4 @@
-"""The compiled core (:mod:`sim.core`) against the pure-Python reference path, on 24 runs.
+"""The compiled core (:mod:`sim.run.core`) against the pure-Python reference path, on 24 runs.
 
 Both integrate the same closed loop with the same Radau IIA decisions; their arithmetic differs
 in rounding only (compiled LU and Gauss-Jordan against LAPACK, loops against BLAS), and near a
@@ -30,12 +30,12 @@ import numpy as np
 import pytest
 
 from planner.search.run import TimedRun, Visit
-from sim.execute import ExecutionResult, execute
-from sim.funnel import Gains
-from sim.options import ControllerOptions, WrenchLimit
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
-from sim.params import paper_rod_system
-from sim.solver import SolverSettings
+from sim.control.funnel import Gains
+from sim.control.options import ControllerOptions, WrenchLimit
+from sim.integrator.solver import SolverSettings
+from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.model.params import paper_rod_system
+from sim.run.execute import ExecutionResult, execute
 
 WS = paper_workspace()
 FF = ControllerOptions(feedforward=True)

@@ -16,13 +16,13 @@ import pytest
 
 from planner.search.run import TimedRun, Visit
 from planner.search.workspace import Workspace
-from sim.execute import ExecutionResult, execute, transitions_of
-from sim.funnel import FunnelStartError, Gains
-from sim.kinematics import net_wrench
-from sim.options import ControllerOptions, WrenchLimit
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
-from sim.params import paper_rod_system
-from sim.solver import SolverSettings
+from sim.control.funnel import FunnelStartError, Gains
+from sim.control.options import ControllerOptions, WrenchLimit
+from sim.integrator.solver import SolverSettings
+from sim.model.kinematics import net_wrench
+from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.model.params import paper_rod_system
+from sim.run.execute import ExecutionResult, execute, transitions_of
 
 WS = paper_workspace()
 

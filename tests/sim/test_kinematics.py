@@ -15,9 +15,9 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import sim.errors
-import sim.kinematics
+import sim.model.kinematics
 from sim.errors import KinematicSingularityError, ParameterError, StateError
-from sim.kinematics import (
+from sim.model.kinematics import (
     PITCH_LIMIT,
     FloatArray,
     Grasp,
@@ -76,7 +76,7 @@ def close(a: FloatArray, b: FloatArray, scale: float = 1.0) -> bool:
 
 
 def test_doctests() -> None:
-    for module in (sim.kinematics, sim.errors):
+    for module in (sim.model.kinematics, sim.errors):
         assert doctest.testmod(module, optionflags=doctest.ELLIPSIS).failed == 0
 
 

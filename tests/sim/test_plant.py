@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-import sim.params
-import sim.plant
+import sim.model.params
+import sim.plants.plant
 from sim.errors import KinematicSingularityError, ParameterError, StateError
-from sim.kinematics import FloatArray, Grasp, euler_rate_jacobian, grasp_state, net_wrench
-from sim.params import (
+from sim.model.kinematics import FloatArray, Grasp, euler_rate_jacobian, grasp_state, net_wrench
+from sim.model.params import (
     Agent,
     CoupledSystem,
     RigidObject,
@@ -30,7 +30,7 @@ from sim.params import (
     paper_rod_initial_state,
     paper_rod_system,
 )
-from sim.plant import CoupledPlant
+from sim.plants.plant import CoupledPlant
 
 H = 1e-6
 RTOL = 1e-6
@@ -61,8 +61,8 @@ def gradient(f: Callable[[FloatArray], float], x: FloatArray, idx: range) -> Flo
 
 
 def test_doctests() -> None:
-    assert doctest.testmod(sim.plant, optionflags=doctest.ELLIPSIS).failed == 0
-    assert doctest.testmod(sim.params, optionflags=doctest.ELLIPSIS).failed == 0
+    assert doctest.testmod(sim.plants.plant, optionflags=doctest.ELLIPSIS).failed == 0
+    assert doctest.testmod(sim.model.params, optionflags=doctest.ELLIPSIS).failed == 0
 
 
 # --- parameters ------------------------------------------------------------------------

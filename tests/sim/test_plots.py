@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from planner.search.run import TimedRun, Visit
-from sim import plots
-from sim.execute import ExecutionResult, execute
-from sim.options import ControllerOptions
-from sim.paper import paper_initial_state, paper_workspace
+from sim.control.options import ControllerOptions
+from sim.figures import plots
+from sim.model.paper import paper_initial_state, paper_workspace
+from sim.run.execute import ExecutionResult, execute
 
 WS = paper_workspace()
 

@@ -1,5 +1,5 @@
-"""The in-project Radau IIA (sim.radau): its tableau, its order, stiff problems, and the same
-steps and results as SciPy's Radau on Van der Pol and on the paper's transitions."""
+"""The in-project Radau IIA (sim.integrator.radau): its tableau, its order, stiff problems, and the
+same steps and results as SciPy's Radau on Van der Pol and on the paper's transitions."""
 
 from __future__ import annotations
 
@@ -11,13 +11,13 @@ from scipy.integrate import OdeSolution, Radau, solve_ivp
 from scipy.integrate._ivp import radau as scipy_radau
 
 from planner.search.run import TimedRun, Visit
-from sim import radau
-from sim.execute import execute
-from sim.kinematics import FloatArray
-from sim.options import ControllerOptions
-from sim.paper import paper_initial_state, paper_workspace
-from sim.radau import RadauIIA
-from sim.solver import SolverSettings
+from sim.control.options import ControllerOptions
+from sim.integrator import radau
+from sim.integrator.radau import RadauIIA
+from sim.integrator.solver import SolverSettings
+from sim.model.kinematics import FloatArray
+from sim.model.paper import paper_initial_state, paper_workspace
+from sim.run.execute import execute
 
 WS = paper_workspace()
 

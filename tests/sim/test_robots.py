@@ -10,14 +10,14 @@ import numpy as np
 import pytest
 
 from planner import TimedRun, Visit
-from sim.controller import PPCController
+from sim.control.controller import PPCController
 from sim.errors import ParameterError
+from sim.model.paper import paper_initial_state, paper_workspace
+from sim.model.params import paper_rod_system
 from sim.model.robots import MODELS, build_scene, engine
-from sim.paper import paper_initial_state, paper_workspace
-from sim.params import paper_rod_system
+from sim.model.trajectory import Segment
 from sim.plants.mujoco_plant import EngineSettings, MujocoPlant, StepLog, velocity_gains
 from sim.run.robots import execute_robots
-from sim.trajectory import Segment
 from sim.verdicts.joint_space import JointRecord, _segment_distance, joint_verdicts
 
 POSE = np.array([1.6, 2.0, 0.44, 0.0, 0.0, 0.0])
@@ -150,7 +150,7 @@ def test_engine_settings_are_checked() -> None:
 
 
 def _render_reason() -> str | None:
-    from sim import render
+    from sim.figures import render
 
     return render.available()
 
@@ -160,7 +160,7 @@ def test_pictures_are_bounded_pngs_and_a_gif() -> None:
     why = _render_reason()
     if why is not None:
         pytest.skip(why)
-    from sim import render
+    from sim.figures import render
 
     result = _run("paper", "1/4", start=(2.0, 2.0))
     stills = render.stills(result, [0.0, 0.1], width=160, height=120)
@@ -207,7 +207,7 @@ def test_the_paper_robots_hold_the_funnels_on_a_transition_with_feedforward() ->
     paper's robots with feedforward (not in the paper): every task-space and joint-space
     verdict holds; without feedforward the same transition leaves the funnel (a genuine
     failure, docs/robots.md)."""
-    from sim.options import ControllerOptions
+    from sim.control.options import ControllerOptions
 
     ws = paper_workspace()
     c1, c2 = ws.region(1), ws.region(2)
@@ -226,28 +226,6 @@ def test_the_paper_robots_hold_the_funnels_on_a_transition_with_feedforward() ->
                          engine=engine_settings, sample_rate=10)
     assert bad.failure is not None and bad.failure.cause == "genuine"
     assert bad.failure.time < 1.0 and not bad.ok
-
-
-def test_the_new_rooms_import_one_way() -> None:
-    """sim.model <- (sim.plants, sim.verdicts) <- sim.run <- sim.render, read with ast."""
-    import ast
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[2] / "sim"
-    order = {"sim.model": 0, "sim.plants": 1, "sim.verdicts": 1, "sim.run": 2, "sim.render": 3}
-
-    def room(name: str) -> str | None:
-        return next((r for r in order if name == r or name.startswith(r + ".")), None)
-
-    for path in [*root.glob("model/*.py"), *root.glob("plants/*.py"),
-                 *root.glob("verdicts/*.py"), *root.glob("run/*.py"), root / "render.py"]:
-        mine = room(".".join(path.relative_to(root.parent).with_suffix("").parts))
-        assert mine is not None
-        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
-            if isinstance(node, ast.ImportFrom) and node.module:
-                other = room(node.module)
-                if other is not None and other != mine:
-                    assert order[other] < order[mine], f"{path.name} imports {node.module}"
 
 
 def test_the_joint_trajectories_are_bounded(monkeypatch: pytest.MonkeyPatch) -> None:

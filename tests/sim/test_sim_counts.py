@@ -16,10 +16,10 @@ from pathlib import Path
 import pytest
 
 from planner.search.run import TimedRun, Visit
-from sim import core
-from sim.execute import execute
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
-from sim.solver import SolverSettings
+from sim.integrator.solver import SolverSettings
+from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.run import core
+from sim.run.execute import execute
 
 WS = paper_workspace()
 

@@ -10,19 +10,19 @@ from fractions import Fraction
 import numpy as np
 import pytest
 
-import sim.mitl_verdict
-import sim.results
-import sim.verify
+import sim.verdicts.mitl_verdict
+import sim.verdicts.results
+import sim.verdicts.verify
 from planner.search.run import TimedRun, Visit
 from planner.search.workspace import Workspace
-from sim.controller import PPCController
-from sim.execute import execute
-from sim.options import ControllerOptions, WrenchLimit
-from sim.paper import paper_initial_state, paper_workspace
-from sim.params import paper_rod_system
-from sim.results import Trace, TransitionRecord, plain
-from sim.trajectory import Segment
-from sim.verify import Geometry, _transition_verdicts, sample_times
+from sim.control.controller import PPCController
+from sim.control.options import ControllerOptions, WrenchLimit
+from sim.model.paper import paper_initial_state, paper_workspace
+from sim.model.params import paper_rod_system
+from sim.model.trajectory import Segment
+from sim.run.execute import execute
+from sim.verdicts.results import Trace, TransitionRecord, plain
+from sim.verdicts.verify import Geometry, _transition_verdicts, sample_times
 
 WS = paper_workspace()
 GEO = Geometry.of(WS)
@@ -39,9 +39,9 @@ def run_of(ws: Workspace, regions: list[int], cycle: list[int]) -> TimedRun:
 
 
 def test_doctests() -> None:
-    assert doctest.testmod(sim.results).failed == 0
-    assert doctest.testmod(sim.verify).failed == 0
-    assert doctest.testmod(sim.mitl_verdict).failed == 0
+    assert doctest.testmod(sim.verdicts.results).failed == 0
+    assert doctest.testmod(sim.verdicts.verify).failed == 0
+    assert doctest.testmod(sim.verdicts.mitl_verdict).failed == 0
 
 
 def test_geometry_of_the_paper_grid() -> None:

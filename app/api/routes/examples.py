@@ -28,7 +28,7 @@ NOTES = [
 
 PRINTED = (1, 2, 3, 4, 5, 12, 13, 14, 11, 12, 5)
 """The run the paper prints (green at 35 s, blue at 50 s), one region every 5 s (the same as
-:data:`sim.paper.PAPER_PLANS` ``["paper"]``, written out to keep the simulator's imports out
+:data:`sim.model.paper.PAPER_PLANS` ``["paper"]``, written out to keep the simulator's imports out
 of this route)."""
 
 PRINTED_RUN_REQUEST: dict[str, Any] = {

@@ -48,7 +48,7 @@ def ui() -> FileResponse:
 def model() -> dict[str, Any]:
     """What the page draws but the API does not return: the grasp points of the paper's
     three agents in the object frame (m), the only system ``/v1/simulations`` simulates."""
-    from sim.params import paper_rod_system
+    from sim.model.params import paper_rod_system
 
     system = paper_rod_system()
     return {

@@ -2,7 +2,7 @@
 // executed path, and the object with its grasp points at one instant.
 
 const NS = "http://www.w3.org/2000/svg";
-// The fixed palette, shared with sim/plots.py (workspace.png): a label named after one of
+// The fixed palette, shared with sim/figures/plots.py (workspace.png): a label named after one of
 // these colours gets it, the others take OTHERS in the order of their sorted names. A label's
 // name never becomes a colour itself (a name like "var(--a)" would pass CSS.supports).
 export const NAMED = { green: "#2ca02c", blue: "#1f77b4", red: "#d62728", orange: "#ff7f0e", purple: "#9467bd", yellow: "#e5c700" };
