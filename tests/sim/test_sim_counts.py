@@ -83,5 +83,14 @@ def test_the_cache_directory_is_keyed_and_writable(tmp_path: Path,
 
 def test_an_edited_source_gets_a_new_cache(monkeypatch: pytest.MonkeyPatch) -> None:
     before = core._digest()
-    monkeypatch.setattr(core, "_SOURCES", (*core._SOURCES, "core.py"))
+    monkeypatch.setattr(core, "_SOURCES", (*core._SOURCES, "run/core.py"))
     assert core._digest() != before
+
+
+def test_the_cache_key_finds_every_compiled_source() -> None:
+    """``_SOURCES`` names files relative to ``sim/``; each holds numba code or its constants."""
+    root = Path(core.__file__).resolve().parents[1]
+    assert {s.rpartition("/")[2] for s in core._SOURCES} == {
+        "core_model.py", "core_radau.py", "radau.py"}
+    for source in core._SOURCES:
+        assert (root / source).is_file(), source
