@@ -3,7 +3,7 @@
 Run: ``python bench/sim.py`` (``--repeats N`` for the compiled runs, ``--reference-repeats``,
 ``--plan fastest|paper``, ``--case NAME``, ``--no-cold``, ``--output NAME``). Prints a table
 and writes ``bench/results/sim.json``. Each figure is the median over the repeats of one full
-:func:`sim.execute.execute` call (integration, traces at 100 Hz, verdicts, summary; no plots).
+:func:`sim.run.execute.execute` call (integration, traces at 100 Hz, verdicts, summary; no plots).
 Cases:
 
 * ``paper gains``, ``feedforward``: the paper's example (prefix plus one cycle, 50 s);
@@ -43,11 +43,11 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from planner import TimedRun, Visit, Workspace
-from sim.execute import ExecutionResult, execute
-from sim.options import ControllerOptions
-from sim.paper import PAPER_FORMULA, PlanName, paper_initial_state, paper_run, paper_workspace
-from sim.params import paper_rod_system
-from sim.solver import SolverSettings
+from sim.control.options import ControllerOptions
+from sim.integrator.solver import SolverSettings
+from sim.model.paper import PAPER_FORMULA, PlanName, paper_initial_state, paper_run, paper_workspace
+from sim.model.params import paper_rod_system
+from sim.run.execute import ExecutionResult, execute
 
 TARGETS = {"paper gains": 100.0, "feedforward": 300.0, "N=1": None, "N=16": 50.0,
            "short moves": 30.0}
@@ -102,8 +102,8 @@ def timed(kw: dict[str, Any], core: str, repeats: int) -> tuple[list[float], lis
 COLD = """
 import time
 t0 = time.perf_counter()
-from sim.execute import execute
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.run.execute import execute
+from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 t1 = time.perf_counter()
 ws = paper_workspace()
 res = execute(paper_run("fastest", ws), ws, initial_state=paper_initial_state(),

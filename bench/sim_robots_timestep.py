@@ -23,8 +23,8 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from sim.options import ControllerOptions
-from sim.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
+from sim.control.options import ControllerOptions
+from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 from sim.plants.mujoco_plant import EngineSettings
 from sim.run.robots import execute_robots
 

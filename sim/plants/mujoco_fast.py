@@ -11,7 +11,7 @@ compiled call for the null-space torques; so do record steps (``record_rate``: t
 segments), compiled as well (:func:`sim.plants.mujoco_law.joint_terms`, ``segments``).
 
 The machine code is cached on disk (numba's ``cache=True``) in a directory chosen as
-:func:`sim.core.cache_dir` chooses its own (the same bases, a leaf keyed by a hash of the
+:func:`sim.run.core.cache_dir` chooses its own (the same bases, a leaf keyed by a hash of the
 compiled sources, numba's version and Python's): ``sim-mujoco-<hash>``.
 """
 
@@ -28,12 +28,12 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from sim.control.funnel import Funnel
 from sim.errors import KinematicSingularityError, SimulationError
-from sim.funnel import Funnel
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
 
 if TYPE_CHECKING:
-    from sim.controller import PPCController
+    from sim.control.controller import PPCController
 
 MujocoPlant = Any
 """A :class:`sim.plants.mujoco_plant.MujocoPlant` (not imported: that module imports this one)."""
@@ -43,7 +43,7 @@ StepLog = Any
 __all__ = ["CompiledLaw", "cache_dir", "pack_funnel"]
 
 _SOURCES = (Path(__file__).resolve().parent / "mujoco_law.py",
-            Path(__file__).resolve().parent.parent / "core_model.py")
+            Path(__file__).resolve().parent / "core_model.py")
 _PROFILES = {"quintic": 0.0, "cubic": 1.0, "linear": 2.0}
 
 
@@ -98,8 +98,8 @@ def _law() -> Any:
 
 
 def pack_funnel(ctrl: PPCController, funnel: Funnel) -> FloatArray:
-    """``fp`` of :mod:`sim.core_model` for ``funnel`` under ``ctrl``'s law."""
-    from sim.core_model import (
+    """``fp`` of :mod:`sim.plants.core_model` for ``funnel`` under ``ctrl``'s law."""
+    from sim.plants.core_model import (
         FP_DELTA,
         FP_DS,
         FP_DUR,

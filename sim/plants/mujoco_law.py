@@ -5,7 +5,7 @@ The same arithmetic as the reference path of :class:`sim.plants.mujoco_plant.Muj
 velocity_gains` and ``_disturb``) written for numba over the engine's own arrays (MuJoCo's
 numpy views of ``MjData`` / ``MjModel``, written in place) and preallocated buffers: nothing
 here allocates. The funnel's and the segment's numbers come packed in ``fp`` as for the
-lumped plant's compiled core (:mod:`sim.core_model`, whose ``_funnel_a`` computes the
+lumped plant's compiled core (:mod:`sim.plants.core_model`, whose ``_funnel_a`` computes the
 velocity funnel's ``a`` and its diagonal derivative here too).
 
 :func:`law` returns a code (:data:`OK`, :data:`EXIT`, :data:`SINGULAR_OBJECT`,
@@ -20,8 +20,8 @@ import math
 import numpy as np
 from numba import njit
 
-from sim.core_model import FP_GV, IntArray, _funnel_a
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
+from sim.plants.core_model import FP_GV, IntArray, _funnel_a
 
 __all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "joint_terms", "law",
            "segments"]

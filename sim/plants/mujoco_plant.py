@@ -7,11 +7,11 @@ torques are set, then ``mj_step2`` integrates):
 
 1. the controller reads the object's state ``(x_O, x_O_dot)`` (its pose ``p_O`` and ZYX
    angles ``eta_O``, from the free body; ``eta_O_dot = J(eta_O)^{-1} omega``) and nothing
-   else: what the paper lets it see. Its law (:meth:`sim.controller.PPCController.\
+   else: what the paper lets it see. Its law (:meth:`sim.control.controller.PPCController.\
 net_wrench_list`) gives the net wrench ``[F; T] = -g_v [a_f; J_O^{-T} a_t]`` about ``p_O``;
    agent ``i``'s share is the paper's ``u_i = -c_i g_v J_Oi^{-T} a`` as a physical wrench at
    its grasp point ``p_Ei``: the force ``f_i = c_i F`` and the torque
-   ``tau_i = c_i (T - rho_i x F)`` with ``rho_i = R_O r_i`` (:mod:`sim.input_law`);
+   ``tau_i = c_i (T - rho_i x F)`` with ``rho_i = R_O r_i`` (:mod:`sim.control.input_law`);
 2. the joint torques are ``tau_q,i = J_i^T [f_i; tau_i] + (I - J_i^T J_i^{+T}) tau_i0``
    with ``J_i`` (6 x n_i) the geometric Jacobian of the grasp point that the engine reports
    (``mj_jac``, restricted to robot ``i``'s joints) and ``J_i^+`` its Moore-Penrose inverse.
@@ -20,7 +20,7 @@ net_wrench_list`) gives the net wrench ``[F; T] = -g_v [a_f; J_O^{-T} a_t]`` abo
    change the end-effector wrench (up to the Moore-Penrose inverse not being the dynamically
    consistent one). For ``n_i <= 6`` with ``J_i`` of full column rank the projector is zero
    and no term is added (the paper's robots);
-3. the disturbances of :mod:`sim.params` act as applied wrenches: ``w_O(t)`` on the object,
+3. the disturbances of :mod:`sim.model.params` act as applied wrenches: ``w_O(t)`` on the object,
    ``w_i(t)`` at each grasp. The agents' model error is the robots' own dynamics (links,
    platforms, joint damping), which the controller does not know.
 
@@ -36,12 +36,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from sim.controller import PPCController
+from sim.control.controller import PPCController
+from sim.control.funnel import Funnel
 from sim.errors import KinematicSingularityError, ParameterError
-from sim.funnel import Funnel
-from sim.kinematics import FloatArray
+from sim.model.kinematics import FloatArray
+from sim.model.params import CoupledSystem
 from sim.model.robots import Scene, build_scene, engine
-from sim.params import CoupledSystem
 from sim.plants.mujoco_fast import CompiledLaw
 
 __all__ = ["EngineSettings", "MujocoPlant", "StepLog", "velocity_gains"]

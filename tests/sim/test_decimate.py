@@ -1,11 +1,11 @@
-"""Peak-preserving decimation (sim.decimate.extremes): bounded points, exact extremes."""
+"""Peak-preserving decimation (sim.figures.decimate.extremes): bounded points, exact extremes."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from sim.decimate import extremes
+from sim.figures.decimate import extremes
 
 
 def spiky(n: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:

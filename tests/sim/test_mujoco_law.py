@@ -12,14 +12,14 @@ import numpy as np
 import pytest
 
 from planner import TimedRun, Visit
-from sim.controller import PPCController
+from sim.control.controller import PPCController
+from sim.control.options import ControllerOptions
 from sim.errors import ParameterError
-from sim.options import ControllerOptions
-from sim.paper import paper_initial_state, paper_workspace
-from sim.params import paper_rod_system
+from sim.model.paper import paper_initial_state, paper_workspace
+from sim.model.params import paper_rod_system
+from sim.model.trajectory import Segment
 from sim.plants.mujoco_plant import EngineSettings, MujocoPlant, StepLog
 from sim.run.robots import execute_robots
-from sim.trajectory import Segment
 
 REL, ABS = 1e-6, 1e-9
 """Tolerance of every margin, peak and joint figure between the two laws (relative to the

@@ -1,5 +1,6 @@
 """Plain data of an execution: transition records, traces, verdicts, failures, and their JSON
-form (shared by :mod:`sim.execute`, which fills them, and :mod:`sim.verify`, which judges them).
+form (shared by :mod:`sim.run.execute`, which fills them, and :mod:`sim.verdicts.verify`,
+which judges them).
 
 Everything here converts to plain JSON through :func:`plain`: only ``str``, ``int``,
 ``float``, ``bool``, ``list``, ``dict`` and ``None``; a non-finite float (which the
@@ -19,8 +20,8 @@ from typing import Literal
 
 import numpy as np
 
-from sim.funnel import Funnel
-from sim.kinematics import FloatArray
+from sim.control.funnel import Funnel
+from sim.model.kinematics import FloatArray
 
 __all__ = [
     "DOF_NAMES",

@@ -15,7 +15,7 @@ at the samples, so the 10-30 ms spikes after a switch are not missed):
 * ``wrench_limits`` (when limits are given): ``max ||f_i||`` and ``max ||tau_i||`` within the
   limits; margin = smallest ``1 - peak / limit``.
 
-The MITL verdict (:mod:`sim.mitl_verdict`) reads the regions reached at the switch times
+The MITL verdict (:mod:`sim.verdicts.mitl_verdict`) reads the regions reached at the switch times
 (Definition 1), followed by the plan's cycle, as a lasso word, and evaluates the formula
 exactly on it: ``"satisfied"``, ``"violated"`` (naming the conjunct that fails and when), or
 ``"undetermined"`` when the run stopped early or a switch found the
@@ -36,12 +36,13 @@ import numpy as np
 from grammar.ast import Formula
 from grammar.printers import to_ascii
 from planner import TimedRun, Visit, Workspace
-from sim.controller import PPCController
-from sim.kinematics import FloatArray
-from sim.mitl_verdict import mitl_verdict
-from sim.params import CoupledSystem
-from sim.peaks import force_ratios, net_wrench_check, peaks
-from sim.results import (
+from sim.control.controller import PPCController
+from sim.integrator.solver import SolverSettings
+from sim.model.kinematics import FloatArray
+from sim.model.params import CoupledSystem
+from sim.verdicts.mitl_verdict import mitl_verdict
+from sim.verdicts.peaks import force_ratios, net_wrench_check, peaks
+from sim.verdicts.results import (
     Failure,
     StepRecord,
     Trace,
@@ -50,7 +51,6 @@ from sim.results import (
     plain,
     project_version,
 )
-from sim.solver import SolverSettings
 
 __all__ = ["ExecutionResult", "Geometry", "build_result", "sample_times"]
 
@@ -270,7 +270,7 @@ def _with_failure(verdicts: list[Verdict], failure: Failure | None) -> list[Verd
 
 @dataclass
 class ExecutionResult:
-    """What :func:`~sim.execute.execute` returns: verdicts, failure, traces and settings.
+    """What :func:`~sim.run.execute.execute` returns: verdicts, failure, traces and settings.
 
     ``samples`` is the trace at the sample rate, ``steps`` at the solver's steps; both are
     kept as arrays for plotting and turned into plain lists by :meth:`as_dict`;
@@ -291,9 +291,9 @@ class ExecutionResult:
     @functools.cached_property
     def step_record(self) -> StepRecord:
         """``||f_i||``, ``||tau_i||`` and the funnel ratios at each solver step
-        (:class:`~sim.results.StepRecord`: ``t`` (n), ``transition`` (n), ``force_norm`` and
-        ``torque_norm`` (n, N), ``xi_s`` and ``xi_v`` (n, 6), ``ratio`` (n)), where the peaks
-        of :attr:`summary` are found."""
+        (:class:`~sim.verdicts.results.StepRecord`: ``t`` (n), ``transition`` (n),
+        ``force_norm`` and ``torque_norm`` (n, N), ``xi_s`` and ``xi_v`` (n, 6), ``ratio``
+        (n)), where the peaks of :attr:`summary` are found."""
         return StepRecord.of(self.steps)
 
     def as_dict(self, *, include_samples: bool = True) -> dict[str, object]:
@@ -310,7 +310,7 @@ class ExecutionResult:
 
     def to_json(self, *, include_samples: bool = True) -> str:
         """:meth:`as_dict` as JSON text (compact, ``allow_nan=False``, like
-        :func:`~sim.results.dumps`)."""
+        :func:`~sim.verdicts.results.dumps`)."""
         return json.dumps(self.as_dict(include_samples=include_samples), allow_nan=False,
                           separators=(",", ":"))
 

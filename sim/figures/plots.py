@@ -45,9 +45,9 @@ from matplotlib.figure import Figure
 from matplotlib.patches import Circle, Rectangle
 
 from planner import Workspace
-from sim.decimate import extremes
-from sim.results import Trace
-from sim.verify import ExecutionResult
+from sim.figures.decimate import extremes
+from sim.verdicts.results import Trace
+from sim.verdicts.verify import ExecutionResult
 
 __all__ = [
     "FIGURES",
@@ -77,7 +77,7 @@ _AXES = ("x", "y", "z", "roll", "pitch", "yaw")
 _TIME = "t (s)"
 COLUMNS_PER_INCH = 110
 """Columns a curve is decimated to per inch of its axes' width: one per pixel at
-:func:`render`'s default dpi (see :func:`sim.decimate.extremes`)."""
+:func:`render`'s default dpi (see :func:`sim.figures.decimate.extremes`)."""
 
 
 def _grid(fig: Figure, rows: int, cols: int, *, left: float, right: float, bottom: float,
