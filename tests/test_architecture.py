@@ -24,8 +24,8 @@ PACKAGES = ("grammar", "planner", "sim", "app")
 MAX_LINES = 450
 
 # Lower layers first: a module may import its own layer and those before it.
-LAYERS = ("grammar", "planner.errors", "planner.logic", "planner.automata", "planner.search",
-          "planner", "sim", "app")
+LAYERS = ("grammar", "planner.errors", "planner.lazy", "planner.logic", "planner.automata",
+          "planner.search", "planner", "sim", "app")
 # The rooms of ``sim`` and the rooms each may import (besides its own): a DAG, lowest first.
 # ``sim`` itself is its ``__init__`` and ``__main__`` (``python -m sim``), above every room.
 SIM_ROOMS: dict[str, tuple[str, ...]] = {

@@ -36,7 +36,7 @@ CLI_APP_MODULES = frozenset({
 })
 """The only ``app`` modules the command line's plan, verify and parse import."""
 
-PLANNER_ALONE = frozenset({"planner", "planner.errors"})
+PLANNER_ALONE = frozenset({"planner", "planner.errors", "planner.lazy"})
 
 _DUMP = "import json, sys; print(json.dumps(sorted(sys.modules)))"
 
