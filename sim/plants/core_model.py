@@ -135,6 +135,19 @@ def _funnel_a(t: float, x: FloatArray, fp: FloatArray, limit: float, a: FloatArr
 
 
 @njit(cache=True)
+def wrench_of(x: FloatArray, a: FloatArray, gv: float, w: FloatArray) -> None:
+    """``w = gv [a_f; J_O^{-T} a_t]`` (6) at the pose of ``x`` (ZYX angles ``x[3:6]``): the
+    law's signal ``a`` as a wrench; shared by the lumped core and the MuJoCo law."""
+    ct, st = math.cos(x[4]), math.sin(x[4])
+    cp, sp = math.cos(x[5]), math.sin(x[5])
+    a3, a4, a5 = a[3], a[4], a[5]
+    w[0], w[1], w[2] = gv * a[0], gv * a[1], gv * a[2]
+    w[3] = gv * (cp / ct * a3 - sp * a4 + cp * st / ct * a5)
+    w[4] = gv * (sp / ct * a3 + cp * a4 + sp * st / ct * a5)
+    w[5] = gv * a5
+
+
+@njit(cache=True)
 def wrench(t: float, x: FloatArray, fp: FloatArray, limit: float, w: FloatArray, sc: FloatArray
        ) -> bool:
     """The agents' net wrench ``-g_v [a_f; J_O^{-T} a_t]`` into ``w`` (6); ``sc`` scratch of
@@ -142,14 +155,7 @@ def wrench(t: float, x: FloatArray, fp: FloatArray, limit: float, w: FloatArray,
     a = sc[12:18]
     if not _funnel_a(t, x, fp, limit, a, sc[0:0], sc[0:0], sc):
         return False
-    ct, st = math.cos(x[4]), math.sin(x[4])
-    cp, sp = math.cos(x[5]), math.sin(x[5])
-    gv = -fp[FP_GV]
-    a3, a4, a5 = a[3], a[4], a[5]
-    w[0], w[1], w[2] = gv * a[0], gv * a[1], gv * a[2]
-    w[3] = gv * (cp / ct * a3 - sp * a4 + cp * st / ct * a5)
-    w[4] = gv * (sp / ct * a3 + cp * a4 + sp * st / ct * a5)
-    w[5] = gv * a5
+    wrench_of(x, a, -fp[FP_GV], w)
     return True
 
 

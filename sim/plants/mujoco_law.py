@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from sim.model.kinematics import FloatArray
-from sim.plants.core_model import FP_GV, IntArray, _funnel_a
+from sim.plants.core_model import FP_GV, IntArray, _funnel_a, wrench_of
 
 __all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "joint_terms", "law",
            "segments"]
@@ -65,14 +65,7 @@ def _net(t: float, x: FloatArray, fp: FloatArray, limit: float, w: FloatArray,
         return EXIT
     if not abs(x[4]) <= limit:
         return PITCH
-    ct, st = math.cos(x[4]), math.sin(x[4])
-    cp, sp = math.cos(x[5]), math.sin(x[5])
-    gv = -fp[FP_GV]
-    a3, a4, a5 = a[3], a[4], a[5]
-    w[0], w[1], w[2] = gv * a[0], gv * a[1], gv * a[2]
-    w[3] = gv * (cp / ct * a3 - sp * a4 + cp * st / ct * a5)
-    w[4] = gv * (sp / ct * a3 + cp * a4 + sp * st / ct * a5)
-    w[5] = gv * a5
+    wrench_of(x, a, -fp[FP_GV], w)
     for k in range(6):
         g[k] = fp[FP_GV] * dv[k]
     return OK
