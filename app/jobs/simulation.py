@@ -88,8 +88,8 @@ def _system(settings: dict[str, Any]) -> Any:
             grasp = over.get("grasp")
             try:
                 if grasp is not None:
-                    fields["grasp"] = Grasp(tuple(grasp["offset"]),
-                                            tuple(grasp.get("orientation") or (0.0, 0.0, 0.0)))
+                    fields["grasp"] = Grasp(_triple(grasp["offset"]),
+                                            _triple(grasp.get("orientation") or (0.0, 0.0, 0.0)))
                 fields.setdefault("load_share", None)
                 changed.append(replace(agent, **fields))
             except ParameterError as exc:
@@ -303,3 +303,9 @@ def warm_up() -> None:
               "max_simulation_seconds": 10.0}
     with contextlib.suppress(Exception):  # a warm-up that fails costs only its time
         simulate({"request": _WARM_UP, "limits": limits}, lambda fraction: None)
+
+
+def _triple(values: Any) -> tuple[float, float, float]:
+    """A validated three-vector of the wire model as the domain's float triple."""
+    x, y, z = values
+    return (float(x), float(y), float(z))

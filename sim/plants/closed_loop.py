@@ -82,7 +82,7 @@ class FastDynamics:
             for i in range(self.n)
         ]
         self._flat_agents = [
-            (*a, *r, *b, *kf, vs, br, *kt, ws, weight, base)
+            (base, (*a, *r, *b, *kf, vs, br, *kt, ws, weight))
             for a, r, b, kf, vs, (br, kt, ws), weight, base in self._agents
         ]
         bodies = [*(tuple(d[i].tolist() for d in self.dist_a) for i in range(self.n)),
@@ -175,8 +175,8 @@ class FastDynamics:
             dist = (amp * np.sin(freq * t + phase)).tolist()
             self._dist_cache[t] = dist
         vx0, vy0, vz0 = xl[6], xl[7], xl[8]
-        for ax, ay, az, r0, r1, r2, bx, by, bz, kx, ky, kz, vs, br, kr0, kr1, kr2, ws, \
-                weight, base in self._flat_agents:
+        for base, (ax, ay, az, r0, r1, r2, bx, by, bz, kx, ky, kz, vs, br, kr0, kr1, kr2, ws,
+                   weight) in self._flat_agents:
             rx = r00 * r0 + r01 * r1 + r02 * r2
             ry = r10 * r0 + r11 * r1 + r12 * r2
             rz = r20 * r0 + r21 * r1 + r22 * r2

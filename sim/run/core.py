@@ -132,7 +132,7 @@ def pack(loop: ClosedLoop) -> tuple[FloatArray, FloatArray, FloatArray, FloatArr
                       (FP_VINF, v_inf), (FP_LV, lv), (FP_GS, ctrl.gains.vector("g_s"))):
         fp[off:off + 6] = vals
     mp = np.array([fast.limit, *fast._ibar6, *fast._inv_total, fast.weight_o])
-    ag = np.array([row[:19] for row in fast._flat_agents], dtype=np.float64).reshape(-1, 19)
+    ag = np.array([row for _, row in fast._flat_agents], dtype=np.float64).reshape(-1, 19)
     dist = np.array(fast._dist_arrays, dtype=np.float64)
     return fp, mp, ag, dist
 
