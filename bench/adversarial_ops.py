@@ -20,8 +20,6 @@ from __future__ import annotations
 
 import http.client
 import json
-import os
-import platform
 import signal
 import statistics
 import sys
@@ -34,6 +32,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
+from bench.record import environment  # noqa: E402
 from tests.adversarial._ops_support import (  # noqa: E402
     Trickle,
     alive,
@@ -145,8 +144,7 @@ def main() -> None:
         print(f"{r['attack']:<14} {r.get('median_ms', '-'):>10} {r.get('p95_ms', '-'):>8} "
               f"{r.get('max_ms', '-'):>8}  {notes}")
     out = ROOT / "bench" / "results" / "adversarial_ops.json"
-    out.write_text(json.dumps({"machine": {"python": platform.python_version(),
-                                           "cpus": os.cpu_count()},
+    out.write_text(json.dumps({**environment(),
                                "sample_s": SAMPLE_S, "results": rows}, indent=2) + "\n")
     print(f"wrote {out.relative_to(ROOT)}")
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 import argparse
 import http.client
 import json
-import platform
 import statistics
 import sys
 import tempfile
@@ -32,6 +31,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from app.models.plans import PAPER_PLAN_REQUEST  # noqa: E402
+from bench.record import environment  # noqa: E402
 from tests.contract.live import live_server  # noqa: E402
 
 
@@ -174,7 +174,7 @@ def main() -> None:
         ) as url:
             result = run(url, args.requests, args.clients, args.repeats)
     path = ROOT / "bench" / "results" / "api.json"
-    path.write_text(json.dumps({"benchmark": "api", "python": platform.python_version(),
+    path.write_text(json.dumps({"benchmark": "api", **environment(),
                                 "clients": args.clients, "requests": args.requests,
                                 **result}, indent=2) + "\n")
     print(f"wrote {path}")

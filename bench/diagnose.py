@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import sys
 import time
@@ -29,6 +28,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.record import environment
 from grammar import parse
 from grammar.ast import format_number
 from grammar.printers import to_ascii
@@ -99,7 +99,7 @@ def main() -> None:
     ap.add_argument("--calls", type=int, default=40, help="plan calls per diagnosis")
     ap.add_argument("--budget", type=float, default=60.0, help="seconds per diagnosis")
     args = ap.parse_args()
-    out = {"benchmark": "diagnose", "python": platform.python_version(),
+    out = {"benchmark": "diagnose", **environment(),
            "repeats": args.repeats, "max_calls": args.calls, "max_seconds": args.budget,
            "cases": run(args.repeats, args.calls, args.budget)}
     path = Path(__file__).resolve().parent / "results" / "diagnose.json"

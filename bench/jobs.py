@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import shutil
 import socket
 import statistics
@@ -39,6 +38,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from app.jobs.base import JobBackend  # noqa: E402
+from bench.record import environment  # noqa: E402
 
 WS = {"cells": [4, 4], "l_hat": "1.5", "l0": "0.5",
       "labels": {"5": ["blue"], "14": ["green"], "6": ["obs"], "10": ["obs"]}}
@@ -221,7 +221,7 @@ def main() -> int:
               f"{r['in_worker_minus_direct_s'] * 1000:>+8.1f}ms")
     print("overhead = job latency - direct call (paired medians); dispatch = latency - the "
           "worker's time on the job; in worker = the worker's time - direct call")
-    out = {"benchmark": "jobs", "python": platform.python_version(),
+    out = {"benchmark": "jobs", **environment(),
            "cpus": os.cpu_count(), "workers": 2, "repeats": args.repeats,
            "direct_simulation_s": baseline, "backends": list(rows.values())}
     results = ROOT / "bench" / "results"

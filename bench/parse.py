@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import random
 import statistics
 import sys
@@ -20,6 +19,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.record import environment
 from grammar import ast, parse
 from grammar.printers import to_ascii
 
@@ -86,7 +86,7 @@ def main() -> None:
     out.parent.mkdir(exist_ok=True)
     out.write_text(
         json.dumps(
-            {"benchmark": "parse", "python": platform.python_version(), "rows": rows}, indent=2
+            {"benchmark": "parse", **environment(), "rows": rows}, indent=2
         )
         + "\n"
     )

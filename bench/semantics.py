@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import random
 import statistics
 import sys
@@ -28,6 +27,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.record import environment
 from grammar import parse
 from grammar.ast import Formula
 from planner.logic.semantics import FiniteEvaluator, LassoEvaluator
@@ -141,7 +141,7 @@ def main() -> None:
     out.parent.mkdir(exist_ok=True)
     out.write_text(
         json.dumps(
-            {"benchmark": "semantics", "python": platform.python_version(), "rows": rows},
+            {"benchmark": "semantics", **environment(), "rows": rows},
             indent=2,
         )
         + "\n"

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import platform
 import statistics
 import sys
 import time
@@ -29,6 +28,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.record import environment
 from grammar import parse
 from planner.automata import Budget, to_tba, translate
 from planner.errors import BudgetExceededError
@@ -106,7 +106,7 @@ def main() -> None:
               f"{show('clocks', 'd'):>6} {show('locations', 'd'):>9} {show('edges', 'd'):>8} "
               f"{show('tba_ms', '.1f'):>9}")
     path = Path(__file__).resolve().parent / "results" / "translate.json"
-    path.write_text(json.dumps({"benchmark": "translate", "python": platform.python_version(),
+    path.write_text(json.dumps({"benchmark": "translate", **environment(),
                                 "max_edges": args.max_edges, "rows": rows}, indent=2) + "\n")
     print(f"wrote {path}")
 
