@@ -47,7 +47,10 @@ __all__ = [
     "TemporalUnary",
     "Until",
     "WeakNext",
+    "CHAIN_RUN",
+    "chain",
     "children",
+    "flatten",
     "format_number",
 ]
 
@@ -316,3 +319,52 @@ def children(f: Formula) -> tuple[Formula, ...]:
     if isinstance(f, (Not, Next, WeakNext, Eventually, Always)):
         return (f.arg,)
     return (f.left, f.right)
+
+
+CHAIN_RUN = 16
+"""The longest run of a flat chain that :func:`chain` builds left-deep."""
+
+
+def chain(cls: type[And] | type[Or], operands: list[Formula]) -> Formula:
+    """The tree the parser builds for the flat chain ``a & b & c ...`` (or ``|``).
+
+    Up to :data:`CHAIN_RUN` operands it is left-deep, as the operator's left associativity
+    reads it (``a & b & c`` is ``(a & b) & c``); a longer chain is split in halves, each
+    built the same way, so that its depth grows with the logarithm of its length, not with
+    the length: a flat conjunction of 219 terms is 18 deep (a leaf counts 1), not 219 (the same formula,
+    since ``&`` and ``|`` are associative). The printers write such a tree back as the flat
+    chain it came from.
+
+    >>> chain(And, [Prop("a"), Prop("b"), Prop("c")]) == And(And(Prop("a"), Prop("b")), Prop("c"))
+    True
+    """
+    n = len(operands)
+    if n == 0:
+        raise ValueError("a chain needs at least one operand")
+    if n <= CHAIN_RUN:
+        node = operands[0]
+        for x in operands[1:]:
+            node = cls(node, x)
+        return node
+    mid = n // 2
+    return cls(chain(cls, operands[:mid]), chain(cls, operands[mid:]))
+
+
+def flatten(f: And | Or) -> list[Formula]:
+    """The operands of the maximal chain of ``f``'s operator at ``f``, left to right.
+
+    >>> flatten(And(Prop("a"), And(Prop("b"), Or(Prop("c"), Prop("d")))))
+    [Prop(name='a'), Prop(name='b'), Or(left=Prop(name='c'), right=Prop(name='d'))]
+    """
+    cls = type(f)
+    out: list[Formula] = []
+    stack: list[Formula] = [f]
+    while stack:
+        g = stack.pop()
+        if type(g) is cls:
+            assert isinstance(g, (And, Or))
+            stack.append(g.right)
+            stack.append(g.left)
+        else:
+            out.append(g)
+    return out

@@ -74,6 +74,37 @@ class _Built:
     depth: int
 
 
+@dataclass(slots=True)
+class _Chain:
+    """A flat chain ``a & b & ...`` (or ``|``) being read: its operands, built into a tree
+    by :func:`grammar.ast.chain` once the chain ends, so that its depth counts nesting,
+    not the number of terms."""
+
+    cls: type[ast.And] | type[ast.Or]
+    items: list[_Built]
+    op: Token | None
+
+
+def _done(x: _Built | _Chain) -> _Built:
+    """``x`` as a node: a chain is built (balanced past :data:`grammar.ast.CHAIN_RUN`)."""
+    if isinstance(x, _Built):
+        return x
+    node = ast.chain(x.cls, [b.node for b in x.items])
+    return _Built(node, _check_depth(_chain_depth(x.items), x.op))
+
+
+def _chain_depth(items: list[_Built]) -> int:
+    """The depth of the tree :func:`grammar.ast.chain` builds of ``items``."""
+    n = len(items)
+    if n <= ast.CHAIN_RUN:
+        depth = items[0].depth
+        for b in items[1:]:
+            depth = 1 + max(depth, b.depth)
+        return depth
+    mid = n // 2
+    return 1 + max(_chain_depth(items[:mid]), _chain_depth(items[mid:]))
+
+
 _limits: ContextVar[_Limits] = ContextVar("_limits")
 
 # What each terminal looks like, for "expected ..." lists and messages.
@@ -158,7 +189,7 @@ def _check_depth(depth: int, tok: Token | None) -> int:
 def _number(tok: Token) -> Fraction:
     text = str(tok)
     limit = _limits.get().max_digits
-    digits = len(text) - text.count(".")
+    digits = len(text) - text.count(".") - text.count("/")
     if digits > limit:
         shown = text if len(text) <= 24 else text[:20] + "…"
         raise _error(
@@ -166,6 +197,8 @@ def _number(tok: Token) -> Fraction:
             f"number {shown} has {digits} digits, over the limit of {limit}",
             *_position(tok),
         )
+    if "/" in text and int(text.partition("/")[2]) == 0:
+        raise _error(IntervalError, f"number {text} divides by zero", *_position(tok))
     return Fraction(text)
 
 
@@ -174,18 +207,37 @@ _MATHSF = re.compile(
 )
 
 
+# The escapes of a quoted name: \" \' \\ in ASCII; in LaTeX those of
+# :data:`grammar.printers.LATEX_ESCAPES` (an unknown command stays as it is written).
+_QUOTED_ESCAPE = re.compile(r"\\([\"'\\])")
+_LATEX_ESCAPE = re.compile(
+    r"\\([#$%&_{} ])|\\backslash\{\}|\\mbox\{(\\\^\{\}|\\~\{\}|\\texttt\{\\char34\}|')\}")
+_LATEX_BOXED = {"\\^{}": "^", "\\~{}": "~", "\\texttt{\\char34}": '"', "'": "'"}
+
+
+def _latex_unescape(m: re.Match[str]) -> str:
+    if m.group(1) is not None:
+        return m.group(1)
+    if m.group(2) is not None:
+        return _LATEX_BOXED[m.group(2)]
+    return "\\"
+
+
 def _prop_name(tok: Token) -> str:
     text = str(tok)
     if tok.type == "NAME":
         return text
     if tok.type == "QUOTED":
-        return text[1:-1]
+        inner = text[1:-1]
+        return inner if text[0] == "“" else _QUOTED_ESCAPE.sub(r"\1", inner)
     m = _MATHSF.fullmatch(text)
     if m is None:  # pragma: no cover - the terminal's regex guarantees the shape
         raise _error(FormulaSyntaxError, f"malformed proposition {text!r}", *_position(tok))
     if m.group("plain") is not None:
         return m.group("plain").replace("\\_", "_")
-    return m.group("q1") if m.group("q1") is not None else m.group("q2")
+    if m.group("q1") is not None:
+        return _LATEX_ESCAPE.sub(_latex_unescape, m.group("q1"))
+    return m.group("q2")
 
 
 class _Builder(Transformer[Token, Any]):
@@ -206,9 +258,17 @@ class _Builder(Transformer[Token, Any]):
         for c in children:
             if isinstance(c, ast.Interval):
                 interval = c
-            elif isinstance(c, _Built):
-                operands.append(c)
+            elif isinstance(c, (_Built, _Chain)):
+                operands.append(_done(c))
         return interval, operands
+
+    def _chain(self, children: list[Any], cls: type[ast.And] | type[ast.Or]) -> _Chain:
+        left, op, right = children
+        assert isinstance(right, (_Built, _Chain)) and isinstance(op, Token)
+        if isinstance(left, _Chain) and left.cls is cls:
+            left.items.append(_done(right))
+            return left
+        return _Chain(cls, [_done(left), _done(right)], op)
 
     def _make(self, children: list[Any], build: Any) -> _Built:
         interval, operands = self._parts(children)
@@ -221,8 +281,8 @@ class _Builder(Transformer[Token, Any]):
     # -- start
     def start(self, children: list[Any]) -> ast.Formula:
         for c in children:
-            if isinstance(c, _Built):
-                return c.node
+            if isinstance(c, (_Built, _Chain)):
+                return _done(c).node
         raise AssertionError("no formula")  # pragma: no cover
 
     # -- Boolean connectives
@@ -232,11 +292,11 @@ class _Builder(Transformer[Token, Any]):
     def implies(self, c: list[Any]) -> _Built:
         return self._make(c, ast.Implies)
 
-    def disj(self, c: list[Any]) -> _Built:
-        return self._make(c, ast.Or)
+    def disj(self, c: list[Any]) -> _Chain:
+        return self._chain(c, ast.Or)
 
-    def conj(self, c: list[Any]) -> _Built:
-        return self._make(c, ast.And)
+    def conj(self, c: list[Any]) -> _Chain:
+        return self._chain(c, ast.And)
 
     def neg(self, c: list[Any]) -> _Built:
         return self._make(c, ast.Not)
@@ -274,8 +334,7 @@ class _Builder(Transformer[Token, Any]):
     mathsf = name
 
     def group(self, c: list[Any]) -> _Built:
-        inner = c[1]
-        assert isinstance(inner, _Built)
+        inner = _done(c[1])
         return _Built(inner.node, _check_depth(inner.depth + 1, c[0]))
 
     # -- intervals

@@ -34,10 +34,12 @@ from grammar.ast import (
     Release,
     Until,
     WeakNext,
+    chain,
+    flatten,
     format_number,
 )
 
-__all__ = ["STYLES", "Style", "to_ascii", "to_latex", "to_string", "to_unicode"]
+__all__ = ["LATEX_ESCAPES", "STYLES", "Style", "to_ascii", "to_latex", "to_string", "to_unicode"]
 
 Style = Literal["ascii", "unicode", "latex"]
 STYLES: tuple[Style, ...] = ("ascii", "unicode", "latex")
@@ -80,20 +82,33 @@ _KEYWORDS = frozenset({"X", "WX", "F", "G", "U", "R", "true", "false", "inf"})
 _PLAIN_LATEX = re.compile(r"[A-Za-z0-9][A-Za-z0-9_]*")
 
 
+LATEX_ESCAPES: dict[str, str] = {
+    "\\": "\\backslash{}", "{": "\\{", "}": "\\}", "$": "\\$", "%": "\\%", "#": "\\#",
+    "&": "\\&", "_": "\\_", " ": "\\ ", "^": "\\mbox{\\^{}}", "~": "\\mbox{\\~{}}",
+    '"': "\\mbox{\\texttt{\\char34}}", "'": "\\mbox{'}",
+}
+"""How a name's LaTeX special characters are written inside ``\\mathsf{``...\"}`` (math mode,
+core LaTeX only; the parser reads each back). A space is ``\\ `` since math mode drops spaces."""
+
+
+def _latex_name(name: str) -> str:
+    return "".join(LATEX_ESCAPES.get(ch, ch) for ch in name)
+
+
 def _prop(name: str, sp: _Spelling) -> str:
+    if "\n" in name:
+        raise ValueError(f"proposition {name!r} cannot be written: it holds a line break")
     if sp.latex:
         if _PLAIN_LATEX.fullmatch(name) and name not in _KEYWORDS:
             return "\\mathsf{" + name.replace("_", "\\_") + "}"
-        if '"' in name or "\n" in name or "{" in name or "}" in name:
-            raise ValueError(f"proposition {name!r} cannot be written in LaTeX")
-        return '\\mathsf{``' + name + '"}'
+        return '\\mathsf{``' + _latex_name(name) + '"}'
     if _IDENT.fullmatch(name) and name not in _KEYWORDS:
         return name
-    if '"' not in name and "\\" not in name and "\n" not in name:
+    if '"' not in name and "\\" not in name:
         return f'"{name}"'
-    if "'" not in name and "\\" not in name and "\n" not in name:
+    if "'" not in name and "\\" not in name:
         return f"'{name}'"
-    raise ValueError(f"proposition {name!r} cannot be written: it holds both quote characters")
+    return '"' + name.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
 def _interval(i: Interval, sp: _Spelling) -> str:
@@ -102,9 +117,7 @@ def _interval(i: Interval, sp: _Spelling) -> str:
     left = "[" if i.lo_closed else "("
     hi = sp.inf if i.hi is None else format_number(i.hi)
     right = "]" if i.hi_closed else ")"
-    for bound in (i.lo, i.hi):
-        if bound is not None and "/" in format_number(bound):
-            raise ValueError(f"interval bound {bound} has no exact decimal spelling")
+    # a bound with no decimal spelling is the fraction p/q, which the grammar reads back
     text = f"{left}{format_number(i.lo)},{hi}{right}"
     return "_{" + text + "}" if sp.latex else text
 
@@ -146,10 +159,8 @@ def _print(f: Formula, sp: _Spelling) -> str:
         case Until(i, a, b) | Release(i, a, b):
             op = sp.until if isinstance(f, Until) else sp.release
             return f"{_wrap(a, _UNARY, sp)} {op}{_interval(i, sp)} {_wrap(b, _UNTIL, sp)}"
-        case And(a, b):
-            return f"{_wrap(a, _AND, sp)} {sp.and_} {_wrap(b, _UNTIL, sp)}"
-        case Or(a, b):
-            return f"{_wrap(a, _OR, sp)} {sp.or_} {_wrap(b, _AND, sp)}"
+        case And() | Or():
+            return _chain_text(f, sp)
         case Implies(a, b):
             return f"{_wrap(a, _OR, sp)} {sp.implies} {_wrap(b, _IMPLIES, sp)}"
         case Iff(a, b):
@@ -157,11 +168,25 @@ def _print(f: Formula, sp: _Spelling) -> str:
     raise TypeError(f"not a formula: {f!r}")  # pragma: no cover
 
 
+def _chain_text(f: And | Or, sp: _Spelling) -> str:
+    """``f`` as a flat chain ``a & b & c`` when that is how the parser reads it back (see
+    :func:`grammar.ast.chain`), else as ``left & right`` with a same-operator operand in
+    parentheses (``p & (q & r)``)."""
+    need = _prec(f) + 1
+    items = flatten(f)
+    if len(items) <= 2 or chain(type(f), items) != f:
+        items = [f.left, f.right]
+    op = sp.and_ if isinstance(f, And) else sp.or_
+    return f" {op} ".join(_wrap(x, need, sp) for x in items)
+
+
 def to_string(f: Formula, style: Style = "ascii") -> str:
     """``f`` in the given style: ``"ascii"``, ``"unicode"`` or ``"latex"``.
 
-    Raises ``ValueError`` for a proposition or bound that the style cannot spell
-    (a name holding both quote characters; a bound such as 1/3 with no decimal).
+    Every bound is spelled exactly (a decimal, else ``p/q`` such as ``500/3``) and every
+    proposition the parser can read is spelled so that it reads back (quotes and
+    backslashes escaped in ASCII and Unicode, LaTeX's special characters escaped in LaTeX).
+    Raises ``ValueError`` only for a name with a line break, which no style can spell.
     """
     try:
         sp = _SPELLINGS[style]

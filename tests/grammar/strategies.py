@@ -25,14 +25,17 @@ from grammar.ast import (
     children,
 )
 
-NAMES = ["p", "q", "obs", "green", "Fire", "x_1", "F", "true", "my region", "r2d2"]
+NAMES = ["p", "q", "obs", "green", "Fire", "x_1", "F", "true", "my region", "r2d2",
+         # LaTeX's special characters and both quotes (issue 31: these made the printers fail)
+         'a"b', "a}b{", "50% $x", "it's \"q\"", "x\\y", "a^b~c#d&e_f"]
 
-_BOUNDS = [Fraction(0), Fraction(1), Fraction(1, 10), Fraction(5, 2), Fraction(3), Fraction(50)]
+_BOUNDS = [Fraction(0), Fraction(1), Fraction(1, 10), Fraction(5, 2), Fraction(3), Fraction(50),
+           Fraction(500, 3)]  # no decimal spelling: printed as the fraction 500/3
 
 
 @st.composite
 def intervals(draw: st.DrawFn) -> Interval:
-    """Any of the six interval kinds, with exact decimal bounds."""
+    """Any of the six interval kinds, with exact bounds (decimals and a fraction)."""
     lo = draw(st.sampled_from(_BOUNDS))
     bounded = draw(st.booleans())
     lo_closed = draw(st.booleans())

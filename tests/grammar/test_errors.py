@@ -89,7 +89,7 @@ def test_length_limit_is_settable() -> None:
         "(" * 10_000 + "p" + ")" * 10_000,
         "!" * 10_000 + "p",
         " -> ".join(["p"] * 10_000),
-        " & ".join(["p"] * 10_000),
+        "(" * 300 + " & ".join(["p"] * 300) + ")" * 300,
         "F " * 10_000 + "p",
         "p U " * 10_000 + "p",
     ],
@@ -98,6 +98,24 @@ def test_deep_input_is_refused_without_recursion_error(text: str) -> None:
     err = _error(text, max_length=10**7)
     assert isinstance(err, FormulaTooDeepError)
     assert "limit of 200" in err.message and err.line == 1 and err.column is not None
+
+
+def test_a_flat_chain_counts_its_nesting_not_its_breadth() -> None:
+    # issue 31: a flat 219-term conjunction was "deeper than 200"; a chain is associative and
+    # is built balanced past 16 terms (grammar.ast.chain), so its depth is logarithmic
+    from grammar.ast import And, Or, children
+
+    def depth(f: object) -> int:
+        return 1 + max((depth(c) for c in children(f)), default=0)  # type: ignore[arg-type]
+
+    for op, cls in (("&", And), ("|", Or)):
+        f = parse(f" {op} ".join(f"p{i}" for i in range(219)))
+        assert isinstance(f, cls) and depth(f) == 18
+        g = parse(f" {op} ".join(["p"] * 5000), max_length=10**7)
+        assert depth(g) <= 30
+    # nesting still counts: 219 levels of parentheses around the chain are refused
+    err = _error("(" * 219 + "p & q" + ")" * 219)
+    assert isinstance(err, FormulaTooDeepError)
 
 
 def test_deep_input_over_the_default_length_is_refused_for_its_length() -> None:
