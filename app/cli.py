@@ -17,9 +17,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from grammar import FormulaError, parse
 from grammar.facts import facts
@@ -36,19 +37,20 @@ EXIT_INFEASIBLE = 2
 """plan and simulate: the task is infeasible (no run satisfies it)."""
 EXIT_BAD_INPUT = 3
 """Bad input, nothing computed: an unreadable file, bad JSON, a body that breaks the API's
-rules, a formula or workspace that is refused, or a command line argparse rejects."""
+rules, a formula or workspace that is refused, a simulation longer than the limit of
+simulated time (the API's 422), or a command line argparse rejects."""
 EXIT_UNDECIDED = 4
-"""No verdict: a budget or limit ran out, the simulation could not run, or a finite word
-leaves the formula undetermined."""
+"""No verdict: a budget ran out, the simulation could not run, a finite word leaves the
+formula undetermined, or an unexpected error."""
 
 EXIT_CODES = f"""exit status (plan, verify, simulate, parse):
   {EXIT_OK}  success: feasible (plan), satisfied (verify, simulate), parsed (parse)
   {EXIT_VIOLATED}  violated: the word (verify) or the execution (simulate) fails the task
   {EXIT_INFEASIBLE}  infeasible: no run satisfies the task (plan, simulate)
   {EXIT_BAD_INPUT}  bad input: unreadable file, bad JSON or body, refused formula or workspace,
-     bad command line
-  {EXIT_UNDECIDED}  undecided: a budget or limit ran out, the simulation could not run, or a
-     finite word leaves the formula undetermined (verify)
+     simulation over the limit of simulated time, bad command line
+  {EXIT_UNDECIDED}  undecided: a budget ran out, the simulation could not run, a finite word
+     leaves the formula undetermined (verify), or an unexpected error
 """
 
 EPILOG = f"""examples:
@@ -139,8 +141,12 @@ def _cmd_parse(args: argparse.Namespace) -> int:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     info = facts(f)
-    out: dict[str, str] = {style: to_string(f, style) for style in STYLES}
-    out["nnf"] = to_ascii(nnf(f))
+    try:
+        out: dict[str, str] = {style: to_string(f, style) for style in STYLES}
+        out["nnf"] = to_ascii(nnf(f))
+    except ValueError as exc:  # a name no style can spell (a line break): refused, not a crash
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
     if args.json:
         print(
             json.dumps(
@@ -245,7 +251,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     try:
         body = SimulationRequest.model_validate(raw).model_dump()
     except ValidationError as exc:
-        print(f"error: the request is malformed:\n{exc}", file=sys.stderr)
+        print(f"error: the request is malformed:\n{plain_errors(exc)}", file=sys.stderr)
         return EXIT_BAD_INPUT
     settings = get_settings()
     limits = {**limits_of(settings), "max_simulation_seconds": settings.max_simulation_seconds}
@@ -262,7 +268,11 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     except Infeasible as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_INFEASIBLE
-    except (JobFailed, BudgetExceededError) as exc:
+    except JobFailed as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        # a run over the simulated-time limit is refused input (the API's 422), not a failure
+        return EXIT_BAD_INPUT if str(exc).startswith("simulation-too-long:") else EXIT_UNDECIDED
+    except BudgetExceededError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_UNDECIDED
     except (FormulaError, PlannerError) as exc:
@@ -293,6 +303,17 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK if result["outcome"]["verdict"] == "satisfied" else EXIT_VIOLATED
 
 
+def plain_errors(exc: Any) -> str:
+    """A pydantic ``ValidationError`` in plain words: one line per error, ``where: what``
+    (the API's problem ``errors`` say the same), without pydantic's input echo and links."""
+    lines = []
+    for e in exc.errors(include_url=False):
+        where = ".".join(str(x) for x in e.get("loc", ())) or "(body)"
+        msg = str(e.get("msg", "invalid")).removeprefix("Value error, ")
+        lines.append(f"  {where}: {msg}")
+    return "\n".join(lines)
+
+
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -308,8 +329,24 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status."""
+    """Run the command line; returns the exit status.
+
+    Every error is answered in plain words on stderr with its documented status; an
+    unexpected one (a bug) is :data:`EXIT_UNDECIDED` with its type and message, without a
+    traceback unless ``MITL_CLI_TRACEBACK=1``.
+    """
     args = _parser().parse_args(argv)
+    try:
+        return _dispatch(args)
+    except Exception as exc:  # the last resort: never a raw traceback for the user
+        if os.environ.get("MITL_CLI_TRACEBACK") == "1":
+            raise
+        print(f"error: unexpected {type(exc).__name__}: {exc} (no verdict; set "
+              "MITL_CLI_TRACEBACK=1 to see where)", file=sys.stderr)
+        return EXIT_UNDECIDED
+
+
+def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "parse":
         return _cmd_parse(args)
     if args.command == "serve":

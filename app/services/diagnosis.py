@@ -68,7 +68,15 @@ def add_diagnosis(out: dict[str, Any], wts: WTS, formula: Formula, result: PlanR
     left = max(0.0, options.max_seconds - result.statistics.seconds)
     d = diagnose(wts, formula, result, options, max_calls=MAX_CALLS, max_seconds=left)
     out["diagnosis"] = diagnosis_to_dict(d, initial)
-    summary = d.summary()
+    summary = d.summary().rstrip(".")
     if summary:
-        # the useful part first (what fails, what would do), the search's account after it
-        out["explanation"] = f"{summary[0].upper()}{summary[1:]}. {out['explanation']}"
+        # the useful part first (what fails, what would do), the search's account after it;
+        # the first word is capitalised only when it is the diagnosis's own prose, never a
+        # proposition's name ("a is first reachable", not "A is ...")
+        if not _starts_with_a_name(summary, d):
+            summary = summary[0].upper() + summary[1:]
+        out["explanation"] = f"{summary}. {out['explanation']}"
+
+
+def _starts_with_a_name(summary: str, d: Diagnosis) -> bool:
+    return any(summary.startswith(r.proposition + " ") for r in d.reach)

@@ -40,6 +40,7 @@ A run is accepting iff, for every acceptance set ``k`` in
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from fractions import Fraction
@@ -115,6 +116,21 @@ class ClockConstraint:
 # ------------------------------------------------------------------ letter guards
 
 
+_PLAIN_GUARD_NAME = re.compile(r'[^\s!&|()"\\]+')
+
+
+def guard_name(p: str) -> str:
+    """``p`` as a guard text spells it: as it is when it is a plain word, else in double
+    quotes with ``\\`` and ``"`` escaped (a name with a space, ``&`` or ``)`` reads back).
+
+    >>> guard_name("green"), guard_name("my room"), guard_name("true")
+    ('green', '"my room"', '"true"')
+    """
+    if _PLAIN_GUARD_NAME.fullmatch(p) and p not in ("true", "false"):
+        return p
+    return '"' + p.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
 @dataclass(frozen=True, slots=True, order=True)
 class Cube:
     """A conjunction of literals: every ``pos`` proposition holds, no ``neg`` one does.
@@ -157,8 +173,8 @@ class Cube:
         return set(other.pos) <= set(self.pos) and set(other.neg) <= set(self.neg)
 
     def __str__(self) -> str:
-        lits = [*self.pos, *(f"!{p}" for p in self.neg)]
-        return " & ".join(sorted(lits, key=lambda s: s.lstrip("!"))) if lits else "true"
+        lits = [(p, guard_name(p)) for p in self.pos] + [(p, "!" + guard_name(p)) for p in self.neg]
+        return " & ".join(text for _, text in sorted(lits)) if lits else "true"
 
 
 @dataclass(frozen=True, slots=True)

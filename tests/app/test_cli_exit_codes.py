@@ -170,8 +170,46 @@ def test_simulate_bad_input_is_3(tmp_path: Path) -> None:
                                        "settings": QUICK}) == EXIT_BAD_INPUT
 
 
-def test_simulate_not_run_is_4(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_simulate_too_long_is_3(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # issue 31: the API refuses it with 422 (bad input), so the CLI says 3, not 4
     body = {"workspace": TWO, "run": RUN, "formula": "F[0,10] goal", "settings": QUICK,
             "max_duration_s": 1}
-    assert _run(tmp_path, "simulate", body) == EXIT_UNDECIDED
+    assert _run(tmp_path, "simulate", body) == EXIT_BAD_INPUT
     assert "simulation-too-long" in capsys.readouterr().err
+
+
+def test_a_bad_simulate_body_is_plain_words(tmp_path: Path,
+                                             capsys: pytest.CaptureFixture[str]) -> None:
+    # issue 31: pydantic's raw text ("For further information visit https://errors.pydantic
+    # .dev/...", "input_value=...") was printed
+    body = {"workspace": TWO, "run": RUN, "formula": "F[0,10] goal",
+            "settings": {**QUICK, "sample_rate": "fast"}, "colour": "red"}
+    assert _run(tmp_path, "simulate", body) == EXIT_BAD_INPUT
+    err = capsys.readouterr().err
+    assert err.startswith("error: the request is malformed:\n")
+    assert "settings.sample_rate: " in err and "colour: " in err
+    assert "pydantic" not in err and "input_value" not in err and "validation error" not in err
+
+
+@pytest.mark.parametrize("name", ['a"b', "a}b", "a$b", "50%", "a\\b"])
+def test_parse_of_any_name_prints_without_a_traceback(name: str) -> None:
+    # issue 31: a proposition with " or } printed a raw traceback and exited 1 ("violated")
+    quoted = "'" + name.replace("\\", "\\\\") + "'"
+    done = subprocess.run([sys.executable, "-m", "app", "parse", f"F[0,3] {quoted}"],
+                          cwd=ROOT, capture_output=True, text=True)
+    assert done.returncode == EXIT_OK, done.stderr
+    assert "Traceback" not in done.stderr
+    assert "latex:" in done.stdout
+
+
+def test_an_unexpected_error_is_plain_words_and_4(monkeypatch: pytest.MonkeyPatch,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    import app.cli as cli
+
+    def boom(*_: object, **__: object) -> None:
+        raise KeyError("no such thing")
+
+    monkeypatch.setattr(cli, "facts", boom)
+    assert main(["parse", "F p"]) == EXIT_UNDECIDED
+    err = capsys.readouterr().err
+    assert err.startswith("error: unexpected KeyError") and "Traceback" not in err

@@ -597,3 +597,35 @@ def test_round_trip_keeps_the_language_of_translated_formulas() -> None:
                 tested[fmt] += 1
     assert formulas_done >= 120 and untimed_done >= 40
     assert min(tested.values()) >= 300 and min(verdicts.values()) >= 200
+
+
+def test_every_format_writes_odd_names_and_fractional_bounds() -> None:
+    # issue 31: every printer spells any exact bound and any name. The JSON guard text wrote
+    # "x y" bare, so the reader refused its own output; TChecker and UPPAAL need integers and
+    # scale every constant by the time scale (here 3: 500/3 becomes 500)
+    from grammar import parse
+    from planner import to_tba, translate
+
+    f = parse("F[0,500/3] 'a\"b}$%' & G[0,7/3) \"x y\" & F 'true'")
+    tba = to_tba(translate(f, dense=True))
+    assert tba.time_scale() == 3
+    for fmt in FORMATS:
+        if fmt == "hoa":
+            with pytest.raises(FormatNotSupportedError, match="no clocks"):
+                export(tba, fmt)
+            continue
+        text = export(tba, fmt)
+        if fmt in READERS:
+            back = read(text, fmt)
+            assert set(back.props) == set(tba.props) == {'a"b}$%', "x y", "true"}
+            if fmt == "json":
+                assert back == tba
+        if fmt == "uppaal":
+            ET.fromstring(text.split("\n", 1)[1] if text.startswith("<?xml") else text)
+        if fmt in ("tchecker", "uppaal"):
+            code = [ln for ln in text.splitlines() if not ln.lstrip().startswith(("#", "//"))]
+            assert "time scale: 3" in text and any(
+                "<=500" in ln.replace(" ", "").replace("&lt;", "<") for ln in code)
+            assert not any("500/3" in ln or "1/3" in ln for ln in code), "a fraction in the model"
+    assert str(parse_guard_text('"x y" & !"a\\"b" | true')) == "true"
+    assert str(parse_guard_text('"x y" & !"a\\"b"')) == '!"a\\"b" & "x y"'

@@ -149,12 +149,16 @@ def to_letter_guard(e: BoolExpr) -> LetterGuard:
     return LetterGuard(tuple(_dnf(e, False)))
 
 
-_TOKEN = re.compile(r"\s*(?:(?P<punct>[!&|()])|(?P<word>[^\s!&|()]+))")
+_TOKEN = re.compile(
+    r'\s*(?:(?P<punct>[!&|()])|"(?P<quoted>(?:[^"\\]|\\.)*)"|(?P<word>[^\s!&|()"]+))')
+_UNQUOTE = re.compile(r"\\(.)")
 
 
 def parse_guard_text(text: str) -> LetterGuard:
     """Read a guard spelled like ``str(LetterGuard)``: ``!``, ``&``, ``|``, parentheses,
-    ``true``, ``false`` and proposition names (any run of other non-space characters).
+    ``true``, ``false`` and proposition names (any run of other non-space characters, or a
+    name in double quotes with ``\\`` and ``"`` escaped, as :func:`~planner.automata.tba.guard_name`
+    writes a name with a space or an operator character).
 
     Raises :class:`~planner.errors.AutomatonFormatError` naming the column.
 
@@ -167,7 +171,10 @@ def parse_guard_text(text: str) -> LetterGuard:
         m = _TOKEN.match(text, pos)
         if m is None:
             break  # only trailing white space is left
-        tokens.append((m.group("punct") or m.group("word"), m.start(m.lastindex or 0) + 1))
+        if m.group("quoted") is not None:  # a name in quotes: never an operator or a keyword
+            tokens.append(("\0" + _UNQUOTE.sub(r"\1", m.group("quoted")), m.start() + 1))
+        else:
+            tokens.append((m.group("punct") or m.group("word"), m.start(m.lastindex or 0) + 1))
         pos = m.end()
     tokens.append(("", len(text) + 1))
     i = 0
@@ -209,7 +216,7 @@ def parse_guard_text(text: str) -> LetterGuard:
         i += 1
         if tok in ("true", "false"):
             return BoolExpr(tok)
-        return BoolExpr("var", tok)
+        return BoolExpr("var", tok.removeprefix("\0"))
 
     e = disj()
     if tokens[i][0] != "":
