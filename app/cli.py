@@ -303,12 +303,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK if result["outcome"]["verdict"] == "satisfied" else EXIT_VIOLATED
 
 
-def plain_errors(exc: Any) -> str:
+def plain_errors(exc: Any, prefix: str = "") -> str:
     """A pydantic ``ValidationError`` in plain words: one line per error, ``where: what``
-    (the API's problem ``errors`` say the same), without pydantic's input echo and links."""
+    (the API's problem ``errors`` say the same), without pydantic's input echo and links;
+    with ``prefix`` (a setting's), the place is ``prefix`` + the field's name in capitals."""
     lines = []
     for e in exc.errors(include_url=False):
         where = ".".join(str(x) for x in e.get("loc", ())) or "(body)"
+        if prefix:
+            where = prefix + where.upper()
         msg = str(e.get("msg", "invalid")).removeprefix("Value error, ")
         lines.append(f"  {where}: {msg}")
     return "\n".join(lines)
@@ -341,6 +344,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except Exception as exc:  # the last resort: never a raw traceback for the user
         if os.environ.get("MITL_CLI_TRACEBACK") == "1":
             raise
+        if type(exc).__name__ == "ValidationError" and getattr(exc, "title", "") == "Settings":
+            print(f"error: a MITL_* setting is invalid:\n{plain_errors(exc, prefix='MITL_')}",
+                  file=sys.stderr)
+            return EXIT_BAD_INPUT
         print(f"error: unexpected {type(exc).__name__}: {exc} (no verdict; set "
               "MITL_CLI_TRACEBACK=1 to see where)", file=sys.stderr)
         return EXIT_UNDECIDED

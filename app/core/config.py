@@ -10,8 +10,10 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, field_validator
 from pydantic_settings import BaseSettings, SettingsConfigDict
+
+from app.jobs.memory import MIN_JOB_MEMORY_MB
 
 
 class Settings(BaseSettings):
@@ -99,10 +101,21 @@ class Settings(BaseSettings):
     job_workers: int = Field(2, ge=0, description="Worker processes the server itself starts.")
     job_time_limit_s: float = Field(1_800.0, gt=0, description="A job running longer is killed.")
     job_memory_mb: int = Field(
-        2048, ge=0, description="Memory a job may add to its worker process (MB; address "
-        "space and resident size); a job past it fails with reason 'memory' and is not "
-        "retried. 0: no cap."
+        2048, ge=0, description="Resident memory (RSS, MB) a job's process may reach while "
+        f"it runs the job (the worker, or RQ's work horse); a job past it fails with reason "
+        f"'memory: ...' and is not retried. 0: no cap; else at least {MIN_JOB_MEMORY_MB} (what a "
+        "worker needs at rest, measured)."
     )
+
+    @field_validator("job_memory_mb")
+    @classmethod
+    def _memory_floor(cls, v: int) -> int:
+        if 0 < v < MIN_JOB_MEMORY_MB:
+            raise ValueError(
+                f"{v} MB is below what a job worker needs at rest (about 225 MB resident with "
+                f"the simulation stack loaded): no job could run; use 0 (no cap) or at least "
+                f"{MIN_JOB_MEMORY_MB}")
+        return v
     job_max_attempts: int = Field(3, ge=1, description="Attempts before a job is failed.")
     retention_s: float = Field(7 * 24 * 3600.0, gt=0, description="How long results are kept.")
     job_lease_s: float = Field(

@@ -146,7 +146,7 @@ class RqJobs(JobBackend):
                 artifacts = list(value.get("artifacts") or [])
                 outcome = value.get("outcome")
         elif status == "failed":
-            error = _failure_text(rq.exc_info or "")
+            error = meta.get("memory_error") or _failure_text(rq.exc_info or "")
         most = int(meta.get("max_attempts", self.max_attempts))
         retried = 0 if rq.retries_left is None else max(0, most - 1 - rq.retries_left)
         args = rq.args or ("?", {})
@@ -341,12 +341,10 @@ def perform(kind: str, inputs: dict[str, Any], options: dict[str, Any]) -> dict[
     from rq.timeouts import JobTimeoutException
 
     from app.core.config import get_settings
-    from app.jobs.memory import cap_growth, memory_reason
+    from app.jobs.memory import RssWatch, memory_reason
     from app.jobs.runners import failure_reason, run_job
 
     cap_mb = get_settings().job_memory_mb  # the work horse is this job's own process
-    if cap_mb:
-        cap_growth(cap_mb)
     rq = get_current_job()
     assert rq is not None
     conn = rq.connection
@@ -362,14 +360,24 @@ def perform(kind: str, inputs: dict[str, Any], options: dict[str, Any]) -> dict[
             rq.meta.update(progress=min(1.0, max(0.0, float(fraction))), updated_at=time.time())
             rq.save_meta()  # type: ignore[no-untyped-call]
 
+    def over_cap(reason: str) -> None:
+        # the watch's last resort: the horse ends with EXIT_MEMORY, and the worker
+        # (MemoryAwareWorker) fails the job with this reason instead of retrying it
+        rq.meta.update(memory_error=reason, updated_at=time.time())
+        rq.save_meta()  # type: ignore[no-untyped-call]
+
+    watch = RssWatch(cap_mb, over_cap)
     try:
-        result, artifacts = run_job(kind, inputs, progress)
+        with watch:
+            result, artifacts = run_job(kind, inputs, progress)
+        if watch.tripped is not None:
+            raise MemoryError
     except JobTimeoutException:
         return {"ok": False, "error": "timeout"}
     except MemoryError:
-        return {"ok": False, "error": memory_reason(cap_mb)}
+        return {"ok": False, "error": watch.tripped or memory_reason(cap_mb)}
     except Exception as exc:
-        return {"ok": False, "error": failure_reason(exc)}
+        return {"ok": False, "error": watch.tripped or failure_reason(exc)}
     ttl = int(options.get("retention_s", 7 * 86400))
     for name, data in artifacts.items():
         conn.set(_ART.format(rq.id, name), data, ex=ttl)

@@ -121,7 +121,27 @@ def stoppable_pool(queue: str, conn: Redis, n: int) -> Any:
                             os.kill(data.pid, 9)
             return bool(super().all_workers_have_stopped())
 
-    return Pool([queue], connection=conn, num_workers=n, serializer=JSONSerializer)
+    return Pool([queue], connection=conn, num_workers=n, serializer=JSONSerializer,
+                worker_class=memory_aware_worker())
+
+
+def memory_aware_worker() -> Any:
+    """RQ's :class:`~rq.Worker`, except that a work horse ended by its memory watch
+    (exit status :data:`app.jobs.memory.EXIT_MEMORY`, the reason in the job's meta) fails its
+    job without a retry: the same inputs would grow past the cap again."""
+    from rq import Worker
+
+    from app.jobs.memory import EXIT_MEMORY
+
+    class MemoryAwareWorker(Worker):
+        def handle_work_horse_killed(self, job: Any, retpid: Any, ret_val: Any,
+                                     rusage: Any) -> None:
+            if ret_val is not None and os.WIFEXITED(ret_val) and (
+                    os.WEXITSTATUS(ret_val) == EXIT_MEMORY):
+                job.retries_left = 0  # this copy decides the retry (handle_job_failure)
+            super().handle_work_horse_killed(job, retpid, ret_val, rusage)
+
+    return MemoryAwareWorker
 
 
 def run_workers(redis_url: str, queue: str, n: int, *, preload: bool = True) -> None:
@@ -132,7 +152,6 @@ def run_workers(redis_url: str, queue: str, n: int, *, preload: bool = True) -> 
     :func:`stoppable_pool`.
     """
     from redis import Redis
-    from rq import Worker
     from rq.serializers import JSONSerializer
 
     from app.jobs.runners import preload as preload_runners
@@ -142,6 +161,6 @@ def run_workers(redis_url: str, queue: str, n: int, *, preload: bool = True) -> 
 
     conn = Redis.from_url(redis_url)
     if n <= 1:
-        Worker([queue], connection=conn, serializer=JSONSerializer).work()
+        memory_aware_worker()([queue], connection=conn, serializer=JSONSerializer).work()
     else:
         stoppable_pool(queue, conn, n).start()

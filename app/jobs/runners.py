@@ -13,7 +13,8 @@ Kinds:
 * ``test``: sleep ``seconds`` in ``steps`` steps reporting progress, then fail with
   ``fail`` as the reason when given, else return ``{"slept": seconds, "echo": echo}`` and,
   with ``plots``, a tiny ``test.png`` and ``test.svg``; ``allocate_mb`` first takes (and holds
-  while it sleeps) that much memory, to test the memory cap. Only accepted when the setting
+  while it sleeps) that much resident memory, to test the memory cap, and ``reserve_mb`` that
+  much address space it never writes (which the cap does not count). Only accepted when the setting
   ``enable_test_jobs`` is on (``MITL_ENABLE_TEST_JOBS=1``): it exists for the test suite
   and ``bench/jobs.py`` and has no use in production.
 """
@@ -21,6 +22,7 @@ Kinds:
 from __future__ import annotations
 
 import base64
+import mmap
 import time
 from collections.abc import Callable
 from typing import Any
@@ -75,7 +77,12 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     seconds = float(inputs.get("seconds", 0.0))
     steps = max(1, int(inputs.get("steps", 10)))
     progress(0.0)
-    held = [bytearray(1 << 20) for _ in range(int(inputs.get("allocate_mb") or 0))]
+    held = []
+    for _ in range(int(inputs.get("allocate_mb") or 0)):
+        block = bytearray(1 << 20)
+        block[::4096] = b"\1" * 256  # a byte per page: resident (calloc's zero pages are not)
+        held.append(block)
+    reserved = mmap.mmap(-1, int(inputs.get("reserve_mb") or 0) << 20 or 1)  # never written
     for k in range(1, steps + 1):
         if seconds > 0:
             time.sleep(seconds / steps)
@@ -84,6 +91,7 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
         raise JobFailed(str(inputs["fail"]))
     artifacts: Artifacts = {"test.png": _PNG, "test.svg": _SVG} if inputs.get("plots") else {}
     held.clear()
+    reserved.close()
     return {"slept": seconds, "echo": inputs.get("echo")}, artifacts
 
 

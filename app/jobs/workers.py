@@ -29,7 +29,7 @@ from typing import Any, TypeVar
 
 from app.core.children import die_with_parent
 from app.jobs.base import BackendUnavailable
-from app.jobs.memory import cap_growth, memory_reason, rss_bytes
+from app.jobs.memory import GRACE_S, RssWatch, memory_reason, rss_bytes
 from app.jobs.sqlite_leases import LeasedStore, worker_id
 from app.jobs.store_health import Backoff, is_store_error
 
@@ -86,8 +86,6 @@ def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
     if options.get("preload"):
         preload()
     cap_mb = int(options.get("memory_mb") or 0)
-    if cap_mb:
-        cap_growth(cap_mb)
     if warmed is not None:
         warmed.set()  # the supervisor's ``ready``: this worker takes jobs warm
     me = worker_id()
@@ -157,21 +155,31 @@ def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
             if flag != "ok":
                 raise Cancelled(flag)
 
+        def over_cap(reason: str, job_id: str = job_id) -> None:
+            # the watch's last resort (the job did not notice its MemoryError): fail the job
+            # before the process ends, so that its death is not taken for a crash and retried
+            patient.call(lambda: store.end(job_id, me, "failed", reason))
+
         settle: Callable[[], Any]
+        watch = RssWatch(cap_mb, over_cap)
         try:
-            result, artifacts = run_job(kind, inputs, progress)
+            with watch:
+                result, artifacts = run_job(kind, inputs, progress)
+            if watch.tripped is not None:
+                raise MemoryError
         except Cancelled as exc:
             cancelled = bool(exc.args and exc.args[0] == "cancel")
 
             def settle(job_id: str = job_id, cancelled: bool = cancelled) -> Any:
                 return cancelled and store.end(job_id, me, "cancelled", None)
         except MemoryError:
-            reason = memory_reason(cap_mb)
+            reason = watch.tripped or memory_reason(cap_mb)
 
             def settle(job_id: str = job_id, reason: str = reason) -> Any:
                 return store.end(job_id, me, "failed", reason)
         except Exception as exc:
-            reason = failure_reason(exc)
+            # a runner that caught the watch's MemoryError and failed otherwise: still memory
+            reason = watch.tripped or failure_reason(exc)
 
             def settle(job_id: str = job_id, reason: str = reason) -> Any:
                 return store.end(job_id, me, "failed", reason)
@@ -205,7 +213,7 @@ class Supervisor:
         self._options = {"lease_s": store.lease_s, "retention_s": store.retention_s,
                          "preload": preload, "memory_mb": memory_mb}
         self.memory_mb = memory_mb
-        self._idle_rss = [0] * n  # a worker's resident size when last seen idle (bytes)
+        self._over_since: dict[int, float] = {}  # slot -> when its busy worker passed the cap
         self._lock = threading.Lock()
         self._warmed: list[Any] = [None] * n
         self._ready = False
@@ -234,8 +242,6 @@ class Supervisor:
         proc.start()
         self._procs[slot] = proc
         self._started[slot] = time.monotonic()
-        if self.memory_mb:
-            self._idle_rss[slot] = 0
 
     def _mine(self) -> dict[str, int]:
         return {worker_id(p.pid): k for k, p in enumerate(self._procs)
@@ -326,15 +332,26 @@ class Supervisor:
             now = time.time()
             rows = self.store.running_of(list(mine))
             busy = {mine[row["worker"]] for row in rows}
-            for slot, proc in enumerate(self._procs):  # what each worker holds when idle
-                if self.memory_mb and slot not in busy and proc is not None and proc.pid:
-                    self._idle_rss[slot] = rss_bytes(proc.pid) or self._idle_rss[slot]
+            for slot, proc in enumerate(self._procs):  # an idle worker resting over the cap
+                if (self.memory_mb and slot not in busy and proc is not None and proc.pid
+                        and (rss_bytes(proc.pid) or 0) > self.memory_mb << 20
+                        and self._warmed[slot] is not None and self._warmed[slot].is_set()):
+                    log.warning("job worker slot %d rests above the memory cap of %d MB: "
+                                "replaced", slot, self.memory_mb)
+                    self._kill(slot)
+                    self._spawn(slot)
             for row in rows:
                 slot = mine[row["worker"]]
                 proc = self._procs[slot]
                 used = None if proc is None or proc.pid is None else rss_bytes(proc.pid)
-                if (self.memory_mb and used is not None
-                        and used - self._idle_rss[slot] > self.memory_mb << 20):
+                # the worker's own watch fails the job first; this is the backstop for a
+                # process that cannot (compiled code holding the GIL past the grace)
+                over = self.memory_mb and used is not None and used > self.memory_mb << 20
+                if not over:
+                    self._over_since.pop(slot, None)
+                elif (time.monotonic() - self._over_since.setdefault(slot, time.monotonic())
+                      > GRACE_S + 1.0):
+                    self._over_since.pop(slot, None)
                     self._kill(slot)
                     self.store.end(row["id"], row["worker"], "failed",
                                    memory_reason(self.memory_mb, used))

@@ -129,8 +129,11 @@ class TestJobRequest(Strict):
     fail: str | None = Field(None, max_length=1000, description="Fail with this reason.")
     plots: bool = Field(False, description="Produce test.png and test.svg.")
     echo: str | None = Field(None, max_length=10_000)
-    allocate_mb: int = Field(0, ge=0, le=100_000, description="Hold this much memory (MB) "
-                             "while sleeping (tests the memory cap).")
+    allocate_mb: int = Field(0, ge=0, le=100_000, description="Hold this much memory (MB, "
+                             "written: resident) while sleeping (tests the memory cap).")
+    reserve_mb: int = Field(0, ge=0, le=100_000, description="Reserve this much address "
+                            "space (MB, never written: not resident) while sleeping (the cap "
+                            "is on resident memory, not on address space).")
 
 
 def _time(t: float | None) -> datetime | None:

@@ -164,3 +164,22 @@ def test_redis_down_is_503_with_retry_after(tmp_path: Path) -> None:
         assert r.json()["type"] == "urn:mitl-planner:problem:jobs-unavailable"
         assert r.headers["retry-after"] == "5"
         assert c.get("/v1/jobs").status_code == 503
+
+
+def test_the_memory_cap_is_on_resident_memory_in_the_work_horse(tmp_path: Path,
+                                                                 redis_url: str) -> None:
+    # issue 31: RLIMIT_AS in the horse; now the horse's RSS watch fails the job (not retried)
+    env = settings_env(tmp_path, queue_backend="rq", redis_url=redis_url, rq_queue="memory",
+                       job_memory_mb=400)
+    worker = spawn(["-m", "app", "worker", "--processes", "1"], env)
+    try:
+        with job_app(tmp_path, queue_backend="rq", redis_url=redis_url, rq_queue="memory",
+                     job_workers=0, job_memory_mb=400) as c:
+            big = c.post("/v1/test-jobs", json={"allocate_mb": 1000, "seconds": 5}).json()
+            done = wait_job(c, big["id"], timeout=60)
+            assert done["status"] == "failed" and done["attempts"] == 1, done
+            assert done["error"].startswith("memory:") and "400 MB" in done["error"], done
+            spacious = c.post("/v1/test-jobs", json={"reserve_mb": 3000, "seconds": 0.2}).json()
+            assert wait_job(c, spacious["id"], timeout=60)["status"] == "succeeded"
+    finally:
+        stop(worker)
