@@ -30,11 +30,13 @@ paths:
       tags:
       - health
       summary: Check readiness
-      description: 'Readiness: the grammar is loaded, the planning workers have warmed up, and the job
+      description: 'Readiness: the grammar is loaded, the planning workers have warmed up, the job
 
-        store takes a write (the SQLite file is
+        store takes a write (the SQLite file is the one opened, its disk has room; or Redis
 
-        the one opened, its disk has room; or Redis answers): 503 with Retry-After otherwise.'
+        answers), and the job workers can run simulations (their compiled core loads or builds):
+
+        503 with Retry-After otherwise.'
       operationId: ready
       responses:
         '200':
@@ -110,6 +112,10 @@ paths:
             application/problem+json:
               schema: &id001
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/automata:
     post:
       tags:
@@ -169,6 +175,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/workspaces/preview:
     post:
       tags:
@@ -226,6 +236,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/plans:
     post:
       tags:
@@ -278,6 +292,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/verify:
     post:
       tags:
@@ -321,6 +339,10 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/examples/paper:
     get:
       tags:
@@ -349,6 +371,10 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/simulations:
     post:
       tags:
@@ -444,6 +470,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs:
     get:
       tags:
@@ -520,6 +550,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}:
     get:
       tags:
@@ -573,6 +607,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
     delete:
       tags:
       - jobs
@@ -630,6 +668,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}/result:
     get:
       tags:
@@ -700,6 +742,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}/samples:
     get:
       tags:
@@ -755,6 +801,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}/cancel:
     post:
       tags:
@@ -823,6 +873,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}/events:
     get:
       tags:
@@ -889,6 +943,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}/plots/{name}.png:
     get:
       tags:
@@ -957,6 +1015,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}/plots/{name}.svg:
     get:
       tags:
@@ -1024,6 +1086,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}/pictures/{name}.png:
     get:
       tags:
@@ -1100,6 +1166,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
   /v1/jobs/{job_id}/pictures/{name}.gif:
     get:
       tags:
@@ -1176,6 +1246,10 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
+      security:
+      - bearer: []
+      - apiKey: []
+      - {}
 components:
   schemas:
     AgentIn:
@@ -2391,9 +2465,11 @@ components:
       properties:
         mass:
           type: number
-          exclusiveMinimum: 0.0
+          maximum: 1000000.0
+          minimum: 1.0e-06
           title: Mass
-          description: kg.
+          description: 'kg, 1e-6 (a milligram) to 1e6: MuJoCo refuses a body under 1e-15 kg, and a mass
+            that small only rounds away in the lumped equations.'
         inertia:
           items:
             type: number
@@ -2401,7 +2477,7 @@ components:
           maxItems: 3
           minItems: 3
           title: Inertia
-          description: Principal moments in the object frame (kg m^2).
+          description: Principal moments in the object frame (kg m^2), each 1e-12 to 1e6.
       additionalProperties: false
       type: object
       required:
@@ -4139,6 +4215,16 @@ components:
       type: object
       title: WrenchLimitIn
       description: Per-agent bounds, checked (a verdict) but never applied.
+  securitySchemes:
+    bearer:
+      type: http
+      scheme: bearer
+      description: 'Authorization: Bearer <MITL_API_KEY>'
+    apiKey:
+      type: apiKey
+      in: header
+      name: X-API-Key
+      description: 'X-API-Key: <MITL_API_KEY>'
 tags:
 - name: formulas
   description: Parse MITL formulas.

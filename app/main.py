@@ -25,7 +25,7 @@ from app.api.routes import (
     verify,
     workspaces,
 )
-from app.core.asgi import HeadAsGet, lone_surrogate, not_utf8
+from app.core.asgi import HeadAsGet, SafeContent, lone_surrogate, not_utf8
 from app.core.config import get_settings
 from app.core.metrics import MetricsMiddleware
 from app.core.warm_up import warm_request
@@ -128,7 +128,8 @@ def _summaries_from_docstrings(app: FastAPI) -> None:
 
 
 def _problems_in_openapi(app: FastAPI) -> None:
-    """Document every 422 as the problem it is, not FastAPI's default validation schema."""
+    """Document every 422 as the problem it is, not FastAPI's default validation schema, and
+    the API key's two schemes (``securitySchemes``)."""
     from typing import Any
 
     build = app.openapi
@@ -149,6 +150,19 @@ def _problems_in_openapi(app: FastAPI) -> None:
             schemas.pop(name, None)
         if "Problem" not in schemas:
             schemas["Problem"] = problems.Problem.model_json_schema()
+        # The API key (when the server sets MITL_API_KEY): either scheme, on every /v1 route;
+        # the empty requirement says a server without a key needs none. Swagger UI shows its
+        # Authorize button for these.
+        doc.setdefault("components", {})["securitySchemes"] = {
+            "bearer": {"type": "http", "scheme": "bearer",
+                       "description": "Authorization: Bearer <MITL_API_KEY>"},
+            "apiKey": {"type": "apiKey", "in": "header", "name": "X-API-Key",
+                       "description": "X-API-Key: <MITL_API_KEY>"},
+        }
+        for path, item in doc.get("paths", {}).items():
+            if path.startswith("/v1/"):
+                for op in item.values():
+                    op["security"] = [{"bearer": []}, {"apiKey": []}, {}]
         app.openapi_schema = doc
         return doc
 
@@ -216,6 +230,7 @@ def create_app() -> FastAPI:
     app.add_middleware(MetricsMiddleware)
     app.add_middleware(BodyLimit, limit=settings.max_body_bytes,
                        timeout_s=settings.body_timeout_s)
+    app.add_middleware(SafeContent)
     app.add_middleware(HeadAsGet)
     return app
 

@@ -27,6 +27,7 @@ from typing import TypeAlias
 from grammar.errors import IntervalError
 
 __all__ = [
+    "CHAIN_RUN",
     "FORMULA_TYPES",
     "FULL",
     "Always",
@@ -47,7 +48,6 @@ __all__ = [
     "TemporalUnary",
     "Until",
     "WeakNext",
-    "CHAIN_RUN",
     "chain",
     "children",
     "flatten",
@@ -331,9 +331,9 @@ def chain(cls: type[And] | type[Or], operands: list[Formula]) -> Formula:
     Up to :data:`CHAIN_RUN` operands it is left-deep, as the operator's left associativity
     reads it (``a & b & c`` is ``(a & b) & c``); a longer chain is split in halves, each
     built the same way, so that its depth grows with the logarithm of its length, not with
-    the length: a flat conjunction of 219 terms is 18 deep (a leaf counts 1), not 219 (the same formula,
-    since ``&`` and ``|`` are associative). The printers write such a tree back as the flat
-    chain it came from.
+    the length: a flat conjunction of 219 terms is 18 deep (a leaf counts 1), not 219 (the
+    same formula, since ``&`` and ``|`` are associative). The printers write such a tree
+    back as the flat chain it came from.
 
     >>> chain(And, [Prop("a"), Prop("b"), Prop("c")]) == And(And(Prop("a"), Prop("b")), Prop("c"))
     True

@@ -7,6 +7,8 @@ Formula errors also carry ``line``, ``column`` and ``excerpt``.
 
 from __future__ import annotations
 
+import re
+
 from typing import Any
 
 from fastapi import FastAPI, Request
@@ -91,17 +93,31 @@ def problem_response(
     headers: dict[str, str] | None = None,
     **extra: Any,
 ) -> JSONResponse:
-    """A ``application/problem+json`` response."""
+    """A ``application/problem+json`` response. A server error's detail (5xx) names files by
+    their names only: the server's folders (its data directory) are not the client's
+    business (:func:`without_folders`)."""
     body: dict[str, Any] = {
         "type": _PREFIX + kind,
         "title": TITLES.get(kind, TITLES["http-error"]),
         "status": status,
-        "detail": detail,
+        "detail": without_folders(detail) if status >= 500 else detail,
     }
     if request is not None:
         body["instance"] = request.url.path
     body.update({k: v for k, v in extra.items() if v is not None})
     return JSONResponse(body, status_code=status, media_type=PROBLEM_JSON, headers=headers)
+
+
+_ABSOLUTE_PATH = re.compile(r"(?<![\w.~])/(?:[^\s/:;,()'\"]+/)+([^\s/:;,()'\"]*)")
+
+
+def without_folders(text: str) -> str:
+    """``text`` with every absolute path cut to its last part.
+
+    >>> without_folders("the job store /srv/mitl/data/jobs.sqlite3 was deleted")
+    'the job store …/jobs.sqlite3 was deleted'
+    """
+    return _ABSOLUTE_PATH.sub(lambda m: "…/" + m.group(1), text)
 
 
 def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:

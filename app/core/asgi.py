@@ -1,4 +1,5 @@
-"""Small ASGI pieces of the service: HEAD answered as GET, and text that is not Unicode.
+"""Small ASGI pieces of the service: HEAD answered as GET, safe content headers, and text
+that is not Unicode.
 
 >>> lone_surrogate(rb'{"formula": "\\ud800"}')
 13
@@ -16,7 +17,7 @@ from typing import Any
 
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-__all__ = ["HeadAsGet", "lone_surrogate", "not_utf8"]
+__all__ = ["ARTIFACT_CSP", "HeadAsGet", "SafeContent", "lone_surrogate", "not_utf8"]
 
 # Every backslash escape of a JSON string, left to right (so "\\\\ud800" is an escaped
 # backslash followed by plain text, not an escape).
@@ -56,6 +57,39 @@ def not_utf8(body: bytes) -> int | None:
     except UnicodeDecodeError as exc:
         return exc.start
     return None
+
+
+ARTIFACT_CSP = "default-src 'none'; img-src data:; style-src 'unsafe-inline'; sandbox"
+"""The Content-Security-Policy of what the API serves (JSON, SVG plots, pictures): nothing
+runs, nothing is fetched; an SVG keeps its inline styles and embedded images."""
+
+
+class SafeContent:
+    """Every answer of the API (``/v1``) says ``X-Content-Type-Options: nosniff`` and, unless it
+    has its own, carries :data:`ARTIFACT_CSP`: an SVG plot or a JSON result opened in a
+    browser cannot run script (an SVG is a document that could), and no answer is sniffed
+    into another type. The page (``/``) sets its own policy."""
+
+    def __init__(self, app: ASGIApp) -> None:
+        self.app = app
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or not str(scope.get("path", "")).startswith("/v1/"):
+            await self.app(scope, receive, send)
+            return
+
+        async def safe_send(message: Message) -> None:
+            if message["type"] == "http.response.start":
+                headers = list(message.get("headers") or [])
+                names = {k.lower() for k, _ in headers}
+                if b"x-content-type-options" not in names:
+                    headers.append((b"x-content-type-options", b"nosniff"))
+                if b"content-security-policy" not in names:
+                    headers.append((b"content-security-policy", ARTIFACT_CSP.encode()))
+                message = {**message, "headers": headers}
+            await send(message)
+
+        await self.app(scope, receive, safe_send)
 
 
 class HeadAsGet:

@@ -45,6 +45,11 @@ class SqliteJobs(LeasedStore):
         """Whether the workers this server started have preloaded (``/readyz``)."""
         return self._supervisor is None or self._supervisor.ready
 
+    @property
+    def workers_problem(self) -> str | None:
+        """Why the workers this server started cannot run simulations (``/readyz``)."""
+        return None if self._supervisor is None else self._supervisor.problem
+
     def close(self) -> None:
         if self._supervisor is not None:
             self._supervisor.stop()

@@ -95,24 +95,33 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     return {"slept": seconds, "echo": inputs.get("echo")}, artifacts
 
 
-def preload() -> None:
+def preload() -> str | None:
     """Import what the runners need (numpy, scipy, the planner, the simulation), load the
-    simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once)
-    and run one tiny simulation: a worker calls this when it starts, so no job pays for the
-    set-up."""
-    import contextlib
+    simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once;
+    an unreadable cache is discarded and built again) and run one tiny simulation: a worker
+    calls this when it starts, so no job pays for the set-up.
+
+    Returns why the compiled core cannot be loaded nor built (the workers report it to
+    ``/readyz``), or ``None`` when it runs.
+    """
     import importlib
+    import logging
 
     for name in ("app.jobs.simulation", "app.services.convert", "sim.run.execute",
                  "sim.figures.plots"):
         importlib.import_module(name)
     from app.jobs.simulation import warm_up
 
-    with contextlib.suppress(Exception):  # without it the first job loads the core
+    problem = None
+    try:
         from sim.run.core import warm_up as warm_up_core
 
         warm_up_core()
+    except Exception as exc:  # every simulation would fail the same way: say so
+        problem = f"the simulation's compiled core cannot be loaded or built: {exc}"
+        logging.getLogger("app.jobs").error("%s", problem)
     warm_up()
+    return problem
 
 
 @runner("simulation")

@@ -77,14 +77,20 @@ class _Patient:
             return value
 
 
-def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
-    """Entry point of a worker process: claim jobs and run them until the parent goes away."""
+def worker_main(path: str, options: dict[str, Any], warmed: Any = None,
+                problem: Any = None) -> None:
+    """Entry point of a worker process: claim jobs and run them until the parent goes away.
+
+    ``problem`` (a shared byte array) receives why the simulation cannot run in this worker
+    (its compiled core neither loads nor builds), for ``/readyz``."""
     from app.jobs.runners import Cancelled, failure_reason, preload, run_job
 
     parent = int(options.get("parent") or os.getppid())
     die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
     if options.get("preload"):
-        preload()
+        why = preload()
+        if why and problem is not None:
+            problem.value = why.encode("utf-8", "replace")[: len(problem) - 1]
     cap_mb = int(options.get("memory_mb") or 0)
     if warmed is not None:
         warmed.set()  # the supervisor's ``ready``: this worker takes jobs warm
@@ -216,6 +222,7 @@ class Supervisor:
         self._over_since: dict[int, float] = {}  # slot -> when its busy worker passed the cap
         self._lock = threading.Lock()
         self._warmed: list[Any] = [None] * n
+        self._problems: list[Any] = [None] * n
         self._ready = False
 
     @property
@@ -229,6 +236,15 @@ class Supervisor:
         return self._ready
 
     @property
+    def problem(self) -> str | None:
+        """Why the workers cannot run simulations (the compiled core neither loads nor
+        builds, as the last worker to start found), or ``None``."""
+        for shared in self._problems:
+            if shared is not None and shared.value:
+                return str(shared.value.decode("utf-8", "replace"))
+        return None
+
+    @property
     def pids(self) -> list[int]:
         """The worker processes' ids."""
         return [p.pid for p in self._procs if p is not None and p.pid is not None]
@@ -236,8 +252,9 @@ class Supervisor:
     def _spawn(self, slot: int) -> None:
         options = {**self._options, "parent": os.getpid()}
         warmed = self._warmed[slot] = self._ctx.Event()  # set by the worker once preloaded
+        problem = self._problems[slot] = self._ctx.Array("c", 1000)  # its preload's problem
         proc = self._ctx.Process(target=worker_main,
-                                 args=(str(self.store.path), options, warmed),
+                                 args=(str(self.store.path), options, warmed, problem),
                                  name=f"mitl-job-worker-{slot}", daemon=True)
         proc.start()
         self._procs[slot] = proc

@@ -88,9 +88,19 @@ class ControllerOptionsIn(Strict):
 class ObjectIn(Strict):
     """The manipulated object (default: the paper's 0.4 m rod, 1 kg)."""
 
-    mass: float = Field(..., gt=0, description="kg.")
+    mass: float = Field(..., ge=1e-6, le=1e6, description="kg, 1e-6 (a milligram) to 1e6: "
+                        "MuJoCo refuses a body under 1e-15 kg, and a mass that small only "
+                        "rounds away in the lumped equations.")
     inertia: list[float] = Field(..., min_length=3, max_length=3,
-                                 description="Principal moments in the object frame (kg m^2).")
+                                 description="Principal moments in the object frame (kg m^2), "
+                                 "each 1e-12 to 1e6.")
+
+    @model_validator(mode="after")
+    def _inertia(self) -> ObjectIn:
+        for k, v in enumerate(self.inertia):
+            if not 1e-12 <= v <= 1e6:
+                raise ValueError(f"object.inertia[{k}]: {v:g} kg m^2 is outside 1e-12 to 1e6")
+        return self
 
 
 class GraspIn(Strict):
@@ -214,6 +224,12 @@ class SimulationSettingsIn(Strict):
     def _agents(self) -> SimulationSettingsIn:
         if self.agents is not None:
             _check_agents(self.agents)
+        g = self.gains
+        v_inf = max(g.rho_v_inf) if isinstance(g.rho_v_inf, list) else g.rho_v_inf
+        if g.rho_v0_offset <= v_inf:
+            raise ValueError(f"gains.rho_v0_offset: {g.rho_v0_offset:g} must exceed rho_v_inf "
+                             f"({v_inf:g}): the velocity funnel starts above its limit "
+                             "(rho_v0 > rho_v_inf)")
         limits = self.options.wrench_limits
         n = 3 if self.agents is None else len(self.agents)
         if limits is not None and len(limits) != n:

@@ -16,7 +16,7 @@ import numpy as np
 
 from sim.errors import ParameterError
 from sim.model.kinematics import FloatArray
-from sim.model.robots import engine
+from sim.model.robots import GL_PROBLEM, engine
 from sim.run.robots import RobotExecution
 
 __all__ = ["MAX_FRAMES", "MAX_STILLS", "animation", "available", "stills"]
@@ -31,6 +31,8 @@ def available() -> str | None:
     """``None`` when offscreen rendering works here, else why not."""
     try:
         mujoco = engine()
+        if GL_PROBLEM:
+            return f"offscreen rendering is unavailable ({GL_PROBLEM[0]})"
         m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='1'/></worldbody>"
                                            "</mujoco>")
         with mujoco.Renderer(m, 8, 8) as r:

@@ -54,10 +54,36 @@ from sim.model.params import CoupledSystem, paper_rod_system
 __all__ = ["MODELS", "ArmJoint", "RobotModel", "RobotPlacement", "Scene", "build_scene", "engine"]
 
 
+_GL_BACKENDS = {"Linux": ("egl", "osmesa", "glx", "glfw"), "Darwin": ("cgl", "glfw"),
+                "Windows": ("wgl", "glfw")}
+_GL_OFF = ("disable", "disabled", "off", "false", "0")
+
+GL_PROBLEM: list[str] = []
+"""Why MuJoCo was imported without rendering (a ``MUJOCO_GL`` it does not know), if it was."""
+
+
 def engine() -> Any:
     """The ``mujoco`` module, imported on first use; offscreen rendering through EGL unless
-    ``MUJOCO_GL`` says otherwise (``osmesa``), set before the import as MuJoCo requires."""
+    ``MUJOCO_GL`` says otherwise (``osmesa``), set before the import as MuJoCo requires.
+
+    A ``MUJOCO_GL`` MuJoCo does not know (``bogus``) made its import raise, and every MuJoCo
+    job fail: the physics needs no rendering, so MuJoCo is then imported with rendering off
+    and :data:`GL_PROBLEM` says why (the pictures are dropped with a warning)."""
+    import platform
+    import sys
+
     os.environ.setdefault("MUJOCO_GL", "egl")
+    wanted = os.environ["MUJOCO_GL"]
+    known = _GL_BACKENDS.get(platform.system(), ("glfw",))
+    if "mujoco" not in sys.modules and wanted.lower().strip() not in (*known, *_GL_OFF, ""):
+        GL_PROBLEM.append(f"MUJOCO_GL={wanted!r} is not a rendering backend MuJoCo knows "
+                          f"(here: {', '.join(known)})")
+        os.environ["MUJOCO_GL"] = "disable"
+        try:
+            import mujoco
+        finally:
+            os.environ["MUJOCO_GL"] = wanted
+        return mujoco
     import mujoco
 
     return mujoco

@@ -19,18 +19,17 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 import platform
 import sys
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from sim.control.funnel import Funnel
-from sim.errors import KinematicSingularityError, SimulationError
+from sim.errors import KinematicSingularityError
 from sim.model.kinematics import FloatArray
+from sim.plants import compiled_cache
 
 if TYPE_CHECKING:
     from sim.control.controller import PPCController
@@ -58,24 +57,7 @@ def _digest() -> str:
 
 def cache_dir() -> Path:
     """The directory of the compiled law's on-disk cache (created; see the module doc)."""
-    xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    bases = [os.environ.get("MITL_SIM_CACHE_DIR"), os.environ.get("NUMBA_CACHE_DIR"),
-             str(Path(xdg) / "mitl-planner"),
-             str(Path(tempfile.gettempdir()) / f"mitl-planner-{os.getuid()}")]
-    leaf = f"sim-mujoco-{_digest()}"
-    for base in bases:
-        if not base:
-            continue
-        path = Path(base) / leaf
-        try:
-            path.mkdir(parents=True, exist_ok=True)
-            with tempfile.NamedTemporaryFile(dir=path):
-                pass
-        except OSError:
-            continue
-        return path
-    raise SimulationError("no writable directory for the compiled law's cache "
-                          "(set MITL_SIM_CACHE_DIR)")
+    return compiled_cache.cache_dir(f"sim-mujoco-{_digest()}", "compiled MuJoCo law")
 
 
 _LAW: Any = None
@@ -87,8 +69,10 @@ def _law() -> Any:
     if _LAW is None:
         from numba.core import config
 
+        folder = cache_dir()
+        compiled_cache.check(folder, "compiled MuJoCo law")  # unreadable: rebuilt, not used
         old = getattr(config, "CACHE_DIR")  # noqa: B009 - numba's config has no stub for it
-        setattr(config, "CACHE_DIR", str(cache_dir()))  # noqa: B010
+        setattr(config, "CACHE_DIR", str(folder))  # noqa: B010
         try:
             from sim.plants import mujoco_law
         finally:

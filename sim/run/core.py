@@ -13,17 +13,17 @@ the compiled sources, numba's version and Python's (:func:`cache_dir`): an edit 
 upgrade selects a new, empty directory, so a stale cache is rebuilt, never used. The base is
 ``MITL_SIM_CACHE_DIR``, else ``NUMBA_CACHE_DIR``, else the user cache directory
 (``$XDG_CACHE_HOME`` or ``~/.cache``, ``mitl-planner/``), else the temporary directory: the
-first writable one (the install directory is never written). :func:`warm_up` loads or builds
-it by integrating a short transition (about 1 s from a warm cache, a minute to build).
+first writable one (the install directory is never written). A cache with an unreadable
+entry is discarded and built again (:func:`sim.plants.compiled_cache.check`, logged).
+:func:`warm_up` loads or builds it by integrating a short transition (about 1 s from a warm
+cache, a minute to build).
 """
 
 from __future__ import annotations
 
 import hashlib
-import os
 import platform
 import sys
-import tempfile
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -31,6 +31,7 @@ import numpy as np
 
 from sim.errors import SimulationError
 from sim.model.kinematics import FloatArray
+from sim.plants import compiled_cache
 
 if TYPE_CHECKING:
     from sim.plants.closed_loop import ClosedLoop
@@ -52,28 +53,9 @@ def _digest() -> str:
     return h.hexdigest()[:16]
 
 
-def _writable(path: Path) -> bool:
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-        with tempfile.NamedTemporaryFile(dir=path):
-            pass
-    except OSError:
-        return False
-    return True
-
-
 def cache_dir() -> Path:
     """The directory of the compiled core's on-disk cache (created; see the module doc)."""
-    xdg = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    bases = [os.environ.get("MITL_SIM_CACHE_DIR"), os.environ.get("NUMBA_CACHE_DIR"),
-             str(Path(xdg) / "mitl-planner"),
-             str(Path(tempfile.gettempdir()) / f"mitl-planner-{os.getuid()}")]
-    leaf = f"sim-core-{_digest()}"
-    for base in bases:
-        if base and _writable(Path(base) / leaf):
-            return Path(base) / leaf
-    raise SimulationError("no writable directory for the compiled core's cache "
-                          "(set MITL_SIM_CACHE_DIR)")
+    return compiled_cache.cache_dir(f"sim-core-{_digest()}", "compiled core")
 
 
 def _load() -> Any:
@@ -81,8 +63,10 @@ def _load() -> Any:
     reads the setting when a function is decorated; it is restored afterwards)."""
     from numba.core import config
 
+    folder = cache_dir()
+    compiled_cache.check(folder, "compiled core")  # an unreadable cache is rebuilt, not used
     old = getattr(config, "CACHE_DIR")  # noqa: B009 - numba's config has no stub for it
-    setattr(config, "CACHE_DIR", str(cache_dir()))  # noqa: B010
+    setattr(config, "CACHE_DIR", str(folder))  # noqa: B010
     try:
         from sim.run import core_radau
     finally:

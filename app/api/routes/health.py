@@ -30,9 +30,10 @@ def healthz() -> Health:
 @router.get("/readyz", operation_id="ready", summary="Check readiness", response_model=Health,
             responses=problem_responses(503))
 def readyz(request: Request) -> Health:
-    """Readiness: the grammar is loaded, the planning workers have warmed up, and the job
-    store takes a write (the SQLite file is
-    the one opened, its disk has room; or Redis answers): 503 with Retry-After otherwise."""
+    """Readiness: the grammar is loaded, the planning workers have warmed up, the job
+    store takes a write (the SQLite file is the one opened, its disk has room; or Redis
+    answers), and the job workers can run simulations (their compiled core loads or builds):
+    503 with Retry-After otherwise."""
     from grammar import parse
 
     parse("p")
@@ -47,6 +48,10 @@ def readyz(request: Request) -> Health:
     except BackendUnavailable as exc:
         raise ProblemError(503, "jobs-unavailable", f"not ready: {exc}",
                            headers={"Retry-After": str(exc.retry_after)}) from None
+    problem = getattr(backend, "workers_problem", None)
+    if problem:  # e.g. the compiled core's cache is unreadable and cannot be removed
+        raise ProblemError(503, "jobs-unavailable", f"not ready: {problem}",
+                           headers={"Retry-After": "30"})
     pool = getattr(request.app.state, "planning_pool", None)
     warm_up = getattr(request.app.state, "warm_up", None)
     if (pool is not None and not pool.ready) or (warm_up is not None and not warm_up.done()):

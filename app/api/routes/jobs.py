@@ -9,6 +9,7 @@ from typing import Annotated, Any, Literal
 
 from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response
 from fastapi.responses import StreamingResponse
+from pydantic import AfterValidator
 
 from app.api.deps import ApiKeyDep, SettingsDep
 from app.api.problems import ProblemError, problem_responses
@@ -45,11 +46,29 @@ def jobs_backend(request: Request) -> JobBackend:
 
 
 JobsDep = Annotated[JobBackend, Depends(jobs_backend)]
+def _a_plot(name: str) -> str:
+    # /plots serves plots (and the test job's), never a picture of /pictures
+    if name in PictureName.__members__:
+        raise ValueError(f"{name!r} is a picture of the robots, not a plot: read it from "
+                         f"/pictures/{name}")
+    return name
+
+
+def _a_picture(name: str) -> str:
+    # /pictures serves the pictures of the robots only, never a plot
+    if name not in PictureName.__members__:
+        raise ValueError(f"{name!r} is not a picture of the robots (scene_0 ... scene_11, "
+                         "animation)")
+    return name
+
+
 PlotNameParam = Annotated[
-    str, Path(description="The plot.", json_schema_extra={"enum": [p.value for p in PlotName]})]
+    str, Path(description="The plot.", json_schema_extra={"enum": [p.value for p in PlotName]}),
+    AfterValidator(_a_plot)]
 PictureNameParam = Annotated[
     str, Path(description="The picture.",
-              json_schema_extra={"enum": [p.value for p in PictureName]})]
+              json_schema_extra={"enum": [p.value for p in PictureName]}),
+    AfterValidator(_a_picture)]
 IdempotencyKey = Annotated[
     str | None,
     Header(alias="Idempotency-Key", min_length=1, max_length=255,

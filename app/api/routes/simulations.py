@@ -68,6 +68,7 @@ def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> Non
     reason = too_long(run_duration(run, body.cycles), body.cycles, limit)
     if reason is not None:
         raise ProblemError(422, "simulation-too-long", reason, limit=limit)
+    _check_engine_steps(body, float(run_duration(run, body.cycles)))
     _check_samples(body, float(run_duration(run, body.cycles)),
                    len(run["prefix"]) + body.cycles * len(run["cycle"]), limits)
     data = body.workspace.model_dump()
@@ -77,6 +78,27 @@ def _check(body: SimulationRequest, limit: float, limits: dict[str, Any]) -> Non
         _timed_run(ws, run)
     if body.formula is not None and len(body.formula) <= QUICK_FORMULA_CHARS:
         parse_task(body.formula, limits)
+
+
+def _check_engine_steps(body: SimulationRequest, duration_s: float) -> None:
+    """A MuJoCo run of ``duration_s`` needs ``duration_s / timestep`` engine steps: over the
+    engine's ``max_steps`` it would fail in the job, so it is refused now, naming the field.
+    (A task still to plan has no duration yet: the job checks it once planned.)"""
+    settings = body.settings
+    if settings.plant != "mujoco":
+        return
+    from sim.plants.mujoco_plant import EngineSettings
+
+    most = EngineSettings().max_steps
+    steps = duration_s / settings.timestep
+    if steps > most:
+        raise ProblemError(
+            422, "validation",
+            f"settings.timestep: {settings.timestep:g} s makes the run of {duration_s:g} s "
+            f"{steps:.0f} engine steps, over the engine's limit of {most}; use a timestep of "
+            f"at least {duration_s / most:.3g} s",
+            errors=[{"loc": ["body", "settings", "timestep"], "msg": "too many engine steps",
+                     "type": "value_error", "pointer": "/settings/timestep"}])
 
 
 def _check_cycles(transitions: dict[str, Any], cycles: int, limit: float) -> None:
