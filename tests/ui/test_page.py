@@ -160,6 +160,8 @@ def test_an_invalid_formula_shows_its_caret(server: str, open_page: Any) -> None
     page.wait_for_selector("#message:not(.info) pre.caret")
     assert "The formula is not valid MITL (line 2, column 3)" in page.inner_text("#message")
     assert "(HTTP 422)" in page.inner_text("#message")
+    # issue 31: the words and the status ran together ("needs less.(HTTP 422)")
+    assert ". (HTTP 422)" in page.inner_text("#message")
     page.fill("#formula", "G[0,inf) !obs & F[0,50] (green & F[0,20] blue)")
     page.wait_for_selector("#formula-status.ok")
 

@@ -8,7 +8,8 @@ export function showMessage(text, { kind = "error", status = null, extra = "" } 
   const box = $("message");
   box.className = "message" + (kind === "info" ? " info" : "");
   const code = status ? html`<span class="status">(HTTP ${status})</span>` : "";
-  setHtml(box, html`<span class="text">${text}</span>${code}${extra}`);
+  // a space between the words and the status: "needs less. (HTTP 422)", not "less.(HTTP 422)"
+  setHtml(box, html`<span class="text">${text}</span>${code ? " " : ""}${code}${extra}`);
   box.hidden = false;
   // an error is read where it is shown: bring it into view (the page may be scrolled down)
   if (kind !== "info") box.scrollIntoView({ block: "nearest" });
