@@ -363,11 +363,10 @@ class Supervisor:
                 used = None if proc is None or proc.pid is None else rss_bytes(proc.pid)
                 # the worker's own watch fails the job first; this is the backstop for a
                 # process that cannot (compiled code holding the GIL past the grace)
-                over = self.memory_mb and used is not None and used > self.memory_mb << 20
-                if not over:
-                    self._over_since.pop(slot, None)
-                elif (time.monotonic() - self._over_since.setdefault(slot, time.monotonic())
-                      > GRACE_S + 1.0):
+                over = bool(self.memory_mb and used is not None and used > self.memory_mb << 20)
+                since = (self._over_since.setdefault(slot, time.monotonic()) if over
+                         else self._over_since.pop(slot, None))
+                if over and since is not None and time.monotonic() - since > GRACE_S + 1.0:
                     self._over_since.pop(slot, None)
                     self._kill(slot)
                     self.store.end(row["id"], row["worker"], "failed",
