@@ -8,7 +8,6 @@ Formula errors also carry ``line``, ``column`` and ``excerpt``.
 from __future__ import annotations
 
 import re
-
 from typing import Any
 
 from fastapi import FastAPI, Request

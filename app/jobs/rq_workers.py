@@ -139,7 +139,7 @@ def memory_aware_worker() -> Any:
             if ret_val is not None and os.WIFEXITED(ret_val) and (
                     os.WEXITSTATUS(ret_val) == EXIT_MEMORY):
                 job.retries_left = 0  # this copy decides the retry (handle_job_failure)
-            super().handle_work_horse_killed(job, retpid, ret_val, rusage)
+            super().handle_work_horse_killed(job, retpid, ret_val, rusage)  # type: ignore[no-untyped-call]
 
     return MemoryAwareWorker
 
