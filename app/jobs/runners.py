@@ -13,7 +13,8 @@ Kinds:
 * ``test``: sleep ``seconds`` in ``steps`` steps reporting progress, then fail with
   ``fail`` as the reason when given, else return ``{"slept": seconds, "echo": echo}`` and,
   with ``plots``, a tiny ``test.png`` and ``test.svg``; ``allocate_mb`` first takes (and holds
-  while it sleeps) that much memory, to test the memory cap. Only accepted when the setting
+  while it sleeps) that much resident memory, to test the memory cap, and ``reserve_mb`` that
+  much address space it never writes (which the cap does not count). Only accepted when the setting
   ``enable_test_jobs`` is on (``MITL_ENABLE_TEST_JOBS=1``): it exists for the test suite
   and ``bench/jobs.py`` and has no use in production.
 """
@@ -21,6 +22,7 @@ Kinds:
 from __future__ import annotations
 
 import base64
+import mmap
 import time
 from collections.abc import Callable
 from typing import Any
@@ -75,7 +77,12 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     seconds = float(inputs.get("seconds", 0.0))
     steps = max(1, int(inputs.get("steps", 10)))
     progress(0.0)
-    held = [bytearray(1 << 20) for _ in range(int(inputs.get("allocate_mb") or 0))]
+    held = []
+    for _ in range(int(inputs.get("allocate_mb") or 0)):
+        block = bytearray(1 << 20)
+        block[::4096] = b"\1" * 256  # a byte per page: resident (calloc's zero pages are not)
+        held.append(block)
+    reserved = mmap.mmap(-1, int(inputs.get("reserve_mb") or 0) << 20 or 1)  # never written
     for k in range(1, steps + 1):
         if seconds > 0:
             time.sleep(seconds / steps)
@@ -84,27 +91,37 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
         raise JobFailed(str(inputs["fail"]))
     artifacts: Artifacts = {"test.png": _PNG, "test.svg": _SVG} if inputs.get("plots") else {}
     held.clear()
+    reserved.close()
     return {"slept": seconds, "echo": inputs.get("echo")}, artifacts
 
 
-def preload() -> None:
+def preload() -> str | None:
     """Import what the runners need (numpy, scipy, the planner, the simulation), load the
-    simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once)
-    and run one tiny simulation: a worker calls this when it starts, so no job pays for the
-    set-up."""
-    import contextlib
+    simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once;
+    an unreadable cache is discarded and built again) and run one tiny simulation: a worker
+    calls this when it starts, so no job pays for the set-up.
+
+    Returns why the compiled core cannot be loaded nor built (the workers report it to
+    ``/readyz``), or ``None`` when it runs.
+    """
     import importlib
+    import logging
 
     for name in ("app.jobs.simulation", "app.services.convert", "sim.run.execute",
                  "sim.figures.plots"):
         importlib.import_module(name)
     from app.jobs.simulation import warm_up
 
-    with contextlib.suppress(Exception):  # without it the first job loads the core
+    problem = None
+    try:
         from sim.run.core import warm_up as warm_up_core
 
         warm_up_core()
+    except Exception as exc:  # every simulation would fail the same way: say so
+        problem = f"the simulation's compiled core cannot be loaded or built: {exc}"
+        logging.getLogger("app.jobs").error("%s", problem)
     warm_up()
+    return problem
 
 
 @runner("simulation")

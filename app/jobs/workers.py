@@ -29,7 +29,7 @@ from typing import Any, TypeVar
 
 from app.core.children import die_with_parent
 from app.jobs.base import BackendUnavailable
-from app.jobs.memory import cap_growth, memory_reason, rss_bytes
+from app.jobs.memory import GRACE_S, RssWatch, memory_reason, rss_bytes
 from app.jobs.sqlite_leases import LeasedStore, worker_id
 from app.jobs.store_health import Backoff, is_store_error
 
@@ -77,17 +77,21 @@ class _Patient:
             return value
 
 
-def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
-    """Entry point of a worker process: claim jobs and run them until the parent goes away."""
+def worker_main(path: str, options: dict[str, Any], warmed: Any = None,
+                problem: Any = None) -> None:
+    """Entry point of a worker process: claim jobs and run them until the parent goes away.
+
+    ``problem`` (a shared byte array) receives why the simulation cannot run in this worker
+    (its compiled core neither loads nor builds), for ``/readyz``."""
     from app.jobs.runners import Cancelled, failure_reason, preload, run_job
 
     parent = int(options.get("parent") or os.getppid())
     die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
     if options.get("preload"):
-        preload()
+        why = preload()
+        if why and problem is not None:
+            problem.value = why.encode("utf-8", "replace")[: len(problem) - 1]
     cap_mb = int(options.get("memory_mb") or 0)
-    if cap_mb:
-        cap_growth(cap_mb)
     if warmed is not None:
         warmed.set()  # the supervisor's ``ready``: this worker takes jobs warm
     me = worker_id()
@@ -157,21 +161,31 @@ def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
             if flag != "ok":
                 raise Cancelled(flag)
 
+        def over_cap(reason: str, job_id: str = job_id) -> None:
+            # the watch's last resort (the job did not notice its MemoryError): fail the job
+            # before the process ends, so that its death is not taken for a crash and retried
+            patient.call(lambda: store.end(job_id, me, "failed", reason))
+
         settle: Callable[[], Any]
+        watch = RssWatch(cap_mb, over_cap)
         try:
-            result, artifacts = run_job(kind, inputs, progress)
+            with watch:
+                result, artifacts = run_job(kind, inputs, progress)
+            if watch.tripped is not None:
+                raise MemoryError
         except Cancelled as exc:
             cancelled = bool(exc.args and exc.args[0] == "cancel")
 
             def settle(job_id: str = job_id, cancelled: bool = cancelled) -> Any:
                 return cancelled and store.end(job_id, me, "cancelled", None)
         except MemoryError:
-            reason = memory_reason(cap_mb)
+            reason = watch.tripped or memory_reason(cap_mb)
 
             def settle(job_id: str = job_id, reason: str = reason) -> Any:
                 return store.end(job_id, me, "failed", reason)
         except Exception as exc:
-            reason = failure_reason(exc)
+            # a runner that caught the watch's MemoryError and failed otherwise: still memory
+            reason = watch.tripped or failure_reason(exc)
 
             def settle(job_id: str = job_id, reason: str = reason) -> Any:
                 return store.end(job_id, me, "failed", reason)
@@ -205,9 +219,10 @@ class Supervisor:
         self._options = {"lease_s": store.lease_s, "retention_s": store.retention_s,
                          "preload": preload, "memory_mb": memory_mb}
         self.memory_mb = memory_mb
-        self._idle_rss = [0] * n  # a worker's resident size when last seen idle (bytes)
+        self._over_since: dict[int, float] = {}  # slot -> when its busy worker passed the cap
         self._lock = threading.Lock()
         self._warmed: list[Any] = [None] * n
+        self._problems: list[Any] = [None] * n
         self._ready = False
 
     @property
@@ -221,6 +236,15 @@ class Supervisor:
         return self._ready
 
     @property
+    def problem(self) -> str | None:
+        """Why the workers cannot run simulations (the compiled core neither loads nor
+        builds, as the last worker to start found), or ``None``."""
+        for shared in self._problems:
+            if shared is not None and shared.value:
+                return str(shared.value.decode("utf-8", "replace"))
+        return None
+
+    @property
     def pids(self) -> list[int]:
         """The worker processes' ids."""
         return [p.pid for p in self._procs if p is not None and p.pid is not None]
@@ -228,14 +252,13 @@ class Supervisor:
     def _spawn(self, slot: int) -> None:
         options = {**self._options, "parent": os.getpid()}
         warmed = self._warmed[slot] = self._ctx.Event()  # set by the worker once preloaded
+        problem = self._problems[slot] = self._ctx.Array("c", 1000)  # its preload's problem
         proc = self._ctx.Process(target=worker_main,
-                                 args=(str(self.store.path), options, warmed),
+                                 args=(str(self.store.path), options, warmed, problem),
                                  name=f"mitl-job-worker-{slot}", daemon=True)
         proc.start()
         self._procs[slot] = proc
         self._started[slot] = time.monotonic()
-        if self.memory_mb:
-            self._idle_rss[slot] = 0
 
     def _mine(self) -> dict[str, int]:
         return {worker_id(p.pid): k for k, p in enumerate(self._procs)
@@ -326,15 +349,25 @@ class Supervisor:
             now = time.time()
             rows = self.store.running_of(list(mine))
             busy = {mine[row["worker"]] for row in rows}
-            for slot, proc in enumerate(self._procs):  # what each worker holds when idle
-                if self.memory_mb and slot not in busy and proc is not None and proc.pid:
-                    self._idle_rss[slot] = rss_bytes(proc.pid) or self._idle_rss[slot]
+            for slot, proc in enumerate(self._procs):  # an idle worker resting over the cap
+                if (self.memory_mb and slot not in busy and proc is not None and proc.pid
+                        and (rss_bytes(proc.pid) or 0) > self.memory_mb << 20
+                        and self._warmed[slot] is not None and self._warmed[slot].is_set()):
+                    log.warning("job worker slot %d rests above the memory cap of %d MB: "
+                                "replaced", slot, self.memory_mb)
+                    self._kill(slot)
+                    self._spawn(slot)
             for row in rows:
                 slot = mine[row["worker"]]
                 proc = self._procs[slot]
                 used = None if proc is None or proc.pid is None else rss_bytes(proc.pid)
-                if (self.memory_mb and used is not None
-                        and used - self._idle_rss[slot] > self.memory_mb << 20):
+                # the worker's own watch fails the job first; this is the backstop for a
+                # process that cannot (compiled code holding the GIL past the grace)
+                over = bool(self.memory_mb and used is not None and used > self.memory_mb << 20)
+                since = (self._over_since.setdefault(slot, time.monotonic()) if over
+                         else self._over_since.pop(slot, None))
+                if over and since is not None and time.monotonic() - since > GRACE_S + 1.0:
+                    self._over_since.pop(slot, None)
                     self._kill(slot)
                     self.store.end(row["id"], row["worker"], "failed",
                                    memory_reason(self.memory_mb, used))
