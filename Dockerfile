@@ -21,6 +21,8 @@ RUN /opt/venv/bin/pip install ".[distributed]" \
 # (clients send "Authorization: Bearer <key>" or "X-API-Key: <key>"; /healthz, /readyz and
 # /metrics stay open), or publish the port on a trusted interface only. Limits (header and
 # body timeouts, connection and event-stream caps) are MITL_* settings: docs/operations.md.
+# Behind a reverse proxy, set MITL_TRUSTED_PROXIES to its address so that X-Forwarded-For
+# names the client (uvicorn's own proxy headers stay off: --no-proxy-headers).
 FROM python:3.11-slim AS runtime
 ENV PATH=/opt/venv/bin:$PATH \
     PYTHONDONTWRITEBYTECODE=1 \
@@ -46,4 +48,4 @@ EXPOSE 8000
 VOLUME ["/data"]
 HEALTHCHECK --interval=30s --timeout=5s --start-period=20s --retries=3 \
     CMD ["python", "-c", "import urllib.request,sys; sys.exit(urllib.request.urlopen('http://127.0.0.1:8000/healthz', timeout=4).status != 200)"]
-CMD ["uvicorn", "app.main:app", "--host", "0.0.0.0", "--port", "8000", "--http", "app.server:GuardedH11Protocol", "--timeout-keep-alive", "5"]
+CMD ["uvicorn", "app.main:app", "--host", "0.0.0.0", "--port", "8000", "--http", "app.server:GuardedH11Protocol", "--timeout-keep-alive", "5", "--no-proxy-headers"]

@@ -20,6 +20,11 @@ Idle keep-alive connections are closed after ``keep_alive_s`` (uvicorn's
 ``timeout_keep_alive``); request bodies have their own deadline (``body_timeout_s``, in
 :class:`app.main.BodyLimit`). ``python -m app serve`` uses this protocol; with uvicorn's own
 command line, pass ``--http app.server:GuardedH11Protocol``.
+
+uvicorn's ``proxy_headers`` is off (:func:`uvicorn_options`; with uvicorn's command line,
+``--no-proxy-headers``): by default uvicorn takes ``X-Forwarded-For`` from loopback peers as
+the client's address, so any local client could pick its own. The service reads that header
+itself, and only from the proxies of ``trusted_proxies`` (:mod:`app.core.clients`).
 """
 
 from __future__ import annotations
@@ -163,4 +168,9 @@ def uvicorn_options() -> dict[str, Any]:
         "timeout_keep_alive": settings.keep_alive_s,
         "limit_concurrency": 2 * settings.max_connections + 10,  # the lane included
         "h11_max_incomplete_event_size": 16 * 1024,  # request line + headers (h11 default)
+        # X-Forwarded-For is read by app.core.clients, from trusted_proxies only; uvicorn's
+        # own handling trusts loopback (forwarded_allow_ips) and would let a client choose
+        # its address.
+        "proxy_headers": False,
+        "forwarded_allow_ips": "",
     }

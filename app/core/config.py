@@ -73,14 +73,26 @@ class Settings(BaseSettings):
     )
     plan_max_states: int = Field(2_000_000, ge=1, description="Budget: product states per plan.")
     plan_time_budget_s: float = Field(60.0, gt=0, description="Budget: seconds per plan.")
-    planning_workers: int = Field(2, ge=1, description="Processes that compute plans.")
+    planning_workers: int = Field(
+        2, ge=1, description="Processes that compute plans, automata, verdicts and parses. A "
+        "lone client may use every one; while clients wait, a freed one goes to the waiting "
+        "client that computes fewest (round-robin among equals).")
     planning_wait_s: float = Field(
         5.0, ge=0, description="How long a plan request waits for a busy slot before 503."
     )
-    planning_per_client: int = Field(
-        0, ge=0, description="Planning slots one client address may hold at once (its "
-        "further requests wait like those of a busy pool); 0: one less than "
-        "planning_workers, at least 1.")
+    verify_time_budget_s: float = Field(
+        10.0, gt=0, description="Budget: seconds per POST /v1/verify (in the planning pool; "
+        "stopped beyond it, 422 budget-exceeded).")
+    verify_max_work: int = Field(
+        2_000_000, ge=1, description="Budget: the word's positions (prefix and loop) times "
+        "the formula's size, for POST /v1/verify; a larger check is refused (422 "
+        "budget-exceeded) before it runs.")
+    parse_time_budget_s: float = Field(
+        5.0, gt=0, description="Budget: seconds per POST /v1/formulas/parse (in the planning "
+        "pool; stopped beyond it, 422 budget-exceeded).")
+    max_parse_answer_bytes: int = Field(
+        2_000_000, ge=1, description="Budget: the size of a parse answer (its syntax trees and "
+        "spellings, as JSON); a larger one answers 422 budget-exceeded.")
     planning_warm_up: bool = Field(
         True, description="The planning workers start with the server and each plans a tiny "
         "task first (imports, parser, planner), so that the first request is as fast as the "
@@ -89,6 +101,21 @@ class Settings(BaseSettings):
     planning_queue: int = Field(
         32, ge=0, description="Plan requests that may wait for a slot at once (then 503)."
     )
+
+    trusted_proxies: str = Field(
+        "", description="Comma-separated addresses or networks (CIDR) of reverse proxies "
+        "whose X-Forwarded-For names the client; from any other peer the header is ignored. "
+        "Empty (the default): it is always ignored, and a client is its API key, or else "
+        "its transport peer address.")
+    max_downloads: int = Field(
+        8, ge=1, description="Result and artifact downloads (GET /v1/jobs/{id}/result, "
+        "/samples, plots, pictures) streaming at once; beyond, 503 busy with Retry-After.")
+    max_downloads_per_client: int = Field(
+        2, ge=1, description="Downloads streaming at once per client; beyond, 429 "
+        "too-many-downloads with Retry-After.")
+    download_chunk_bytes: int = Field(
+        256 * 1024, ge=4096, le=16 << 20, description="A download is read from the store "
+        "and sent in pieces of this many bytes; memory per download is about one piece.")
 
     data_dir: Path = Field(Path("data"), description="Where jobs and results are stored.")
     queue_backend: Literal["embedded", "rq"] = Field(
@@ -103,6 +130,10 @@ class Settings(BaseSettings):
         "space and resident size); a job past it fails with reason 'memory' and is not "
         "retried. 0: no cap."
     )
+    job_per_client: int = Field(
+        0, ge=0, description="Jobs one client may run at once, on the workers of one store "
+        "(embedded backend); its further jobs wait while they are queued, and other clients' "
+        "jobs start first. 0: one less than job_workers, at least 1.")
     job_max_attempts: int = Field(3, ge=1, description="Attempts before a job is failed.")
     retention_s: float = Field(7 * 24 * 3600.0, gt=0, description="How long results are kept.")
     job_lease_s: float = Field(
@@ -134,7 +165,10 @@ class Settings(BaseSettings):
         "max_connections), a connection is only answered for /healthz and /readyz (the "
         "reserved lane, at most max_connections more).")
     max_event_streams: int = Field(
-        100, ge=1, description="Open job event streams (SSE) per server; beyond, 429.")
+        100, ge=1, description="Open job event streams (SSE) per server. A lone client may "
+        "hold them all; when they are all open, a client with fewer than its fair share "
+        "(the cap over the clients holding streams) takes the slot of the newest stream of "
+        "the client holding most (that stream ends with an 'evicted' event); else 429.")
     event_poll_s: float = Field(
         0.25, gt=0, description="How often the server looks for changes of the jobs that "
         "event streams follow (one query for all of them).")

@@ -1,70 +1,106 @@
-"""Per-client planning slots: one client address computes at most ``per_client`` calls of the
-planning pool at once, so requests that cannot finish (they run to their budget and answer
-422) cannot take every slot from everyone else.
+"""A work-conserving fair queue for a fixed number of slots (the planning pool's processes).
 
-A client's call beyond its share waits for one of its own to end (up to ``wait_s``, like a
-busy pool), then raises :class:`app.services.planning.PoolBusy`: the route answers 503
-``busy`` with ``Retry-After``.
+* A free slot is taken at once, whoever asks: a lone client may use every slot.
+* When every slot is taken, a request waits in its client's own queue (first come, first
+  served within a client), up to ``wait_s`` seconds, and at most ``queue`` requests wait in
+  all; then, or when the queue is full, :class:`app.services.planning.PoolBusy` (the route
+  answers 503 ``busy`` with ``Retry-After``).
+* A slot that frees goes to the waiting client that holds fewest slots; among equals, to
+  the one served least recently (round-robin across clients). So shares bind only while
+  others wait: a client that holds both slots gets neither back while another waits.
+
+Clients are keys from :func:`app.core.clients.client_key` (the API key, or the transport
+peer; never a header a client can choose). Nothing is ever taken back from a running call:
+a call keeps its slot until it ends (its budget bounds that).
 """
 
 from __future__ import annotations
 
 import asyncio
-from collections.abc import AsyncIterator
-from contextlib import asynccontextmanager
+from collections import OrderedDict, deque
 
-from app.services.planning import PoolBusy
-
-__all__ = ["ClientBusy", "ClientSlots"]
+__all__ = ["FairQueue"]
 
 
-class ClientBusy(PoolBusy):
-    """The client already computes its share of the planning slots."""
+class FairQueue:
+    """``slots`` slots shared by clients, one event loop (see the module's docstring)."""
 
-    def __init__(self, share: int, retry_after: int) -> None:
-        super().__init__(retry_after)
-        self.args = (f"this client computes {share} plan(s) already, its share of the "
-                     f"planning slots (planning_per_client); retry after {retry_after} s",)
-
-
-class ClientSlots:
-    """At most ``per_client`` calls at once per client address (one event loop)."""
-
-    def __init__(self, per_client: int, wait_s: float) -> None:
-        self.per_client, self.wait_s = per_client, wait_s
+    def __init__(self, slots: int, wait_s: float, queue: int) -> None:
+        self.slots, self.wait_s, self.queue = slots, wait_s, queue
+        self.busy = 0
         self._held: dict[str, int] = {}
-        self._freed: asyncio.Condition | None = None
+        self._waiters: OrderedDict[str, deque[asyncio.Future[None]]] = OrderedDict()
+        """The waiting requests per client, the clients in round-robin order."""
 
     def held(self, client: str) -> int:
-        """The calls ``client`` computes now."""
+        """The slots ``client`` holds now."""
         return self._held.get(client, 0)
 
-    @asynccontextmanager
-    async def slot(self, client: str) -> AsyncIterator[None]:
-        """Hold one of ``client``'s slots for the block; :class:`PoolBusy` when none frees in
-        time."""
-        if self._freed is None:
-            self._freed = asyncio.Condition()
-        freed = self._freed
-        retry = max(1, round(self.wait_s))
-        if self.held(client) >= self.per_client:
-            if self.wait_s <= 0:
-                raise ClientBusy(self.per_client, retry)
-            async with freed:
-                try:
-                    await asyncio.wait_for(
-                        freed.wait_for(lambda: self.held(client) < self.per_client),
-                        self.wait_s)
-                except TimeoutError:
-                    raise ClientBusy(self.per_client, retry) from None
+    @property
+    def waiting(self) -> int:
+        """Requests waiting for a slot."""
+        return sum(len(q) for q in self._waiters.values())
+
+    def _take(self, client: str) -> None:
+        self.busy += 1
         self._held[client] = self.held(client) + 1
+
+    def _busy(self) -> Exception:
+        from app.services.planning import PoolBusy
+
+        return PoolBusy(retry_after=max(1, round(self.wait_s)))
+
+    async def acquire(self, client: str) -> None:
+        """Take a slot for ``client``; :class:`PoolBusy` when none comes in time."""
+        if self.busy < self.slots and not self._waiters:
+            self._take(client)
+            return
+        if self.wait_s <= 0 or self.waiting >= self.queue:
+            raise self._busy()
+        granted: asyncio.Future[None] = asyncio.get_running_loop().create_future()
+        self._waiters.setdefault(client, deque()).append(granted)
         try:
-            yield
-        finally:
-            left = self.held(client) - 1
-            if left > 0:
-                self._held[client] = left
+            await asyncio.wait_for(asyncio.shield(granted), self.wait_s)
+        except BaseException as exc:
+            if granted.done() and not granted.cancelled():
+                self.release(client)  # granted just as the wait ended: give it on
             else:
-                self._held.pop(client, None)
-            async with freed:
-                freed.notify_all()
+                granted.cancel()
+                self._forget(client, granted)
+            if isinstance(exc, TimeoutError):
+                raise self._busy() from None
+            raise
+
+    def _forget(self, client: str, granted: asyncio.Future[None]) -> None:
+        waiting = self._waiters.get(client)
+        if waiting is None:
+            return
+        try:
+            waiting.remove(granted)
+        except ValueError:
+            pass
+        if not waiting:
+            del self._waiters[client]
+
+    def release(self, client: str) -> None:
+        """Give back a slot of ``client``; the next waiter (see above) gets it."""
+        self.busy -= 1
+        left = self.held(client) - 1
+        if left > 0:
+            self._held[client] = left
+        else:
+            self._held.pop(client, None)
+        self._grant()
+
+    def _grant(self) -> None:
+        while self.busy < self.slots and self._waiters:
+            # fewest slots held first; among equals the first in round-robin order
+            chosen = min(self._waiters, key=self.held)
+            waiting = self._waiters.pop(chosen)
+            granted = waiting.popleft()
+            if waiting:
+                self._waiters[chosen] = waiting  # to the end of the round
+            if granted.done():  # cancelled while it waited
+                continue
+            self._take(chosen)
+            granted.set_result(None)

@@ -3,7 +3,9 @@ number at once.
 
 A request that finds every slot busy waits up to ``wait_s`` seconds for one
 (at most ``queue`` requests wait); then, or when too many already wait, the
-caller gets :class:`PoolBusy` (the route answers 503 with ``Retry-After``).
+caller gets :class:`PoolBusy` (the route answers 503 with ``Retry-After``). The slots are
+shared by a work-conserving fair queue (:class:`app.services.fairness.FairQueue`): a lone
+client may use every one, and a freed slot goes to the waiting client that holds fewest.
 
 Each slot is a worker process of its own, so one call can be stopped without touching the
 others: its process is killed (and a new one started for the next call) when
@@ -31,6 +33,7 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from app.core.children import die_with_parent
+from app.services.fairness import FairQueue
 from planner.errors import BudgetExceededError
 
 __all__ = ["ClientGone", "PlanningPool", "PoolBusy", "new_executor"]
@@ -72,10 +75,13 @@ _WARM_UP_LIMITS = {"max_formula_length": 1_000, "max_formula_depth": 50, "max_gr
 
 
 def warm_up() -> str:
-    """The first call of every planning worker: import the planner, parse a formula and plan a
-    tiny task, so that no request pays those one-time costs. Returns the plan's status."""
+    """The first call of every planning worker: import the planner, parse a formula (with
+    the parse answer's models) and plan a tiny task, so that no request pays those one-time
+    costs. Returns the plan's status."""
     from app.services.convert import run_plan
+    from app.services.formula_answer import parse_answer
 
+    parse_answer(WARM_UP_PLAN["formula"], {**_WARM_UP_LIMITS, "max_parse_answer_bytes": 1 << 20})
     status: str = run_plan(WARM_UP_PLAN, _WARM_UP_LIMITS)["status"]
     return status
 
@@ -100,8 +106,7 @@ class PlanningPool:
         self.warm = warm
         self._lock = threading.Lock()
         self._busy = 0
-        self._waiting = 0
-        self._free: asyncio.Semaphore | None = None
+        self.fair = FairQueue(slots, wait_s, queue)
         self._idle = list(range(slots))
         self._executors: list[ProcessPoolExecutor | None] = [None] * slots
         self._warming: list[Future[Any]] = []
@@ -152,34 +157,21 @@ class PlanningPool:
         """Calls in flight."""
         return self._busy
 
-    async def _acquire(self) -> None:
-        if self._free is None:
-            self._free = asyncio.Semaphore(self.slots)
-        if self._free.locked() and (self.wait_s <= 0 or self._waiting >= self.queue):
-            raise PoolBusy(retry_after=max(1, round(self.wait_s)))
-        self._waiting += 1
-        try:
-            await asyncio.wait_for(self._free.acquire(), self.wait_s if self.wait_s > 0 else None)
-        except TimeoutError:
-            raise PoolBusy(retry_after=max(1, round(self.wait_s))) from None
-        finally:
-            self._waiting -= 1
-
     async def run(
         self,
         fn: Callable[..., Any],
         *args: Any,
         gone: Callable[[], Awaitable[bool]] | None = None,
         backstop_s: float | None = None,
+        client: str = "",
     ) -> Any:
-        """Run ``fn(*args)`` in a worker process; raise :class:`PoolBusy` when full.
+        """Run ``fn(*args)`` in a worker process for ``client`` (its fairness key); raise
+        :class:`PoolBusy` when no slot comes in time.
 
         The slot is given back when the worker is done with the call, or when its process
         was killed (overrun of ``backstop_s``, default the pool's; or ``gone()`` true).
         """
-        await self._acquire()
-        free = self._free
-        assert free is not None
+        await self.fair.acquire(client)
         loop = asyncio.get_running_loop()
         with self._lock:
             self._busy += 1
@@ -194,7 +186,7 @@ class PlanningPool:
                 released = True
                 self._busy -= 1
                 self._idle.append(slot)
-            loop.call_soon_threadsafe(free.release)
+            loop.call_soon_threadsafe(self.fair.release, client)
 
         executor = self._executor(slot)
         try:

@@ -9,10 +9,10 @@ from fastapi import APIRouter, Request
 
 from app.api.deps import ApiKeyDep, SettingsDep
 from app.api.problems import ProblemError, problem_responses
+from app.core.clients import client_key
 from app.core.config import get_settings
 from app.models.plans import PlanRequest, PlanResponse
 from app.services.convert import run_plan
-from app.services.fairness import ClientSlots
 from app.services.planning import ClientGone, PlanningPool, PoolBusy
 
 router = APIRouter(prefix="/v1", tags=["plans"], dependencies=[ApiKeyDep])
@@ -46,19 +46,14 @@ async def create_plan(body: PlanRequest, request: Request, settings: SettingsDep
 
 async def pooled(request: Request, fn: Callable[..., Any], *args: Any,
                  backstop_s: float | None = None) -> Any:
-    """``fn(*args)`` in the planning pool, stopped if the client leaves; 503 when full, or
-    when its client address already computes its share of the slots."""
+    """``fn(*args)`` in the planning pool, stopped if the client leaves; 503 when no slot
+    frees in time (the pool's fair queue, keyed by :func:`app.core.clients.client_key`)."""
     pool: PlanningPool = request.app.state.planning_pool
-    clients: ClientSlots | None = getattr(request.app.state, "planning_clients", None)
-    if clients is None:
-        settings = get_settings()
-        share = settings.planning_per_client or max(1, pool.slots - 1)
-        clients = request.app.state.planning_clients = ClientSlots(share, pool.wait_s)
-    client = request.client.host if request.client is not None else ""
+    settings = get_settings()
+    client = client_key(request.scope, settings.api_key, settings.trusted_proxies)
     try:
-        async with clients.slot(client):
-            return await pool.run(fn, *args, gone=request.is_disconnected,
-                                  backstop_s=backstop_s)
+        return await pool.run(fn, *args, gone=request.is_disconnected,
+                              backstop_s=backstop_s, client=client)
     except PoolBusy as exc:
         raise ProblemError(
             503, "busy", str(exc), headers={"Retry-After": str(exc.retry_after)}

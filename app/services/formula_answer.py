@@ -1,0 +1,76 @@
+"""The answers of ``POST /v1/formulas/parse`` and ``POST /v1/verify``, computed in a planning
+worker (plain data in, JSON text out), each under a size budget; the pool adds the time
+budget (its backstop, :meth:`app.services.planning.PlanningPool.run`).
+
+A parse answer grows with the formula's size times its depth (the spellings of every
+sub-formula of the syntax trees): a 9.9 KB formula answered 254 KB. It is serialised here,
+in the worker, and refused (``budget-exceeded``) when it is over ``max_parse_answer_bytes``,
+so that the server process only forwards bytes. A verdict costs about the word's positions
+times the formula's size; it is refused before it runs when that is over
+``verify_max_work``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from app.models.formulas import FormulaFactsOut, ParseResponse, Spellings
+from app.services.convert import parse_task, verify_word
+from grammar import Formula
+from grammar.facts import facts
+from grammar.normal_forms import nnf
+from grammar.printers import to_string
+from grammar.serialize import to_dict
+from planner.errors import BudgetExceededError
+
+__all__ = ["parse_answer", "verify_answer"]
+
+
+def _spellings(f: Formula) -> Spellings:
+    return Spellings(
+        ascii=to_string(f, "ascii"), unicode=to_string(f, "unicode"), latex=to_string(f, "latex")
+    )
+
+
+def parse_answer(text: str, limits: dict[str, Any]) -> bytes:
+    """The ``ParseResponse`` of ``text`` as JSON bytes (raises the parser's errors, or
+    :class:`BudgetExceededError` past ``limits["max_parse_answer_bytes"]``)."""
+    f = parse_task(text, limits)
+    n = nnf(f)
+    info = facts(f)
+    answer = ParseResponse(
+        ast=to_dict(f),
+        text=_spellings(f),
+        nnf=_spellings(n),
+        nnf_ast=to_dict(n),
+        facts=FormulaFactsOut(
+            propositions=list(info.propositions),
+            largest_constant=str(info.largest_constant),
+            size=info.size,
+            temporal_depth=info.temporal_depth,
+            temporal_operators=info.temporal_operators,
+            untimed=info.untimed,
+        ),
+    ).model_dump_json().encode()
+    limit = limits["max_parse_answer_bytes"]
+    if len(answer) > limit:
+        raise BudgetExceededError(
+            f"the parse answer would be {len(answer)} bytes, over the budget of {limit} "
+            "(max_parse_answer_bytes); send a smaller formula", budget="max_parse_answer_bytes",
+            limit=limit)
+    return answer
+
+
+def verify_answer(request: dict[str, Any], limits: dict[str, Any]) -> dict[str, Any]:
+    """The ``VerifyResponse`` of a ``VerifyRequest`` body, refused before it runs when the
+    word's positions times the formula's size is over ``limits["verify_max_work"]``."""
+    f = parse_task(request["formula"], limits)
+    positions = len(request["word"]) + len(request.get("loop") or ())
+    work = positions * facts(f).size
+    limit = limits["verify_max_work"]
+    if work > limit:
+        raise BudgetExceededError(
+            f"checking {positions} positions against a formula of size {facts(f).size} is "
+            f"{work} steps of work, over the budget of {limit} (verify_max_work)",
+            budget="verify_max_work", limit=limit)
+    return verify_word(request, limits)
