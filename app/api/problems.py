@@ -48,6 +48,7 @@ TITLES: dict[str, str] = {
     "jobs-unavailable": "The job store is unavailable",
     "warming-up": "The service is warming up",
     "too-many-streams": "Too many event streams are open",
+    "too-many-downloads": "Too many downloads are streaming",
     "request-timeout": "The request was too slow",
     "http-error": "HTTP error",
     "internal": "Internal server error",

@@ -69,6 +69,7 @@ def start_jobs(settings: Any) -> JobBackend:
         from app.jobs.embedded import SqliteJobs
 
         assert isinstance(backend, SqliteJobs)
+        backend.per_client = settings.job_per_client or max(1, settings.job_workers - 1)
         backend.start_pool(settings.job_workers, preload=settings.job_preload,
                            memory_mb=settings.job_memory_mb)
     return backend
@@ -88,6 +89,7 @@ def run_workers(settings: Any, n: int) -> None:
 
     store = open_backend(settings)
     assert isinstance(store, SqliteJobs)
+    store.per_client = settings.job_per_client or max(1, n - 1)
     supervisor = Supervisor(store, n, preload=settings.job_preload,
                             memory_mb=settings.job_memory_mb)
     stop = threading.Event()

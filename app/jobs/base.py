@@ -120,6 +120,32 @@ def _stream_key(job: Job) -> tuple[Any, ...]:
     return (job.status, round(job.progress, 4), job.attempts, job.cancel_requested)
 
 
+class Download(ABC):
+    """An open result or artifact, read in pieces (:meth:`read`) and then closed: a
+    download never holds the whole of it in memory (unless the store does,
+    :class:`BytesDownload`)."""
+
+    size: int
+    """Its length in bytes."""
+
+    @abstractmethod
+    def read(self, offset: int, n: int) -> bytes:
+        """Up to ``n`` bytes from ``offset`` (fewer only at the end)."""
+
+    def close(self) -> None:  # noqa: B027 - optional hook
+        """Release what the download holds (a connection, a snapshot)."""
+
+
+class BytesDownload(Download):
+    """A download of bytes already in memory."""
+
+    def __init__(self, data: bytes) -> None:
+        self.data, self.size = data, len(data)
+
+    def read(self, offset: int, n: int) -> bytes:
+        return self.data[offset:offset + n]
+
+
 class JobBackend(ABC):
     """Submit, inspect, cancel and delete jobs; read their results and artifacts."""
 
@@ -128,9 +154,12 @@ class JobBackend(ABC):
     @abstractmethod
     def submit(
         self, kind: str, inputs: dict[str, Any], *, idempotency_key: str | None = None,
-        fingerprint: Any = None, time_limit_s: float | None = None,
+        fingerprint: Any = None, time_limit_s: float | None = None, client: str | None = None,
     ) -> tuple[Job, bool]:
         """Store a new queued job (committed when this returns); ``(job, created)``.
+
+        ``client`` is who submits it (:func:`app.core.clients.client_key`): the workers give
+        each client a share of themselves (embedded backend).
 
         With an ``idempotency_key`` already bound to the same body (``fingerprint``, default
         the inputs), the existing job is returned with ``created`` false. Raises
@@ -167,6 +196,12 @@ class JobBackend(ABC):
     @abstractmethod
     def artifact(self, job_id: str, name: str) -> bytes:
         """An artifact's bytes; :class:`JobNotFound` when there is no such artifact."""
+
+    @abstractmethod
+    def download(self, job_id: str, name: str | None = None) -> Download:
+        """The result (``name`` None; :class:`JobStateError` unless the job succeeded) or
+        the artifact ``name`` (:class:`JobNotFound` without it), opened to be read in
+        pieces."""
 
     def progress(self, job_id: str) -> float:
         """The fraction of the job done, in [0, 1]."""

@@ -31,6 +31,8 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 from app.jobs.base import (
     BackendUnavailable,
+    BytesDownload,
+    Download,
     IdempotencyConflict,
     Job,
     JobBackend,
@@ -79,6 +81,21 @@ def _guarded(fn: _F) -> _F:
             raise BackendUnavailable(f"Redis is unreachable: {exc}") from None
 
     return wrapper  # type: ignore[return-value]
+
+
+class _RedisDownload(Download):
+    """A Redis string read in pieces; a piece that is missing (the key expired or was
+    deleted meanwhile) ends the download with :class:`JobNotFound`."""
+
+    def __init__(self, backend: RqJobs, key: str, size: int) -> None:
+        self.backend, self.key, self.size = backend, key, size
+
+    def read(self, offset: int, n: int) -> bytes:
+        data = bytes(self.backend._call(self.backend.redis.getrange, self.key, offset,
+                                        offset + n - 1))
+        if not data and offset < self.size:
+            raise JobNotFound(f"{self.key} went away while it was read")
+        return data
 
 
 class RqJobs(JobBackend):
@@ -171,8 +188,10 @@ class RqJobs(JobBackend):
     @_guarded
     def submit(
         self, kind: str, inputs: dict[str, Any], *, idempotency_key: str | None = None,
-        fingerprint: Any = None, time_limit_s: float | None = None,
+        fingerprint: Any = None, time_limit_s: float | None = None, client: str | None = None,
     ) -> tuple[Job, bool]:
+        """See :meth:`JobBackend.submit`; ``client`` is kept in the job's ``meta`` only: RQ's
+        workers take the queue in order (no per-client share on this backend)."""
         from rq import Retry
 
         digest = body_hash(kind, inputs if fingerprint is None else fingerprint)
@@ -216,7 +235,8 @@ class RqJobs(JobBackend):
         now = time.time()
         limit = time_limit_s or self.time_limit_s
         meta = {"progress": 0.0, "max_attempts": self.max_attempts,
-                "created_at": now, "updated_at": now, "idempotency_key": idempotency_key}
+                "created_at": now, "updated_at": now, "idempotency_key": idempotency_key,
+                "client": client}
         self._call(self.redis.zadd, INDEX, {job_id: now})
         rq = self._call(
             self.queue.enqueue_call, "app.jobs.rq_backend.perform",
@@ -306,6 +326,19 @@ class RqJobs(JobBackend):
         if data is None:
             raise JobNotFound(f"job {job_id} has no artifact {name!r}")
         return bytes(data)
+
+    @_guarded
+    def download(self, job_id: str, name: str | None = None) -> Download:
+        """An artifact read from Redis in pieces (``GETRANGE``); the result is RQ's return
+        value (pickled as a whole by RQ), so it is read whole, as JSON."""
+        if name is None:
+            return BytesDownload(self.result_text(job_id).encode())
+        self._fetch(job_id)
+        key = _ART.format(job_id, name)
+        size = int(self._call(self.redis.strlen, key))
+        if size == 0 and not self._call(self.redis.exists, key):
+            raise JobNotFound(f"job {job_id} has no artifact {name!r}")
+        return _RedisDownload(self, key, size)
 
     def check(self) -> None:
         """Readiness: Redis answers and takes a write."""

@@ -58,27 +58,43 @@ def _owner_gone(worker: str | None) -> bool:
     return host == HOST and pid.isdigit() and not _pid_alive(int(pid))
 
 
+_BUSY = "(SELECT count(*) FROM jobs r WHERE r.status = 'running' AND r.client IS q.client)"
+"""The jobs that the client of the queued job ``q`` runs now (SQL)."""
+
+
 class LeasedStore(SqliteStore):
     """The SQLite job store with the transactions of its workers and their supervisor."""
 
     # -- the worker's side ------------------------------------------------------------------
 
     def has_queued(self) -> bool:
-        """Whether a job waits (a cheap read, before trying to claim)."""
+        """Whether a job waits that :meth:`claim` would take (a cheap read, before trying
+        to claim)."""
+        cap = self.per_client if self.per_client > 0 else 1 << 30
         return self._conn().execute(
-            "SELECT 1 FROM jobs WHERE status = 'queued' LIMIT 1").fetchone() is not None
+            f"SELECT 1 FROM jobs q WHERE q.status = 'queued' AND {_BUSY} < ? LIMIT 1",
+            (cap,)).fetchone() is not None
+
+    per_client = 0
+    """Jobs one client may run at once (0: no cap); see :meth:`claim`."""
 
     def claim(self, worker: str) -> tuple[str, str, dict[str, Any]] | None:
-        """Atomically take the oldest queued job: ``(id, kind, inputs)``, or ``None``."""
+        """Atomically take a queued job: ``(id, kind, inputs)``, or ``None``.
+
+        Fair across clients (the ``client`` of the submission): the oldest job of the
+        clients that run fewest jobs now, and never one of a client that runs
+        :attr:`per_client` already (so another client's job, submitted later, finds a
+        worker)."""
         now = time.time()
+        cap = self.per_client if self.per_client > 0 else 1 << 30
         with self._tx() as db:
             row = db.execute(
                 "UPDATE jobs SET status = 'running', attempts = attempts + 1, worker = ?, "
                 "lease_until = ?, started_at = ?, updated_at = ?, progress = 0, error = NULL "
-                "WHERE id = (SELECT id FROM jobs WHERE status = 'queued' "
-                "            ORDER BY created_at, rowid LIMIT 1) AND status = 'queued' "
-                "RETURNING id, kind, inputs",
-                (worker, now + self.lease_s, now, now),
+                "WHERE id = (SELECT q.id FROM jobs q WHERE q.status = 'queued' "
+                f"            AND {_BUSY} < ? ORDER BY {_BUSY}, q.created_at, q.rowid LIMIT 1) "
+                "AND status = 'queued' RETURNING id, kind, inputs",
+                (worker, now + self.lease_s, now, now, cap),
             ).fetchone()
         if row is None:
             return None

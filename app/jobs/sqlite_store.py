@@ -10,7 +10,9 @@ Storage (``<data_dir>/jobs.sqlite``)::
          worker TEXT, lease_until REAL,   -- "host:pid" of the claimant; heartbeat lease
          cancel_requested_at REAL,
          idempotency_key TEXT UNIQUE, body_hash TEXT,
-         created_at, updated_at, started_at, finished_at, expires_at REAL)
+         created_at, updated_at, started_at, finished_at, expires_at REAL,
+         client TEXT)                     -- who submitted it (app.core.clients), for the
+                                          -- per-client share of the workers
     results(job_id TEXT PRIMARY KEY → jobs ON DELETE CASCADE, result TEXT)          -- JSON
     artifacts(job_id → jobs ON DELETE CASCADE, name TEXT, data BLOB, PRIMARY KEY(job_id, name))
     outcomes(job_id TEXT PRIMARY KEY → jobs ON DELETE CASCADE, outcome TEXT)  -- the result's
@@ -39,6 +41,7 @@ from typing import Any, TypeVar
 
 from app.jobs.base import (
     BackendUnavailable,
+    Download,
     IdempotencyConflict,
     Job,
     JobBackend,
@@ -87,7 +90,8 @@ CREATE TABLE IF NOT EXISTS jobs (
     updated_at REAL NOT NULL,
     started_at REAL,
     finished_at REAL,
-    expires_at REAL
+    expires_at REAL,
+    client TEXT
 );
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs (status, created_at);
 CREATE INDEX IF NOT EXISTS jobs_by_created ON jobs (created_at);
@@ -118,6 +122,22 @@ _COLUMNS = (
     "(SELECT group_concat(name, char(31)) FROM artifacts WHERE job_id = jobs.id) AS names, "
     "(SELECT outcome FROM outcomes WHERE job_id = jobs.id) AS outcome"
 )
+
+
+class _BlobDownload(Download):
+    """A BLOB (or TEXT) value read in pieces; it holds its connection until closed."""
+
+    def __init__(self, db: sqlite3.Connection, blob: sqlite3.Blob) -> None:
+        self.db, self.blob, self.size = db, blob, len(blob)
+
+    def read(self, offset: int, n: int) -> bytes:
+        self.blob.seek(offset)
+        return self.blob.read(n)
+
+    def close(self) -> None:
+        with contextlib.suppress(sqlite3.Error):
+            self.blob.close()
+        self.db.close()
 
 
 class SqliteStore(JobBackend):
@@ -197,6 +217,10 @@ class SqliteStore(JobBackend):
             db.execute("PRAGMA foreign_keys=ON")
             if not self._schema:
                 db.executescript(SCHEMA)
+                columns = {r[1] for r in db.execute("PRAGMA table_info(jobs)")}
+                if "client" not in columns:  # a store made before the column existed
+                    with contextlib.suppress(sqlite3.OperationalError):  # another did it
+                        db.execute("ALTER TABLE jobs ADD COLUMN client TEXT")
                 self._schema = True
             self._local.db = db
         return db
@@ -274,7 +298,7 @@ class SqliteStore(JobBackend):
     @guarded
     def submit(
         self, kind: str, inputs: dict[str, Any], *, idempotency_key: str | None = None,
-        fingerprint: Any = None, time_limit_s: float | None = None,
+        fingerprint: Any = None, time_limit_s: float | None = None, client: str | None = None,
     ) -> tuple[Job, bool]:
         digest = body_hash(kind, inputs if fingerprint is None else fingerprint)
         self._writable()
@@ -294,10 +318,10 @@ class SqliteStore(JobBackend):
                 raise QueueFull(self.queue_bound, retry_after=5)
             db.execute(
                 "INSERT INTO jobs (id, kind, inputs, status, max_attempts, time_limit_s, "
-                "idempotency_key, body_hash, created_at, updated_at) "
-                "VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?)",
+                "idempotency_key, body_hash, created_at, updated_at, client) "
+                "VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?, ?)",
                 (job_id, kind, json.dumps(inputs, allow_nan=False), self.max_attempts,
-                 time_limit_s or self.time_limit_s, idempotency_key, digest, now, now),
+                 time_limit_s or self.time_limit_s, idempotency_key, digest, now, now, client),
             )
             return self._get(db, job_id), True
 
@@ -387,6 +411,33 @@ class SqliteStore(JobBackend):
         if row is None:
             raise JobNotFound(f"job {job_id} has no artifact {name!r}")
         return bytes(row["data"])
+
+    @guarded
+    def download(self, job_id: str, name: str | None = None) -> Download:
+        """The result or artifact as an incremental BLOB read (``sqlite3_blob_open``) on a
+        connection of its own: its read transaction is a snapshot, so a job deleted or
+        purged meanwhile is still read whole."""
+        db = self._conn()
+        job = self._get(db, job_id)
+        if name is None:
+            row = db.execute("SELECT rowid FROM results WHERE job_id = ?", (job_id,)).fetchone()
+            if job.status != "succeeded" or row is None:
+                raise JobStateError(job, no_result(job))
+            table, column = "results", "result"
+        else:
+            row = db.execute("SELECT rowid FROM artifacts WHERE job_id = ? AND name = ?",
+                             (job_id, name)).fetchone()
+            if row is None:
+                raise JobNotFound(f"job {job_id} has no artifact {name!r}")
+            table, column = "artifacts", "data"
+        own = sqlite3.connect(self.path, timeout=30.0, isolation_level=None,
+                              check_same_thread=False)
+        try:
+            own.execute("PRAGMA busy_timeout=30000")
+            return _BlobDownload(own, own.blobopen(table, column, row[0], readonly=True))
+        except BaseException:
+            own.close()
+            raise
 
     @guarded
     def versions(self, job_ids: builtins.list[str]) -> dict[str, Any]:

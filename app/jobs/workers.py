@@ -94,6 +94,7 @@ def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
     patient = _Patient(f"worker {me}", lambda: os.getppid() == parent)
     store = patient.call(lambda: LeasedStore(path, lease_s=options["lease_s"],
                                              retention_s=options["retention_s"]))
+    store.per_client = int(options.get("per_client") or 0)
     patient.store = store
     state: dict[str, Any] = {"job": None, "flag": "ok"}
     lock = threading.Lock()
@@ -133,7 +134,9 @@ def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
             time.sleep(patient.backoff.next())
             continue
         patient.succeeded()
-        if claimed is None:
+        if claimed is None:  # another worker took it, or its client runs its share
+            time.sleep(idle)
+            idle = min(0.05, idle * 2)
             continue
         idle = 0.01
         job_id, kind, inputs = claimed
@@ -203,7 +206,8 @@ class Supervisor:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._options = {"lease_s": store.lease_s, "retention_s": store.retention_s,
-                         "preload": preload, "memory_mb": memory_mb}
+                         "preload": preload, "memory_mb": memory_mb,
+                         "per_client": store.per_client}
         self.memory_mb = memory_mb
         self._idle_rss = [0] * n  # a worker's resident size when last seen idle (bytes)
         self._lock = threading.Lock()

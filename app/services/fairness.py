@@ -17,6 +17,7 @@ a call keeps its slot until it ends (its budget bounds that).
 from __future__ import annotations
 
 import asyncio
+import contextlib
 from collections import OrderedDict, deque
 
 __all__ = ["FairQueue"]
@@ -75,10 +76,8 @@ class FairQueue:
         waiting = self._waiters.get(client)
         if waiting is None:
             return
-        try:
+        with contextlib.suppress(ValueError):
             waiting.remove(granted)
-        except ValueError:
-            pass
         if not waiting:
             del self._waiters[client]
 

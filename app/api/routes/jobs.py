@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import json
 from collections.abc import AsyncIterator, Iterator
 from contextlib import contextmanager
@@ -11,7 +13,10 @@ from fastapi import APIRouter, Depends, Header, Path, Query, Request, Response
 from fastapi.responses import StreamingResponse
 
 from app.api.deps import ApiKeyDep, SettingsDep
+from app.api.downloads import download
 from app.api.problems import ProblemError, problem_responses
+from app.core.clients import client_key
+from app.core.config import get_settings
 from app.jobs import (
     BackendUnavailable,
     IdempotencyConflict,
@@ -80,9 +85,14 @@ def job_problems() -> Iterator[None]:
 
 
 def submit(jobs: JobBackend, response: Response, kind: str, inputs: dict[str, Any],
-           idempotency_key: str | None, fingerprint: Any = None) -> JobOut:
+           idempotency_key: str | None, fingerprint: Any = None,
+           request: Request | None = None) -> JobOut:
     """Submit a job and answer 202 with it (``Location`` set; ``Idempotent-Replayed`` on a
-    repeat)."""
+    repeat); the job is ``request``'s client's (:func:`app.core.clients.client_key`)."""
+    client = None
+    if request is not None:
+        settings = get_settings()
+        client = client_key(request.scope, settings.api_key, settings.trusted_proxies)
     try:
         json.dumps(inputs, allow_nan=False)
     except ValueError:
@@ -90,7 +100,7 @@ def submit(jobs: JobBackend, response: Response, kind: str, inputs: dict[str, An
                            "(they are not JSON)") from None
     with job_problems():
         job, created = jobs.submit(kind, inputs, idempotency_key=idempotency_key,
-                                   fingerprint=fingerprint)
+                                   fingerprint=fingerprint, client=client)
     response.headers["Location"] = f"/v1/jobs/{job.id}"
     if not created:
         response.headers["Idempotent-Replayed"] = "true"
@@ -127,18 +137,19 @@ def get_job(job_id: str, jobs: JobsDep) -> JobOut:
     response_model=SimulationResult,
     responses={200: {"description": "The result of the job (a simulation: the plan, when one "
                      "was made, and the execution: verdicts, failure, traces, settings)."},
-               **problem_responses(401, 404, 409, 422, 503)},
+               **problem_responses(401, 404, 409, 422, 429, 503)},
 )
-def get_job_result(job_id: str, jobs: JobsDep) -> Any:
+async def get_job_result(job_id: str, jobs: JobsDep, request: Request) -> Any:
     """The result of a job that succeeded (409 while it runs, or when it failed).
 
-    Served as stored, never decoded by the server. Samples larger than
+    Served as stored, never decoded by the server, streamed from the store in pieces (at
+    most ``max_downloads`` downloads at once, ``max_downloads_per_client`` per client:
+    beyond, 503 or 429 with ``Retry-After``). Samples larger than
     ``max_inline_sample_values`` are not in it (``execution.samples`` is null and a warning
     says so): read them from ``GET /v1/jobs/{job_id}/samples``.
     """
     with job_problems():
-        text = jobs.result_text(job_id)
-    return Response(text, media_type="application/json")
+        return await download(request, jobs, job_id, None, "application/json")
 
 
 @router.get(
@@ -149,13 +160,13 @@ def get_job_result(job_id: str, jobs: JobsDep) -> Any:
                      "e_s, rho_s, xi_s, e_v, rho_v, xi_v, u, region, transition) as that "
                      "row's values.",
                      "content": {"application/x-ndjson": {"schema": {"type": "string"}}}},
-               **problem_responses(401, 404, 422, 503)},
+               **problem_responses(401, 404, 422, 429, 503)},
 )
-def get_job_samples(job_id: str, jobs: JobsDep) -> Response:
-    """The sampled traces of a simulation run with ``include_samples`` (404 without)."""
+async def get_job_samples(job_id: str, jobs: JobsDep, request: Request) -> Response:
+    """The sampled traces of a simulation run with ``include_samples`` (404 without),
+    streamed from the store in pieces (a download: see ``GET /v1/jobs/{job_id}/result``)."""
     with job_problems():
-        data = jobs.artifact(job_id, "samples.ndjson")
-    return Response(data, media_type=MEDIA_TYPES["ndjson"])
+        return await download(request, jobs, job_id, "samples.ndjson", MEDIA_TYPES["ndjson"])
 
 
 @router.post(
@@ -182,45 +193,96 @@ def delete_job(job_id: str, jobs: JobsDep) -> Response:
     return Response(status_code=204)
 
 
-def _sse(event: str, data: Any) -> bytes:
-    return f"event: {event}\ndata: {json.dumps(data, separators=(',', ':'))}\n\n".encode()
+def _sse(event: str, data: Any, retry_ms: int | None = None) -> bytes:
+    retry = "" if retry_ms is None else f"retry: {retry_ms}\n"
+    return (f"event: {event}\ndata: {json.dumps(data, separators=(',', ':'))}\n{retry}\n"
+            .encode())
+
+
+class _Ticket:
+    """One open event stream of ``client``; :meth:`evict` asks it to end."""
+
+    def __init__(self, slots: _StreamSlots, client: str) -> None:
+        self.slots, self.client = slots, client
+        self.evicted = asyncio.Event()
+        self.released = False
+
+    def evict(self) -> None:
+        self.slots.give(self)  # its slot goes to the newcomer at once
+        self.evicted.set()
 
 
 class _StreamSlots:
-    """How many event streams this app has open, against the cap ``max_event_streams``."""
+    """The event streams this app has open, per client, against the cap
+    ``max_event_streams``: work-conserving, like the planning slots. A lone client may open
+    them all; when they are all open, a client that holds at least two fewer than the client
+    holding most takes the slot of that client's newest stream (which ends with an
+    ``evicted`` event), so the streams tend to equal shares; else 429."""
 
     def __init__(self) -> None:
         self.open = 0
+        self._held: dict[str, list[_Ticket]] = {}
 
-    def take(self, cap: int) -> None:
+    def take(self, cap: int, client: str) -> _Ticket:
         if self.open >= cap:
-            raise ProblemError(429, "too-many-streams",
-                               f"{cap} event streams are open already (the server's limit); "
-                               "retry later, or poll GET /v1/jobs/{id}",
-                               headers={"Retry-After": "5"}, limit=cap)
+            mine = len(self._held.get(client, ()))
+            most = max(self._held.values(), key=len, default=[])
+            if len(most) < mine + 2:
+                raise ProblemError(
+                    429, "too-many-streams",
+                    f"{cap} event streams are open already (the server's limit), and this "
+                    f"client holds {mine} of them, its share; retry later, or poll "
+                    "GET /v1/jobs/{id}", headers={"Retry-After": "5"}, limit=cap)
+            most[-1].evict()
+        ticket = _Ticket(self, client)
+        self._held.setdefault(client, []).append(ticket)
         self.open += 1
+        return ticket
 
-    def give(self) -> None:
+    def give(self, ticket: _Ticket) -> None:
+        if ticket.released:
+            return
+        ticket.released = True
         self.open -= 1
+        held = self._held.get(ticket.client, [])
+        if ticket in held:
+            held.remove(ticket)
+        if not held:
+            self._held.pop(ticket.client, None)
 
 
 class _CountedStream(StreamingResponse):
     """A stream that gives its slot back however it ends (done, client gone, error)."""
 
-    def __init__(self, slots: _StreamSlots, *args: Any, **kwargs: Any) -> None:
+    def __init__(self, ticket: _Ticket, *args: Any, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
-        self._slots: _StreamSlots | None = slots
+        self._ticket = ticket
 
     async def __call__(self, scope: Any, receive: Any, send: Any) -> None:
         try:
             await super().__call__(scope, receive, send)
         finally:
-            self.release()
+            self._ticket.slots.give(self._ticket)
 
-    def release(self) -> None:
-        if self._slots is not None:
-            self._slots.give()
-            self._slots = None
+
+async def _until_evicted(jobs: AsyncIterator[Any], ticket: _Ticket) -> AsyncIterator[Any]:
+    """The items of ``jobs`` until the stream is evicted (then it just ends)."""
+    evicted = asyncio.ensure_future(ticket.evicted.wait())
+    try:
+        while True:
+            following = asyncio.ensure_future(anext(jobs))
+            await asyncio.wait({following, evicted}, return_when=asyncio.FIRST_COMPLETED)
+            if not following.done():
+                following.cancel()
+                with contextlib.suppress(asyncio.CancelledError, StopAsyncIteration):
+                    await following
+                return
+            try:
+                yield following.result()
+            except StopAsyncIteration:
+                return
+    finally:
+        evicted.cancel()
 
 
 @router.get(
@@ -230,7 +292,8 @@ class _CountedStream(StreamingResponse):
     responses={200: {"description": "Server-sent events: 'job' (the whole job, when its "
                      "status changes), 'progress' ({id, status, progress} when only the "
                      "progress moved), then 'end' (the final job); the stream closes when the "
-                     "job ends ('error' first if the job store fails).",
+                     "job ends ('error' first if the job store fails; 'evicted' when its "
+                     "slot went to a client holding fewer streams).",
                      "content": {"text/event-stream": {"schema": {"type": "string"}}}},
                **problem_responses(401, 404, 422, 429, 503)},
 )
@@ -238,19 +301,19 @@ async def stream_job_events(job_id: str, jobs: JobsDep, request: Request,
                             settings: SettingsDep) -> StreamingResponse:
     """Follow a job's progress as server-sent events, until it ends (429 beyond the
     server's number of open streams)."""
-    import asyncio
-
     with job_problems():
         await asyncio.to_thread(jobs.get, job_id)
     slots: _StreamSlots | None = getattr(request.app.state, "event_streams", None)
     if slots is None:
         slots = request.app.state.event_streams = _StreamSlots()
-    slots.take(settings.max_event_streams)
+    ticket = slots.take(settings.max_event_streams,
+                        client_key(request.scope, settings.api_key, settings.trusted_proxies))
 
     async def stream() -> AsyncIterator[bytes]:
         last_status = None
+        followed = _until_evicted(jobs.events(job_id, interval_s=settings.event_poll_s), ticket)
         try:
-            async for job in jobs.events(job_id, interval_s=settings.event_poll_s):
+            async for job in followed:
                 if job.status == last_status and not job.done:
                     # only the progress moved: say that, not the whole job again
                     yield _sse("progress", {"id": job.id, "status": job.status,
@@ -263,19 +326,24 @@ async def stream_job_events(job_id: str, jobs: JobsDep, request: Request,
             yield _sse("end", {"id": job_id, "status": "deleted"})
         except BackendUnavailable as exc:
             yield _sse("error", {"id": job_id, "detail": str(exc)})
+        if ticket.evicted.is_set():
+            yield _sse("evicted", {
+                "id": job_id, "detail": "the server's event streams are all open, and this "
+                "client held more than another; reconnect later, or poll GET /v1/jobs/{id}"},
+                retry_ms=5000)
 
     try:
-        return _CountedStream(slots, stream(), media_type="text/event-stream",
+        return _CountedStream(ticket, stream(), media_type="text/event-stream",
                               headers={"Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
     except BaseException:
-        slots.give()
+        slots.give(ticket)
         raise
 
 
-def _plot(jobs: JobBackend, job_id: str, name: str, ext: str) -> Response:
+async def _plot(request: Request, jobs: JobBackend, job_id: str, name: str,
+                ext: str) -> Response:
     with job_problems():
-        data = jobs.artifact(job_id, f"{name}.{ext}")
-    return Response(data, media_type=MEDIA_TYPES[ext])
+        return await download(request, jobs, job_id, f"{name}.{ext}", MEDIA_TYPES[ext])
 
 
 @router.get(
@@ -284,11 +352,12 @@ def _plot(jobs: JobBackend, job_id: str, name: str, ext: str) -> Response:
     responses={200: {"description": "The plot as PNG.",
                      "content": {"image/png": {"schema": {"type": "string",
                                                           "format": "binary"}}}},
-               **problem_responses(401, 404, 422, 503)},
+               **problem_responses(401, 404, 422, 429, 503)},
 )
-def get_job_plot_png(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Response:
+async def get_job_plot_png(job_id: str, name: PlotNameParam, jobs: JobsDep,
+                           request: Request) -> Response:
     """A plot of a finished job, as PNG."""
-    return _plot(jobs, job_id, name, "png")
+    return await _plot(request, jobs, job_id, name, "png")
 
 
 @router.get(
@@ -296,11 +365,12 @@ def get_job_plot_png(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Respons
     summary="Get a plot as SVG",
     responses={200: {"description": "The plot as SVG.",
                      "content": {"image/svg+xml": {"schema": {"type": "string"}}}},
-               **problem_responses(401, 404, 422, 503)},
+               **problem_responses(401, 404, 422, 429, 503)},
 )
-def get_job_plot_svg(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Response:
+async def get_job_plot_svg(job_id: str, name: PlotNameParam, jobs: JobsDep,
+                           request: Request) -> Response:
     """A plot of a finished job, as SVG."""
-    return _plot(jobs, job_id, name, "svg")
+    return await _plot(request, jobs, job_id, name, "svg")
 
 
 @router.get(
@@ -310,11 +380,12 @@ def get_job_plot_svg(job_id: str, name: PlotNameParam, jobs: JobsDep) -> Respons
                      "(settings.plant 'mujoco') as PNG.",
                      "content": {"image/png": {"schema": {"type": "string",
                                                           "format": "binary"}}}},
-               **problem_responses(401, 404, 422, 503)},
+               **problem_responses(401, 404, 422, 429, 503)},
 )
-def get_job_picture_png(job_id: str, name: PictureNameParam, jobs: JobsDep) -> Response:
+async def get_job_picture_png(job_id: str, name: PictureNameParam, jobs: JobsDep,
+                              request: Request) -> Response:
     """A still of a finished job's robots, as PNG."""
-    return _plot(jobs, job_id, name, "png")
+    return await _plot(request, jobs, job_id, name, "png")
 
 
 @router.get(
@@ -324,19 +395,21 @@ def get_job_picture_png(job_id: str, name: PictureNameParam, jobs: JobsDep) -> R
                      "'mujoco') as an animated GIF.",
                      "content": {"image/gif": {"schema": {"type": "string",
                                                           "format": "binary"}}}},
-               **problem_responses(401, 404, 422, 503)},
+               **problem_responses(401, 404, 422, 429, 503)},
 )
-def get_job_picture_gif(job_id: str, name: PictureNameParam, jobs: JobsDep) -> Response:
+async def get_job_picture_gif(job_id: str, name: PictureNameParam, jobs: JobsDep,
+                              request: Request) -> Response:
     """The animation of a finished job's robots, as GIF."""
-    return _plot(jobs, job_id, name, "gif")
+    return await _plot(request, jobs, job_id, name, "gif")
 
 
 @router.post("/test-jobs", operation_id="createTestJob", status_code=202,
              summary="Submit a test job",
              response_model=JobOut, include_in_schema=False)
 def create_test_job(body: TestJobRequest, jobs: JobsDep, settings: SettingsDep,
-                    response: Response, idempotency_key: IdempotencyKey = None) -> JobOut:
+                    response: Response, request: Request,
+                    idempotency_key: IdempotencyKey = None) -> JobOut:
     """Submit a test job (only when the setting enable_test_jobs is on)."""
     if not settings.enable_test_jobs:
         raise ProblemError(404, "not-found", "Not Found")
-    return submit(jobs, response, "test", body.model_dump(), idempotency_key)
+    return submit(jobs, response, "test", body.model_dump(), idempotency_key, request=request)

@@ -6,7 +6,7 @@ import math
 from fractions import Fraction
 from typing import Any
 
-from fastapi import APIRouter, Response
+from fastapi import APIRouter, Request, Response
 
 from app.api.deps import ApiKeyDep, SettingsDep
 from app.api.problems import ProblemError, problem_responses
@@ -134,7 +134,7 @@ def _check_samples(body: SimulationRequest, duration_s: float, transitions: int,
 )
 def create_simulation(
     body: SimulationRequest, settings: SettingsDep, jobs: JobsDep, response: Response,
-    idempotency_key: IdempotencyKey = None,
+    http: Request, idempotency_key: IdempotencyKey = None,
 ) -> JobOut:
     """Submit a simulation: plan the task (or take the given run), then execute it as a job.
 
@@ -154,4 +154,4 @@ def create_simulation(
     _check(body, limit, limits)
     request = body.model_dump(mode="json")
     return submit(jobs, response, "simulation", {"request": request, "limits": limits},
-                  idempotency_key, fingerprint=request)
+                  idempotency_key, fingerprint=request, request=http)
