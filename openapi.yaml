@@ -71,7 +71,14 @@ paths:
       tags:
       - formulas
       summary: Parse a formula
-      description: 'Parse an MITL formula: its syntax tree, spellings, negation normal form and facts.'
+      description: 'Parse an MITL formula: its syntax tree, spellings, negation normal form and facts.
+
+
+        Computed in the planning pool (like a plan: fair slots, 503 ``busy`` when none frees),
+
+        within ``parse_time_budget_s`` and ``max_parse_answer_bytes`` (beyond: 422
+
+        ``budget-exceeded``).'
       operationId: parseFormula
       requestBody:
         content:
@@ -109,6 +116,15 @@ paths:
           content:
             application/problem+json:
               schema: &id001
+                $ref: '#/components/schemas/Problem'
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
                 $ref: '#/components/schemas/Problem'
   /v1/automata:
     post:
@@ -283,7 +299,14 @@ paths:
       tags:
       - verify
       summary: Check a timed word against a formula
-      description: Decide whether a timed word (lasso or finite) satisfies a formula.
+      description: 'Decide whether a timed word (lasso or finite) satisfies a formula.
+
+
+        Computed in the planning pool (like a plan: fair slots, 503 ``busy`` when none frees),
+
+        body validation included, within ``verify_max_work`` (checked before it runs) and
+
+        ``verify_time_budget_s`` (beyond either: 422 ``budget-exceeded``).'
       operationId: verifyWord
       requestBody:
         content:
@@ -321,6 +344,15 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '503':
+          description: Every worker is busy; retry after the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
   /v1/examples/paper:
     get:
       tags:
@@ -427,7 +459,8 @@ paths:
             application/problem+json:
               schema: *id001
         '429':
-          description: Too many jobs waiting
+          description: Too many requests of this kind (jobs waiting, streams, downloads); retry after
+            the given delay
           content:
             application/problem+json:
               schema:
@@ -638,7 +671,11 @@ paths:
       description: 'The result of a job that succeeded (409 while it runs, or when it failed).
 
 
-        Served as stored, never decoded by the server. Samples larger than
+        Served as stored, never decoded by the server, streamed from the store in pieces (at
+
+        most ``max_downloads`` downloads at once, ``max_downloads_per_client`` per client:
+
+        beyond, 503 or 429 with ``Retry-After``). Samples larger than
 
         ``max_inline_sample_values`` are not in it (``execution.samples`` is null and a warning
 
@@ -691,6 +728,16 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '429':
+          description: Too many requests of this kind (jobs waiting, streams, downloads); retry after
+            the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -705,7 +752,9 @@ paths:
       tags:
       - jobs
       summary: Get a simulation's samples (NDJSON)
-      description: The sampled traces of a simulation run with ``include_samples`` (404 without).
+      description: 'The sampled traces of a simulation run with ``include_samples`` (404 without),
+
+        streamed from the store in pieces (a download: see ``GET /v1/jobs/{job_id}/result``).'
       operationId: getJobSamples
       parameters:
       - name: job_id
@@ -746,6 +795,16 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '429':
+          description: Too many requests of this kind (jobs waiting, streams, downloads); retry after
+            the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -843,7 +902,8 @@ paths:
         '200':
           description: 'Server-sent events: ''job'' (the whole job, when its status changes), ''progress''
             ({id, status, progress} when only the progress moved), then ''end'' (the final job); the stream
-            closes when the job ends (''error'' first if the job store fails).'
+            closes when the job ends (''error'' first if the job store fails; ''evicted'' when its slot
+            went to a client holding fewer streams).'
           content:
             text/event-stream:
               schema:
@@ -872,7 +932,8 @@ paths:
             application/problem+json:
               schema: *id001
         '429':
-          description: Too many jobs waiting
+          description: Too many requests of this kind (jobs waiting, streams, downloads); retry after
+            the given delay
           content:
             application/problem+json:
               schema:
@@ -948,6 +1009,16 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '429':
+          description: Too many requests of this kind (jobs waiting, streams, downloads); retry after
+            the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -1015,6 +1086,16 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '429':
+          description: Too many requests of this kind (jobs waiting, streams, downloads); retry after
+            the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -1091,6 +1172,16 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '429':
+          description: Too many requests of this kind (jobs waiting, streams, downloads); retry after
+            the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -1167,6 +1258,16 @@ paths:
           content:
             application/problem+json:
               schema: *id001
+        '429':
+          description: Too many requests of this kind (jobs waiting, streams, downloads); retry after
+            the given delay
+          content:
+            application/problem+json:
+              schema:
+                $ref: '#/components/schemas/Problem'
+            application/json:
+              schema:
+                $ref: '#/components/schemas/Problem'
         '503':
           description: Every worker is busy; retry after the given delay
           content:
@@ -3628,28 +3729,28 @@ components:
       title: SummaryOut
       description: The run's verdicts and figures.
     TimedLetter:
+      additionalProperties: false
+      description: One position of a timed word.
       properties:
         labels:
+          description: Propositions that hold.
           items:
-            type: string
             maxLength: 200
             minLength: 1
-          type: array
+            type: string
           title: Labels
-          description: Propositions that hold.
+          type: array
         time:
           anyOf:
           - type: integer
           - type: number
           - type: string
-          title: Time
           description: Time stamp (s); the first is 0, then increasing.
-      additionalProperties: false
-      type: object
+          title: Time
       required:
       - time
       title: TimedLetter
-      description: One position of a timed word.
+      type: object
     TransitionOut:
       properties:
         index:
@@ -3820,45 +3921,7 @@ components:
       title: VerdictOut
       description: One checked property, with its margin (positive when it holds).
     VerifyRequest:
-      properties:
-        formula:
-          type: string
-          title: Formula
-          description: The MITL formula.
-        word:
-          items:
-            $ref: '#/components/schemas/TimedLetter'
-          type: array
-          maxItems: 100000
-          minItems: 1
-          title: Word
-          description: The (prefix of the) word.
-        loop:
-          anyOf:
-          - items:
-              $ref: '#/components/schemas/TimedLetter'
-            type: array
-            maxItems: 100000
-          - type: 'null'
-          title: Loop
-          description: Positions repeated forever after the word (lasso); omit for a finite word.
-        period:
-          anyOf:
-          - anyOf:
-            - type: integer
-            - type: number
-            - type: string
-            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
-              digits and an exponent within max_number_exponent).
-          - type: 'null'
-          title: Period
-          description: 'Lasso: time between copies of the loop (s); > the loop''s span.'
       additionalProperties: false
-      type: object
-      required:
-      - formula
-      - word
-      title: VerifyRequest
       description: 'A timed word (finite, or a lasso: prefix then a loop repeated every period).'
       examples:
       - formula: F[0,50] green
@@ -3872,6 +3935,44 @@ components:
         - labels:
           - green
           time: '25'
+      properties:
+        formula:
+          description: The MITL formula.
+          title: Formula
+          type: string
+        word:
+          description: The (prefix of the) word.
+          items:
+            $ref: '#/components/schemas/TimedLetter'
+          maxItems: 100000
+          minItems: 1
+          title: Word
+          type: array
+        loop:
+          anyOf:
+          - items:
+              $ref: '#/components/schemas/TimedLetter'
+            maxItems: 100000
+            type: array
+          - type: 'null'
+          description: Positions repeated forever after the word (lasso); omit for a finite word.
+          title: Loop
+        period:
+          anyOf:
+          - anyOf:
+            - type: integer
+            - type: number
+            - type: string
+            description: A number; decimal text such as "0.1" is kept exact (at most max_number_digits
+              digits and an exponent within max_number_exponent).
+          - type: 'null'
+          description: 'Lasso: time between copies of the loop (s); > the loop''s span.'
+          title: Period
+      required:
+      - formula
+      - word
+      title: VerifyRequest
+      type: object
     VerifyResponse:
       properties:
         verdict:

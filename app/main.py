@@ -149,6 +149,17 @@ def _problems_in_openapi(app: FastAPI) -> None:
             schemas.pop(name, None)
         if "Problem" not in schemas:
             schemas["Problem"] = problems.Problem.model_json_schema()
+        from app.api.routes.verify import RAW_BODIES
+
+        for model in RAW_BODIES:  # bodies validated in a worker, not by FastAPI
+            schema = model.model_json_schema(ref_template="#/components/schemas/{model}")
+            for prop in schema.get("properties", {}).values():  # as FastAPI writes them
+                if "default" in prop and prop["default"] is None:
+                    del prop["default"]
+            for name, sub in schema.pop("$defs", {}).items():
+                schemas.setdefault(name, sub)
+            schemas.setdefault(model.__name__, schema)
+        doc.setdefault("components", {})["schemas"] = dict(sorted(schemas.items()))
         app.openapi_schema = doc
         return doc
 

@@ -110,7 +110,8 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     descriptions = {
         400: "Bad request", 401: "Missing or wrong API key", 404: "Not found",
         409: "Conflict", 413: "Request body too large", 422: "Malformed request",
-        429: "Too many jobs waiting", 503: "Every worker is busy; retry after the given delay",
+        429: "Too many requests of this kind (jobs waiting, streams, downloads); retry "
+             "after the given delay", 503: "Every worker is busy; retry after the given delay",
         500: "Internal server error",
     }
     return {

@@ -51,6 +51,7 @@ from app.jobs.base import (
     body_hash,
     no_result,
 )
+from app.jobs.sqlite_blobs import open_blob
 from app.jobs.store_health import (
     FULL_RETRY_S,
     OTHER_RETRY_S,
@@ -122,22 +123,6 @@ _COLUMNS = (
     "(SELECT group_concat(name, char(31)) FROM artifacts WHERE job_id = jobs.id) AS names, "
     "(SELECT outcome FROM outcomes WHERE job_id = jobs.id) AS outcome"
 )
-
-
-class _BlobDownload(Download):
-    """A BLOB (or TEXT) value read in pieces; it holds its connection until closed."""
-
-    def __init__(self, db: sqlite3.Connection, blob: sqlite3.Blob) -> None:
-        self.db, self.blob, self.size = db, blob, len(blob)
-
-    def read(self, offset: int, n: int) -> bytes:
-        self.blob.seek(offset)
-        return self.blob.read(n)
-
-    def close(self) -> None:
-        with contextlib.suppress(sqlite3.Error):
-            self.blob.close()
-        self.db.close()
 
 
 class SqliteStore(JobBackend):
@@ -414,30 +399,20 @@ class SqliteStore(JobBackend):
 
     @guarded
     def download(self, job_id: str, name: str | None = None) -> Download:
-        """The result or artifact as an incremental BLOB read (``sqlite3_blob_open``) on a
-        connection of its own: its read transaction is a snapshot, so a job deleted or
-        purged meanwhile is still read whole."""
+        """The result or artifact as an incremental BLOB read on a connection of its own
+        (:func:`app.jobs.sqlite_blobs.open_blob`)."""
         db = self._conn()
         job = self._get(db, job_id)
         if name is None:
             row = db.execute("SELECT rowid FROM results WHERE job_id = ?", (job_id,)).fetchone()
             if job.status != "succeeded" or row is None:
                 raise JobStateError(job, no_result(job))
-            table, column = "results", "result"
-        else:
-            row = db.execute("SELECT rowid FROM artifacts WHERE job_id = ? AND name = ?",
-                             (job_id, name)).fetchone()
-            if row is None:
-                raise JobNotFound(f"job {job_id} has no artifact {name!r}")
-            table, column = "artifacts", "data"
-        own = sqlite3.connect(self.path, timeout=30.0, isolation_level=None,
-                              check_same_thread=False)
-        try:
-            own.execute("PRAGMA busy_timeout=30000")
-            return _BlobDownload(own, own.blobopen(table, column, row[0], readonly=True))
-        except BaseException:
-            own.close()
-            raise
+            return open_blob(self.path, "results", "result", row[0])
+        row = db.execute("SELECT rowid FROM artifacts WHERE job_id = ? AND name = ?",
+                         (job_id, name)).fetchone()
+        if row is None:
+            raise JobNotFound(f"job {job_id} has no artifact {name!r}")
+        return open_blob(self.path, "artifacts", "data", row[0])
 
     @guarded
     def versions(self, job_ids: builtins.list[str]) -> dict[str, Any]:

@@ -3,7 +3,7 @@
 * A free slot is taken at once, whoever asks: a lone client may use every slot.
 * When every slot is taken, a request waits in its client's own queue (first come, first
   served within a client), up to ``wait_s`` seconds, and at most ``queue`` requests wait in
-  all; then, or when the queue is full, :class:`app.services.planning.PoolBusy` (the route
+  all; then, or when the queue is full, :class:`PoolBusy` (the route
   answers 503 ``busy`` with ``Retry-After``).
 * A slot that frees goes to the waiting client that holds fewest slots; among equals, to
   the one served least recently (round-robin across clients). So shares bind only while
@@ -20,7 +20,15 @@ import asyncio
 import contextlib
 from collections import OrderedDict, deque
 
-__all__ = ["FairQueue"]
+__all__ = ["FairQueue", "PoolBusy"]
+
+
+class PoolBusy(Exception):
+    """Every planning slot is taken; retry after ``retry_after`` seconds."""
+
+    def __init__(self, retry_after: int) -> None:
+        super().__init__(f"every planning slot is busy; retry after {retry_after} s")
+        self.retry_after = retry_after
 
 
 class FairQueue:
@@ -46,9 +54,7 @@ class FairQueue:
         self.busy += 1
         self._held[client] = self.held(client) + 1
 
-    def _busy(self) -> Exception:
-        from app.services.planning import PoolBusy
-
+    def _busy(self) -> PoolBusy:
         return PoolBusy(retry_after=max(1, round(self.wait_s)))
 
     async def acquire(self, client: str) -> None:

@@ -23,7 +23,29 @@ from grammar.printers import to_string
 from grammar.serialize import to_dict
 from planner.errors import BudgetExceededError
 
-__all__ = ["parse_answer", "verify_answer"]
+__all__ = ["BodyInvalid", "BodyUnreadable", "parse_answer", "verify_answer", "verify_raw"]
+
+
+class BodyInvalid(Exception):
+    """A body that breaks the model: ``errors`` as FastAPI's validation errors (plain data,
+    picklable), with the location under ``body``."""
+
+    def __init__(self, errors: list[dict[str, Any]]) -> None:
+        super().__init__(errors)
+        self.errors = errors
+
+
+class BodyUnreadable(Exception):
+    """A body the JSON decoder could not read (too deep, not UTF-8, too many digits);
+    ``cause`` is the decoder's exception."""
+
+    def __init__(self, cause: BaseException) -> None:
+        super().__init__(cause)
+        self.cause = cause
+
+
+def _plain(value: Any) -> Any:
+    return value if isinstance(value, (int, float, str, bool, type(None))) else str(value)
 
 
 def _spellings(f: Formula) -> Spellings:
@@ -59,6 +81,37 @@ def parse_answer(text: str, limits: dict[str, Any]) -> bytes:
             "(max_parse_answer_bytes); send a smaller formula", budget="max_parse_answer_bytes",
             limit=limit)
     return answer
+
+
+def verify_raw(raw: bytes, limits: dict[str, Any]) -> dict[str, Any]:
+    """:func:`verify_answer` of a raw ``POST /v1/verify`` body, decoded and validated here:
+    a 700 KB body takes a second of CPU to validate, which must not be the server's. Errors
+    as FastAPI would give them: :class:`BodyInvalid`, :class:`BodyUnreadable`."""
+    import json
+
+    from pydantic import ValidationError
+
+    from app.models.plans import VerifyRequest
+
+    if not raw:
+        raise BodyInvalid([{"type": "missing", "loc": ("body",), "msg": "Field required",
+                            "input": None}])
+    try:
+        data = json.loads(raw)
+    except json.JSONDecodeError as exc:
+        raise BodyInvalid([{"type": "json_invalid", "loc": ("body", exc.pos),
+                            "msg": "JSON decode error", "input": {},
+                            "ctx": {"error": exc.msg}}]) from None
+    except (ValueError, RecursionError) as exc:  # UnicodeDecodeError is a ValueError
+        raise BodyUnreadable(exc) from None
+    try:
+        body = VerifyRequest.model_validate(data)
+    except ValidationError as exc:
+        raise BodyInvalid([
+            {"type": e["type"], "loc": ("body", *e["loc"]), "msg": e["msg"],
+             "ctx": {k: _plain(v) for k, v in (e.get("ctx") or {}).items()}}
+            for e in exc.errors(include_url=False, include_input=False)]) from None
+    return verify_answer(body.model_dump(), limits)
 
 
 def verify_answer(request: dict[str, Any], limits: dict[str, Any]) -> dict[str, Any]:

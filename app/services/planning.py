@@ -33,21 +33,13 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
 from app.core.children import die_with_parent
-from app.services.fairness import FairQueue
+from app.services.fairness import FairQueue, PoolBusy
 from planner.errors import BudgetExceededError
 
 __all__ = ["ClientGone", "PlanningPool", "PoolBusy", "new_executor"]
 
 POLL_S = 0.25
 """How often a call in flight checks whether its client is still there."""
-
-
-class PoolBusy(Exception):
-    """Every planning slot is taken; retry after ``retry_after`` seconds."""
-
-    def __init__(self, retry_after: int) -> None:
-        super().__init__(f"every planning slot is busy; retry after {retry_after} s")
-        self.retry_after = retry_after
 
 
 class ClientGone(Exception):

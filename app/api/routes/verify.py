@@ -5,14 +5,19 @@ from __future__ import annotations
 from typing import Any
 
 from fastapi import APIRouter, Request
+from fastapi.exceptions import RequestValidationError
 
 from app.api.deps import ApiKeyDep, SettingsDep
-from app.api.problems import problem_responses
+from app.api.problems import ProblemError, body_error, problem_responses
 from app.api.routes.plans import limits_of, pooled
 from app.models.plans import VerifyRequest, VerifyResponse
-from app.services.formula_answer import verify_answer
+from app.services.formula_answer import BodyInvalid, BodyUnreadable, verify_raw
 
 router = APIRouter(prefix="/v1", tags=["verify"], dependencies=[ApiKeyDep])
+
+RAW_BODIES = (VerifyRequest,)
+"""Bodies read raw by their route (and validated in a worker): the OpenAPI document adds
+their schemas (:func:`app.main._problems_in_openapi`)."""
 
 
 @router.post(
@@ -21,14 +26,24 @@ router = APIRouter(prefix="/v1", tags=["verify"], dependencies=[ApiKeyDep])
     summary="Check a timed word against a formula",
     response_model=VerifyResponse,
     responses=problem_responses(401, 413, 422, 503),
+    openapi_extra={"requestBody": {"required": True, "content": {"application/json": {
+        "schema": {"$ref": "#/components/schemas/VerifyRequest"}}}}},
 )
-async def verify(body: VerifyRequest, request: Request, settings: SettingsDep) -> Any:
+async def verify(request: Request, settings: SettingsDep) -> Any:
     """Decide whether a timed word (lasso or finite) satisfies a formula.
 
     Computed in the planning pool (like a plan: fair slots, 503 ``busy`` when none frees),
-    within ``verify_max_work`` (checked before it runs) and ``verify_time_budget_s``
-    (beyond either: 422 ``budget-exceeded``).
+    body validation included, within ``verify_max_work`` (checked before it runs) and
+    ``verify_time_budget_s`` (beyond either: 422 ``budget-exceeded``).
     """
     limits = {**limits_of(settings), "verify_max_work": settings.verify_max_work}
-    return await pooled(request, verify_answer, body.model_dump(), limits,
-                        backstop_s=settings.verify_time_budget_s)
+    raw = await request.body()
+    try:
+        return await pooled(request, verify_raw, raw, limits,
+                            backstop_s=settings.verify_time_budget_s)
+    except BodyInvalid as exc:
+        raise RequestValidationError(exc.errors) from None
+    except BodyUnreadable as exc:
+        detail = body_error(exc.cause)
+        raise ProblemError(422, "validation", detail, errors=[
+            {"loc": ["body"], "msg": detail, "type": "json_invalid"}]) from None
