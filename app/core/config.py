@@ -84,7 +84,7 @@ class Settings(BaseSettings):
         10.0, gt=0, description="Budget: seconds per POST /v1/verify (in the planning pool; "
         "stopped beyond it, 422 budget-exceeded).")
     verify_max_work: int = Field(
-        2_000_000, ge=1, description="Budget: the word's positions (prefix and loop) times "
+        200_000, ge=1, description="Budget: the word's positions (prefix and loop) times "
         "the formula's size, for POST /v1/verify; a larger check is refused (422 "
         "budget-exceeded) before it runs.")
     parse_time_budget_s: float = Field(

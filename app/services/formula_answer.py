@@ -12,7 +12,9 @@ times the formula's size; it is refused before it runs when that is over
 
 from __future__ import annotations
 
-from typing import Any
+import signal
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from app.models.formulas import FormulaFactsOut, ParseResponse, Spellings
 from app.services.convert import parse_task, verify_word
@@ -23,7 +25,33 @@ from grammar.printers import to_string
 from grammar.serialize import to_dict
 from planner.errors import BudgetExceededError
 
-__all__ = ["BodyInvalid", "BodyUnreadable", "parse_answer", "verify_answer", "verify_raw"]
+_T = TypeVar("_T")
+
+__all__ = ["BodyInvalid", "BodyUnreadable", "parse_answer", "verify_answer", "verify_raw",
+           "within"]
+
+BACKSTOP_MARGIN_S = 30.0
+"""The pool kills a worker this long after a budget that its alarm did not end (a call stuck
+in C code); the budget itself is the alarm of :func:`within`."""
+
+
+def within(seconds: float, budget: str, fn: Callable[..., _T], *args: Any) -> _T:
+    """``fn(*args)`` stopped with :class:`BudgetExceededError` (``budget``) once it has run
+    ``seconds`` (a ``SIGALRM`` timer of the worker process, started when the call starts:
+    the time a new worker takes to start is not counted)."""
+
+    def expired(signum: int, frame: Any) -> None:
+        raise BudgetExceededError(
+            f"the computation overran its time budget of {seconds:g} s ({budget})",
+            budget=budget, limit=seconds)
+
+    previous = signal.signal(signal.SIGALRM, expired)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        return fn(*args)
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
 
 
 class BodyInvalid(Exception):

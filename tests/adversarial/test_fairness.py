@@ -1,14 +1,17 @@
-"""Planning slots are shared fairly: one client address computes at most its share at once
-(``planning_per_client``; by default one less than the slots), so plans that cannot finish
-cannot keep everyone else out (issue 20, case 6: two 450-byte plans that end in a 422 after
-64 s made the paper's plan answer 503 for 70 s). Clients are told apart by address: the test
-speaks from 127.0.0.1 and 127.0.0.2 (both loopback). Bounded waits."""
+"""Planning slots are shared work-conservingly (issue 31): a lone client may use every slot,
+and its plans beyond them answer 503 ``busy`` like any full pool; a plan whose client left
+gives its slot back at once. (Issue 20, case 6, had a fixed share per client address, one less
+than the slots, so a lone user could never run two plans at once; that share is gone: a freed
+slot goes to the waiting client that holds fewest, see ``test_fair_share.py``.) Clients are
+told apart by their transport address: 127.0.0.1 and 127.0.0.2 (both loopback). Bounded
+waits."""
 
 from __future__ import annotations
 
 import http.client
 import json
 import socket
+import time
 from collections.abc import Iterator
 from typing import Any
 
@@ -54,18 +57,28 @@ def _hold(url: str, body: dict[str, Any]) -> socket.socket:
     return s
 
 
-def test_one_client_cannot_take_every_planning_slot(url: str) -> None:
+def test_a_lone_client_may_take_every_planning_slot(url: str) -> None:
     assert _post(url, PAPER_PLAN, "127.0.0.1", 60)[0] == 200  # the pool's processes start
-    held = _hold(url, HOPELESS)  # a plan that runs to its budget
+    held = [_hold(url, HOPELESS), _hold(url, HOPELESS)]  # both slots, one client
     try:
-        second = None
-        for _ in range(5):  # the same client's second hopeless plan: over its share
-            second = _post(url, HOPELESS, "127.0.0.1", 5)
-            if second[0] == 503:
+        third = None
+        for _ in range(25):  # until both hold their slot (a bound, not a timing assertion)
+            third = _post(url, PAPER_PLAN, "127.0.0.1", 5)
+            if third[0] == 503:
                 break
-        assert second is not None and second[0] == 503, second
-        assert "its share" in second[1]["detail"], second[1]
-        other = _post(url, PAPER_PLAN, "127.0.0.2", 60)  # another client still plans
-        assert other[0] == 200 and other[1]["status"] == "feasible", other
+            time.sleep(0.2)
+        assert third is not None and third[0] == 503, third
+        assert third[1]["type"] == "urn:mitl-planner:problem:busy"
+        assert "every planning slot is busy" in third[1]["detail"], third[1]
+        other = _post(url, PAPER_PLAN, "127.0.0.2", 5)  # nobody waits (wait 0): busy too
+        assert other[0] == 503, other
     finally:
-        held.close()
+        for s in held:
+            s.close()
+    # the client left: its plans are stopped and the slots are free again
+    for _ in range(50):
+        other = _post(url, PAPER_PLAN, "127.0.0.2", 60)
+        if other[0] == 200:
+            break
+        time.sleep(0.2)
+    assert other[0] == 200 and other[1]["status"] == "feasible", other

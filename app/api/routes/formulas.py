@@ -10,7 +10,7 @@ from app.api.deps import ApiKeyDep, SettingsDep
 from app.api.problems import problem_responses
 from app.api.routes.plans import limits_of, pooled
 from app.models.formulas import ParseRequest, ParseResponse
-from app.services.formula_answer import parse_answer
+from app.services.formula_answer import BACKSTOP_MARGIN_S, parse_answer, within
 
 router = APIRouter(prefix="/v1/formulas", tags=["formulas"], dependencies=[ApiKeyDep])
 
@@ -30,6 +30,7 @@ async def parse_route(body: ParseRequest, request: Request, settings: SettingsDe
     ``budget-exceeded``).
     """
     limits = {**limits_of(settings), "max_parse_answer_bytes": settings.max_parse_answer_bytes}
-    answer = await pooled(request, parse_answer, body.formula, limits,
-                          backstop_s=settings.parse_time_budget_s)
+    budget = settings.parse_time_budget_s
+    answer = await pooled(request, within, budget, "parse_time_budget_s", parse_answer,
+                          body.formula, limits, backstop_s=budget + BACKSTOP_MARGIN_S)
     return Response(answer, media_type="application/json")

@@ -11,7 +11,13 @@ from app.api.deps import ApiKeyDep, SettingsDep
 from app.api.problems import ProblemError, body_error, problem_responses
 from app.api.routes.plans import limits_of, pooled
 from app.models.plans import VerifyRequest, VerifyResponse
-from app.services.formula_answer import BodyInvalid, BodyUnreadable, verify_raw
+from app.services.formula_answer import (
+    BACKSTOP_MARGIN_S,
+    BodyInvalid,
+    BodyUnreadable,
+    verify_raw,
+    within,
+)
 
 router = APIRouter(prefix="/v1", tags=["verify"], dependencies=[ApiKeyDep])
 
@@ -39,8 +45,9 @@ async def verify(request: Request, settings: SettingsDep) -> Any:
     limits = {**limits_of(settings), "verify_max_work": settings.verify_max_work}
     raw = await request.body()
     try:
-        return await pooled(request, verify_raw, raw, limits,
-                            backstop_s=settings.verify_time_budget_s)
+        budget = settings.verify_time_budget_s
+        return await pooled(request, within, budget, "verify_time_budget_s", verify_raw, raw,
+                            limits, backstop_s=budget + BACKSTOP_MARGIN_S)
     except BodyInvalid as exc:
         raise RequestValidationError(exc.errors) from None
     except BodyUnreadable as exc:
