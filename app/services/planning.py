@@ -23,6 +23,7 @@ the server (:func:`app.core.children.die_with_parent`), even after a ``kill -9``
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import multiprocessing
 import os
 import threading
@@ -46,10 +47,24 @@ class ClientGone(Exception):
     """The client left while its call was computing; the call was stopped."""
 
 
+NICE = 5
+"""How much lower the planning workers' CPU priority is than the server's: on a machine whose
+cores they keep busy (plans, verdicts, parses at their budgets), the event loop still gets
+the CPU first, and /healthz answers. On an idle core it costs nothing."""
+
+
+def _start_worker(parent: int) -> None:
+    """A planning worker's initializer: die with ``parent``, yield the CPU to it."""
+    die_with_parent(parent)
+    with contextlib.suppress(OSError):
+        os.nice(NICE)
+
+
 def new_executor(workers: int) -> ProcessPoolExecutor:
-    """A process pool whose workers are spawned (not forked) and die with this process."""
+    """A process pool whose workers are spawned (not forked), die with this process and run
+    at a lower priority (:data:`NICE`)."""
     return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=die_with_parent, initargs=(os.getpid(),))
+                               initializer=_start_worker, initargs=(os.getpid(),))
 
 
 WARM_UP_PLAN: dict[str, Any] = {
