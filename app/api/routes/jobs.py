@@ -268,21 +268,25 @@ class _CountedStream(StreamingResponse):
 async def _until_evicted(jobs: AsyncIterator[Any], ticket: _Ticket) -> AsyncIterator[Any]:
     """The items of ``jobs`` until the stream is evicted (then it just ends)."""
     evicted = asyncio.ensure_future(ticket.evicted.wait())
+    following: asyncio.Future[Any] | None = None
     try:
         while True:
             following = asyncio.ensure_future(anext(jobs))
             await asyncio.wait({following, evicted}, return_when=asyncio.FIRST_COMPLETED)
             if not following.done():
-                following.cancel()
-                with contextlib.suppress(asyncio.CancelledError, StopAsyncIteration):
-                    await following
                 return
             try:
-                yield following.result()
+                item = following.result()
             except StopAsyncIteration:
                 return
-    finally:
+            following = None
+            yield item
+    finally:  # ended, evicted, or the client left (cancelled): nothing keeps following
         evicted.cancel()
+        if following is not None and not following.done():
+            following.cancel()
+            with contextlib.suppress(asyncio.CancelledError, StopAsyncIteration):
+                await following
 
 
 @router.get(
