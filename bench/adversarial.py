@@ -29,8 +29,6 @@ import hashlib
 import http.client
 import json
 import multiprocessing
-import os
-import platform
 import socket
 import sqlite3
 import statistics
@@ -48,6 +46,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from app.models.plans import PAPER_PLAN_REQUEST  # noqa: E402
+from bench.record import environment  # noqa: E402
 from tests.contract.live import live_server, slow_plan  # noqa: E402
 
 PAPER: dict[str, Any] = PAPER_PLAN_REQUEST
@@ -400,7 +399,7 @@ def main() -> None:
     ap.add_argument("--clients", type=int, default=2, help="attacking threads")
     ap.add_argument("--only", nargs="*", default=[], help="attacks whose name contains this")
     args = ap.parse_args()
-    load = os.getloadavg()[0]
+    env = environment()  # load_1min: before the run
     if args.url:
         result = run(args.url, args.seconds, args.clients, args.only)
     else:
@@ -409,10 +408,8 @@ def main() -> None:
         ) as url:
             result = run(url, args.seconds, args.clients, args.only, Path(tmp))
     path = ROOT / "bench" / "results" / "adversarial.json"
-    path.write_text(json.dumps({"benchmark": "adversarial", "python": platform.python_version(),
+    path.write_text(json.dumps({"benchmark": "adversarial", **env,
                                 "seconds": args.seconds, "clients": args.clients,
-                                "cpus": os.cpu_count(),
-                                "load_before": load,
                                 "attacks": result}, indent=2) + "\n")
     print(f"wrote {path}")
 
