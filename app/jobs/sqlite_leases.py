@@ -58,25 +58,53 @@ def _owner_gone(worker: str | None) -> bool:
     return host == HOST and pid.isdigit() and not _pid_alive(int(pid))
 
 
-_BUSY = "(SELECT count(*) FROM jobs r WHERE r.status = 'running' AND r.client IS q.client)"
-"""The jobs that the client of the queued job ``q`` runs now (SQL)."""
-
-
 class LeasedStore(SqliteStore):
     """The SQLite job store with the transactions of its workers and their supervisor."""
 
     # -- the worker's side ------------------------------------------------------------------
 
+    per_client = 0
+    """Jobs one client may run at once (0: no cap); see :meth:`claim`."""
+
+    @staticmethod
+    def _running(db: sqlite3.Connection) -> dict[str | None, int]:
+        """Running jobs per client (a few rows: at most one per worker)."""
+        return dict(db.execute("SELECT client, count(*) FROM jobs WHERE status = 'running' "
+                               "GROUP BY client").fetchall())
+
     def has_queued(self) -> bool:
         """Whether a job waits that :meth:`claim` would take (a cheap read, before trying
         to claim)."""
-        cap = self.per_client if self.per_client > 0 else 1 << 30
-        return self._conn().execute(
-            f"SELECT 1 FROM jobs q WHERE q.status = 'queued' AND {_BUSY} < ? LIMIT 1",
-            (cap,)).fetchone() is not None
+        db = self._conn()
+        if self.per_client <= 0:
+            return db.execute(
+                "SELECT 1 FROM jobs WHERE status = 'queued' LIMIT 1").fetchone() is not None
+        running = self._running(db)
+        return any(running.get(client, 0) < self.per_client for (client,) in db.execute(
+            "SELECT DISTINCT client FROM jobs WHERE status = 'queued'"))
 
-    per_client = 0
-    """Jobs one client may run at once (0: no cap); see :meth:`claim`."""
+    def _pick(self, db: sqlite3.Connection) -> str | None:
+        """The queued job :meth:`claim` takes: the oldest job of the client running fewest
+        (below :attr:`per_client`), the oldest first among equals; one index-only pass over
+        the queue's clients (index ``jobs_by_client``)."""
+        running = self._running(db)
+        if not running:
+            row = db.execute("SELECT id FROM jobs WHERE status = 'queued' "
+                             "ORDER BY created_at, rowid LIMIT 1").fetchone()
+            return None if row is None else str(row[0])
+        cap = self.per_client if self.per_client > 0 else 1 << 30
+        best: tuple[int, float] | None = None
+        chosen: str | None = None
+        for client, oldest in db.execute("SELECT client, min(created_at) FROM jobs "
+                                         "WHERE status = 'queued' GROUP BY client"):
+            busy = running.get(client, 0)
+            if busy < cap and (best is None or (busy, oldest) < best):
+                best, chosen = (busy, oldest), client
+        if best is None:
+            return None
+        row = db.execute("SELECT id FROM jobs WHERE status = 'queued' AND client IS ? "
+                         "ORDER BY created_at, rowid LIMIT 1", (chosen,)).fetchone()
+        return None if row is None else str(row[0])
 
     def claim(self, worker: str) -> tuple[str, str, dict[str, Any]] | None:
         """Atomically take a queued job: ``(id, kind, inputs)``, or ``None``.
@@ -86,15 +114,15 @@ class LeasedStore(SqliteStore):
         :attr:`per_client` already (so another client's job, submitted later, finds a
         worker)."""
         now = time.time()
-        cap = self.per_client if self.per_client > 0 else 1 << 30
         with self._tx() as db:
+            chosen = self._pick(db)
+            if chosen is None:
+                return None
             row = db.execute(
                 "UPDATE jobs SET status = 'running', attempts = attempts + 1, worker = ?, "
                 "lease_until = ?, started_at = ?, updated_at = ?, progress = 0, error = NULL "
-                "WHERE id = (SELECT q.id FROM jobs q WHERE q.status = 'queued' "
-                f"            AND {_BUSY} < ? ORDER BY {_BUSY}, q.created_at, q.rowid LIMIT 1) "
-                "AND status = 'queued' RETURNING id, kind, inputs",
-                (worker, now + self.lease_s, now, now, cap),
+                "WHERE id = ? AND status = 'queued' RETURNING id, kind, inputs",
+                (worker, now + self.lease_s, now, now, chosen),
             ).fetchone()
         if row is None:
             return None

@@ -206,6 +206,8 @@ class SqliteStore(JobBackend):
                 if "client" not in columns:  # a store made before the column existed
                     with contextlib.suppress(sqlite3.OperationalError):  # another did it
                         db.execute("ALTER TABLE jobs ADD COLUMN client TEXT")
+                db.execute("CREATE INDEX IF NOT EXISTS jobs_by_client "
+                           "ON jobs (status, client, created_at)")  # per-client shares
                 self._schema = True
             self._local.db = db
         return db
