@@ -49,6 +49,7 @@ TITLES: dict[str, str] = {
     "jobs-unavailable": "The job store is unavailable",
     "warming-up": "The service is warming up",
     "too-many-streams": "Too many event streams are open",
+    "too-many-downloads": "Too many downloads are streaming",
     "request-timeout": "The request was too slow",
     "http-error": "HTTP error",
     "internal": "Internal server error",
@@ -124,7 +125,8 @@ def problem_responses(*statuses: int) -> dict[int | str, dict[str, Any]]:
     descriptions = {
         400: "Bad request", 401: "Missing or wrong API key", 404: "Not found",
         409: "Conflict", 413: "Request body too large", 422: "Malformed request",
-        429: "Too many jobs waiting", 503: "Every worker is busy; retry after the given delay",
+        429: "Too many requests of this kind (jobs waiting, streams, downloads); retry "
+             "after the given delay", 503: "Every worker is busy; retry after the given delay",
         500: "Internal server error",
     }
     return {
