@@ -1,6 +1,10 @@
 """The ``simulation`` runner: plan (when asked), then :func:`sim.run.execute.execute` the run.
 
-Inputs are ``{"request": <SimulationRequest body>, "limits": {...}}``. The result is
+Inputs are ``{"request": <SimulationRequest body>, "limits": {...}}``; the settings become
+domain objects once, here: the input bounds (``settings.limits``, ``max_input_force``,
+``options.wrench_limits``) one :class:`~sim.control.options.WrenchLimit` per agent
+(:func:`input_limits`), ``settings.numerics`` a :data:`sim.run.checked.NumericsMode` run by
+:func:`sim.run.checked.checked`. The result is
 ``{"plan": <PlanResponse body> | None, "simulated_time": s, "outcome": {...}, "warnings":
 [...], "execution": <ExecutionResult.as_dict()>}`` (``outcome`` from
 :func:`sim.verdicts.outcome.outcome`: ``satisfied`` or ``violated`` with the first failed verdict;
@@ -99,26 +103,57 @@ def _system(settings: dict[str, Any]) -> Any:
     return system
 
 
-def _controller(settings: dict[str, Any]) -> tuple[Any, Any]:
-    import math
-
+def _controller(settings: dict[str, Any], n: int) -> tuple[Any, Any]:
+    """The gains and the options of the wire settings, the input bounds of
+    ``settings.limits``, ``settings.max_input_force`` and ``options.wrench_limits`` merged
+    into one :class:`~sim.control.options.WrenchLimit` per agent (the smallest bound given)."""
     from sim.control.funnel import Gains
-    from sim.control.options import ControllerOptions, WrenchLimit
+    from sim.control.options import ControllerOptions
 
     g = dict(settings.get("gains") or {})
     fields: dict[str, Any] = {k: tuple(v) if isinstance(v, list) else v for k, v in g.items()}
     gains = Gains(**fields)
     o = settings.get("options") or {}
-    limits = o.get("wrench_limits")
     options = ControllerOptions(
         feedforward=bool(o.get("feedforward", False)),
         euclidean_funnel=bool(o.get("euclidean_funnel", False)),
         internal_force=None if o.get("internal_force") is None else tuple(o["internal_force"]),
-        wrench_limits=None if limits is None else tuple(
-            WrenchLimit(w.get("force") or math.inf, w.get("torque") or math.inf)
-            for w in limits),
+        wrench_limits=input_limits(settings, n),
     )
     return gains, options
+
+
+def input_limits(settings: dict[str, Any], n: int) -> Any:
+    """The per-agent bounds (``tuple[WrenchLimit, ...]``, ``None`` when no bound is given)
+    of ``settings.limits``, ``settings.max_input_force`` and ``options.wrench_limits``."""
+    import math
+
+    from sim.control.options import WrenchLimit
+
+    force, torque = [math.inf] * n, [math.inf] * n
+    given = False
+
+    def merge(into: list[float], value: Any) -> None:
+        nonlocal given
+        if value is None:
+            return
+        values = value if isinstance(value, list) else [value] * n
+        for k, v in enumerate(values):
+            if v is not None:
+                into[k] = min(into[k], float(v))
+                given = True
+
+    lim = settings.get("limits") or {}
+    merge(force, lim.get("force"))
+    merge(torque, lim.get("torque"))
+    merge(force, settings.get("max_input_force"))
+    per = (settings.get("options") or {}).get("wrench_limits")
+    if per is not None:
+        merge(force, [w.get("force") for w in per])
+        merge(torque, [w.get("torque") for w in per])
+    if not given:
+        return None
+    return tuple(WrenchLimit(f, t) for f, t in zip(force, torque, strict=True))
 
 
 def _plots(result: Any, make: bool, formats: list[str], progress: Progress,
@@ -158,8 +193,8 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     from app.services.convert import number, parse_task, run_plan, workspace_from
     from planner.search import obstacles_of
     from sim.errors import SimulationError
-    from sim.run.execute import execute
-    from sim.verdicts.outcome import DEFAULT_MAX_FORCE, outcome, warnings
+    from sim.run.checked import execute_checked, numerics_mode
+    from sim.verdicts.outcome import outcome, warnings
 
     request, limits = inputs["request"], inputs["limits"]
     plan_out = None
@@ -186,7 +221,9 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
                         limits.get("max_label_cells", 1_000_000))
     run = _timed_run(ws, run_data)
     settings = request.get("settings") or {}
-    gains, options = _controller(settings)
+    system = _system(settings)
+    gains, options = _controller(settings, len(system.agents))
+    numerics = numerics_mode(str(settings.get("numerics", "checked")))
     x0 = None
     if position is not None:
         p = [float(number(v, "initial.position")) for v in position]
@@ -202,19 +239,20 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
         progress((1.0 - share) * fraction)
 
     common: dict[str, Any] = dict(
-        system=_system(settings), initial_state=x0, gains=gains, options=options,
+        system=system, initial_state=x0, gains=gains, options=options,
         cycles=cycles, formula=f, obstacles=frozenset(obstacles),
         profile=settings.get("profile", "quintic"),
-        sample_rate=float(settings.get("sample_rate", 20.0)), progress=sim_progress)
+        sample_rate=float(settings.get("sample_rate", 20.0)))
     try:
         if settings.get("plant", "lumped") == "mujoco":
-            result = _robots(run, ws, settings, common)
+            result = _robots(run, ws, settings, common, numerics, sim_progress)
         else:
-            result = execute(run, ws, **common)
+            result = execute_checked(run, ws, numerics=numerics, progress=sim_progress,
+                                     **common)
     except SimulationError as exc:
         raise JobFailed(f"{type(exc).__name__}: {exc}") from None
     execution = result.as_dict(include_samples=bool(settings.get("include_samples", False)))
-    notes = warnings(result, float(settings.get("max_input_force", DEFAULT_MAX_FORCE)))
+    notes = warnings(result)
     artifacts: Artifacts = {}
     if execution.get("samples") is not None:
         from app.jobs.samples import ndjson, values
@@ -255,19 +293,27 @@ def _with_robots(found: dict[str, Any], summary: dict[str, Any]) -> dict[str, An
             "cause": first["why"]}
 
 
-def _robots(run: Any, ws: Any, settings: dict[str, Any], common: dict[str, Any]) -> Any:
-    """The run executed by robots in MuJoCo (``settings.plant = "mujoco"``)."""
+def _robots(run: Any, ws: Any, settings: dict[str, Any], common: dict[str, Any],
+            numerics: Any, progress: Progress) -> Any:
+    """The run executed by robots in MuJoCo (``settings.plant = "mujoco"``), checked (the
+    same engine settings with the timestep halved) unless ``numerics`` is ``"fast"``."""
     import numpy as np
 
     from sim.plants.mujoco_plant import EngineSettings
+    from sim.run.checked import checked, refine_timestep, timestep_label
     from sim.run.robots import execute_robots
 
     if common["initial_state"] is None:
         c = ws.region(run.prefix[0].region).center
         common["initial_state"] = np.array([float(v) for v in c] + [0.0] * 9)
     engine = EngineSettings(timestep=float(settings.get("timestep", 0.0005)))
-    return execute_robots(run, ws, robots=settings.get("robots", "paper"), engine=engine,
-                          **common)
+
+    def one(e: Any, p: Any) -> Any:
+        return execute_robots(run, ws, robots=settings.get("robots", "paper"), engine=e,
+                              progress=p, **common)
+
+    return checked(one, engine, refine=refine_timestep, label=timestep_label,
+                   numerics=numerics, progress=progress)
 
 
 def _pictures(result: Any, out: dict[str, Any]) -> Artifacts:

@@ -63,17 +63,24 @@ class JobLinks(Out):
 class JobOutcome(Out):
     """What a simulation job found, next to its status (``succeeded`` only says it ran)."""
 
-    verdict: Literal["satisfied", "violated", "not-run"] = Field(
+    verdict: Literal["satisfied", "violated", "undetermined", "not-run"] = Field(
         ..., description="'satisfied': every verdict held (the MITL one too, when checked); "
-        "'violated': one failed (see failed_verdict, time, cause); 'not-run': the job failed "
-        "or was cancelled before an execution (see cause).", examples=["violated"])
+        "'violated': one failed (see failed_verdict, time, cause); 'undetermined': the "
+        "numerics cannot decide (a solver stall, whatever the margin, or a convergence check "
+        "that did not converge; see cause and advice), never violated, never satisfied; "
+        "'not-run': the job failed or was cancelled before an execution (see cause).",
+        examples=["violated"])
     failed_verdict: str | None = Field(
         None, description="The first verdict to fail: 'initial', 'funnel_s', 'funnel_v', "
-        "'tube', 'containment', 'arrival', 'obstacles', 'wrench_limits', 'completed' or "
+        "'tube', 'containment', 'arrival', 'obstacles', 'input_limits', 'completed' or "
         "'mitl'.", examples=["funnel_s"])
     time: float | None = Field(None, description="When it failed (simulated s); none for "
                                "the MITL verdict.", examples=[3.25])
     cause: str | None = Field(None, description="Why, in words.")
+    numerics: Literal["converged", "not converged", "unchecked"] | None = Field(
+        None, description="The convergence check (settings.numerics): 'converged', 'not "
+        "converged' (the cause says what moved) or 'unchecked' ('fast').")
+    advice: str | None = Field(None, description="What to do about an undetermined outcome.")
 
 
 class JobSummary(Out):

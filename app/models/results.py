@@ -25,10 +25,15 @@ class VerdictOut(Out):
     name: str = Field(..., description="'initial', 'funnel_s', 'funnel_v', 'tube', "
                       "'containment', 'arrival', 'obstacles', 'completed', ...")
     holds: bool
-    margin: float | None = Field(..., description="How far from failing, in 'unit'; null "
-                                 "when it does not apply.")
+    status: Literal["holds", "fails", "undetermined"] = Field(
+        ..., description="'undetermined': the run cannot judge it (no accepted step, or a "
+        "transition a numerical failure left unfinished); never a violation.")
+    margin: float | None = Field(..., description="How far from failing, in 'unit'; for a "
+                                 "failed verdict its value where it first failed (<= 0); "
+                                 "null when it does not apply.")
     unit: str = Field(..., description="'m', '1' (normalised errors), or '' (none).")
-    at: float | None = Field(..., description="The worst instant (s).")
+    at: float | None = Field(..., description="The worst instant (s); for a failed verdict, "
+                             "where it first failed.")
     detail: str = Field(..., description="Where or what (the worst DOF, the regions, ...).")
     first_failure: float | None = Field(
         None, description="When it first failed (s); null while it holds.")
@@ -58,6 +63,8 @@ class PeakInputOut(Out):
     force_at: float | None
     moment_norm: float
     torque_norm: float
+    until: float | None = Field(None, description="A failed run's peaks run up to its "
+                                "failure, at this time (s); null: the whole run.")
 
 
 class ForceRatioOut(Out):
@@ -101,6 +108,56 @@ class FailureOut(Out):
     solver: dict[str, Any] = Field(..., description="Solver settings and work.")
 
 
+class NumericsRunOut(Out):
+    """One resolution of the convergence check."""
+
+    label: str = Field(..., description="'rtol 1e-06, atol 1e-09' or 'dt 0.0005 s'.")
+    outcome: str | None = None
+    failed_verdict: str | None = None
+    time: float | None = None
+    steps: int | None = None
+    wall_time: float | None = None
+    failure: dict[str, Any] | None = None
+
+
+class NumericsVerdictOut(Out):
+    """A verdict at both resolutions: [run, refined] statuses, [run, refined, change]."""
+
+    name: str
+    status: list[str | None]
+    margin: list[Num]
+    first_failure: list[Num]
+    converged: bool
+
+
+class NumericsPeakOut(Out):
+    """An agent's peaks at both resolutions: [run, refined, change, relative change]."""
+
+    agent: int
+    name: str
+    judged: bool = Field(..., description="False for a failed run: its peaks run up to the "
+                         "failure, reported but not judged.")
+    until: list[Num]
+    force_norm: list[float]
+    torque_norm: list[float]
+    converged: bool
+
+
+class NumericsOut(Out):
+    """The convergence check (settings.numerics)."""
+
+    mode: Literal["checked", "fast"]
+    status: Literal["converged", "not converged", "unchecked"]
+    converged: bool | None
+    moved: list[str] = Field(..., description="What moved beyond the bounds, in words.")
+    run: NumericsRunOut
+    refined: NumericsRunOut | None
+    verdicts: list[NumericsVerdictOut]
+    peaks: list[NumericsPeakOut]
+    bounds: dict[str, float]
+    duration: float | None = None
+
+
 class SummaryOut(Out):
     """The run's verdicts and figures."""
 
@@ -116,9 +173,12 @@ class SummaryOut(Out):
     wall_time: float = Field(..., description="Seconds it took.")
     real_time_factor: float | None
     failure: FailureOut | None
+    peaks_until: float | None = Field(None, description="A failed run's peaks run up to "
+                                      "its failure, at this time (s).")
+    numerics: NumericsOut | None = Field(None, description="The convergence check.")
     warnings: list[str] = Field(
         default_factory=list, description="Near misses worth a look (a funnel margin below "
-        "1e-3, a peak force over settings.max_input_force), each naming a fix.")
+        "1e-3), each naming a fix.")
 
 
 class TransitionOut(Out):

@@ -63,7 +63,7 @@ class GainsIn(Strict):
 
 
 class WrenchLimitIn(Strict):
-    """Per-agent bounds, checked (a verdict) but never applied."""
+    """Per-agent bounds, checked (the ``input_limits`` verdict) but never applied."""
 
     force: float | None = Field(None, gt=0, description="Bound on ||f_i|| (N); none: no bound.")
     torque: float | None = Field(None, gt=0, description="Bound on ||tau_i|| (N m).")
@@ -82,7 +82,25 @@ class ControllerOptionsIn(Strict):
         "unchanged.")
     wrench_limits: list[WrenchLimitIn] | None = Field(
         None, min_length=1, max_length=16,
-        description="Not in the paper: per-agent wrench bounds, only checked.")
+        description="Not in the paper: per-agent wrench bounds, only checked (the "
+        "'input_limits' verdict, like settings.limits; where both give a bound, the smaller "
+        "holds).")
+
+
+Bound = Annotated[float, Field(gt=0)]
+
+
+class LimitsIn(Strict):
+    """Bounds on every agent's inputs, judged by the verdict ``input_limits``: a run over a
+    bound is violated there (where, when, by how much), never satisfied. The paper states no
+    limits: by default there is none."""
+
+    force: Bound | Annotated[list[Bound], Field(min_length=1, max_length=16)] | None = Field(
+        None, description="Bound on ||f_i|| (N): one number for every agent, or one per "
+        "agent; none: no bound.", examples=[100.0])
+    torque: Bound | Annotated[list[Bound], Field(min_length=1, max_length=16)] | None = Field(
+        None, description="Bound on ||tau_i|| (N m): one number for every agent, or one per "
+        "agent; none: no bound.")
 
 
 class ObjectIn(Strict):
@@ -187,9 +205,21 @@ class SimulationSettingsIn(Strict):
         None, description="Propositions whose regions must never be touched (the "
         "'obstacles' verdict). Default: those the formula forbids everywhere, i.e. p in a "
         "top-level invariant G !p or G (!p & !q ...); 'obs' when there is no formula.")
-    max_input_force: float = Field(
-        100.0, gt=0, description="Warn when an agent's peak force ||f_i|| is above this (N); "
-        "only a warning, never applied.")
+    max_input_force: float | None = Field(
+        None, gt=0, description="A bound on every agent's ||f_i|| (N), as limits.force: a "
+        "run over it fails the verdict 'input_limits'. None (default): no bound (the paper "
+        "states none).")
+    limits: LimitsIn | None = Field(
+        None, description="Bounds on every agent's force and torque, judged by the verdict "
+        "'input_limits' (never applied: the run judged is the unclipped one). None "
+        "(default): no bound (the paper states none).")
+    numerics: Literal["checked", "fast"] = Field(
+        "checked", description="'checked' (default): the run is repeated at a refined "
+        "resolution (lumped plant: rtol and atol divided by 10; mujoco: the timestep halved, "
+        "the physics unchanged) and the outcome says 'converged', or 'not converged' "
+        "(then 'undetermined') with what moved: the outcome, a verdict's status, a first "
+        "failure by over 1 % of the run, a margin by over 1e-3 + 2 %, a completed run's "
+        "peak force or torque by over 2 %. 'fast': one run, labelled 'unchecked'.")
     include_samples: bool = Field(False, description="Include the sampled traces in the "
                                   "result (large: 50 + 6 N numbers per sample for N agents).")
     plots: bool = Field(True, description="Render the plots (workspace, tracking, tube, "
@@ -219,6 +249,12 @@ class SimulationSettingsIn(Strict):
         if limits is not None and len(limits) != n:
             raise ValueError(f"options.wrench_limits: {len(limits)} limits for {n} agents "
                              "(one per agent)")
+        bounds = self.limits
+        for name in ("force", "torque"):
+            given = None if bounds is None else getattr(bounds, name)
+            if isinstance(given, list) and len(given) != n:
+                raise ValueError(f"limits.{name}: {len(given)} bounds for {n} agents (one "
+                                 "number for all, or one per agent)")
         return self
 
 

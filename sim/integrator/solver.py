@@ -73,8 +73,8 @@ class SolverSettings:
     see :data:`SOLVERS`), tolerances,
     ``max_step`` (s), ``first_step`` (s) after each switch, ``jacobian`` (``"fused"``,
     ``"plant"`` or ``"finite-difference"``, see :class:`~sim.plants.closed_loop.ClosedLoop`),
-    ``boundary_tolerance`` (a stall or crossing with ``1 - max |xi|`` below it counts as a
-    genuine exit), ``boundary_band`` (so does a stall within it), ``min_step`` (s) and
+    ``boundary_tolerance`` and ``boundary_band`` (a stall with ``1 - max |xi|`` below them is
+    reported as pressed against the funnel; it stays a numerical failure), ``min_step`` (s) and
     ``max_steps`` (per transition): a solver below the one or past the other has stalled.
     ``core`` is ``"compiled"`` (default: the numba core of :mod:`sim.run.core` runs the
     integration when it applies, see :meth:`compiled`) or ``"reference"`` (the pure-Python

@@ -19,16 +19,15 @@ with a smaller step.
 on the step's interpolant). Causes of a failure:
 
 * *infeasible start*: the errors at a switch are outside the new funnels;
-* *genuine*: the solver stalled (step below ``min_step``, or SciPy's own failure) or the
-  event fired, and either ``1 - max |xi|`` was below ``boundary_tolerance`` (1e-12) at
-  the last accepted step, or the solver stalled with it below ``boundary_band`` (1e-6:
-  the error pressed against its bound while the input needed to hold it explodes), or the
-  transition needs ``|eps_s| ~ max |x_d_dot| / g_s`` above 30 (no feedforward), i.e.
-  ``|xi_s|`` closer to 1 than a double resolves, or a pitch reached the roll-pitch-yaw
-  guard. The continuous-time law never leaves its funnel, but it cannot hold it at double
-  precision when ``g_s`` is too small for the speed of ``p_d`` or a transition is too
-  short;
-* *numerical*: any other solver failure or crossing (tighten the tolerances).
+* *genuine*: the crossing is located: ``1 - max |xi|`` reached 0 within an accepted
+  (error-controlled) step and the bisection brackets it there, or a pitch reached the
+  roll-pitch-yaw guard. With ``numerics="checked"`` (:mod:`sim.run.checked`) a refined run must
+  reproduce it for the verdict to stand;
+* *numerical*: the solver stalled (a step below ``min_step`` or the spacing of doubles,
+  ``max_steps``, SciPy's own failure), **whatever the margin** (a stall with the error pressed
+  against its funnel is still a stall: the continuous-time law never leaves its funnel, the
+  arithmetic gave up). The outcome is then *undetermined*, never violated, never satisfied,
+  with the advice to tighten the tolerances.
 
 Nothing is clipped.
 
@@ -102,27 +101,38 @@ def _failure(loop: ClosedLoop, rec: TransitionRecord, t: float, x: FloatArray, c
 
 def _cause(loop: ClosedLoop, gap: float, solver: SolverSettings,
            x: FloatArray | None = None, t: float | None = None) -> tuple[Cause, str]:
-    """Classify a stall (``x``, ``t`` given) or a crossing with ``1 - max |xi| = gap`` at the
-    last accepted step."""
-    if gap < solver.boundary_tolerance:
-        return "genuine", "the error reached its funnel boundary"
-    if x is not None and loop.pitch_margin(x) < 1e-3:
+    """Classify a stall (``x``, ``t`` given) or a located crossing (the event: ``1 - max |xi|``
+    reached 0 within an accepted step, bracketed there by bisection; ``gap`` is its value at
+    the last accepted step before it).
+
+    A crossing is *genuine*: the error-controlled step places it within the tolerances (the
+    convergence check of :mod:`sim.run.checked` then asks a refined run to reproduce it). A
+    stall (a step below ``min_step`` or the spacing of doubles, ``max_steps``, a solver that
+    gives up) is *numerical* whatever the margin: the solver stopped, the closed loop did not
+    fail; only a pitch at the roll-pitch-yaw guard (the state really reached the end of the
+    angles' range) is genuine.
+    """
+    if x is None:
+        return "genuine", "the error reached its funnel boundary (located within an accepted step)"
+    if loop.pitch_margin(x) < 1e-3:
         return "genuine", ("a pitch reached the roll-pitch-yaw guard "
                            f"({math.degrees(loop.fast.limit):g} deg): kinematic singularity")
     demand = loop.demand()
     if demand > EPS_REPRESENTABLE:
-        return "genuine", (
+        return "numerical", (
             f"following p_d needs |eps_s| ~ {demand:.3g} (peak |x_d_dot| / g_s without "
             f"feedforward), i.e. |xi_s| within exp(-{demand:.3g}) of 1, beyond double "
-            "precision: the funnel cannot be held; raise g_s, slow the transition down "
-            "or use feedforward")
-    if x is not None and t is not None and gap < solver.boundary_band:
-        w = loop.ctrl.net_wrench(t, x, loop.funnel)
-        size = "" if w is None else f" (|net force| = {float(np.linalg.norm(w[:3])):.3g} N)"
-        return "genuine", (
-            "the error is pressed against its funnel and the input needed to hold it grows "
-            f"without bound{size}: the agents cannot follow this transition with these gains")
-    return "numerical", "the solver failed away from the funnel boundary; tighten tolerances"
+            "precision: the numerics cannot decide whether the funnel holds; raise g_s, slow "
+            "the transition down or use feedforward")
+    near = (" with the error close to its funnel (1 - max|xi| below boundary_band = "
+            f"{solver.boundary_band:g})" if gap < solver.boundary_band else "")
+    return "numerical", (f"the solver gave up{near}: the numerics cannot decide this run; "
+                         f"{TIGHTEN}")
+
+
+TIGHTEN = ("tighten the tolerances (solver rtol and atol 10 times smaller) or lower "
+           "min_step; a stall says nothing about the controller")
+"""The advice of a numerical failure."""
 
 
 EPS_REPRESENTABLE = 30.0

@@ -100,12 +100,20 @@ class Verdict:
     detail: str = ""
     first_failure: float | None = None
     """The first instant (s) where the margin was not positive; ``None`` when it holds."""
+    undetermined: bool = False
+    """The run cannot judge it (``holds`` is then false but it is not violated): no accepted
+    step, or a transition a numerical failure left unfinished."""
+
+    @property
+    def status(self) -> str:
+        """``"holds"``, ``"fails"`` or ``"undetermined"``."""
+        return "holds" if self.holds else "undetermined" if self.undetermined else "fails"
 
     def as_dict(self) -> dict[str, object]:
         """Plain-JSON view."""
-        out = plain({"name": self.name, "holds": self.holds, "margin": self.margin,
-                     "unit": self.unit, "at": self.at, "detail": self.detail,
-                     "first_failure": self.first_failure})
+        out = plain({"name": self.name, "holds": self.holds, "status": self.status,
+                     "margin": self.margin, "unit": self.unit, "at": self.at,
+                     "detail": self.detail, "first_failure": self.first_failure})
         assert isinstance(out, dict)
         return out
 
@@ -115,10 +123,10 @@ class Failure:
     """Why an execution stopped early.
 
     ``cause``: ``"infeasible start"`` (the errors at a switch are outside the new funnels),
-    ``"genuine"`` (an error reached its funnel boundary: ``1 - max |xi|`` hit 0, or the
-    solver stalled with it below ``boundary_tolerance``), or ``"numerical"`` (the solver
-    failed away from the boundary). ``dof`` names the worst normalized error; ``xi``, ``e``,
-    ``rho`` are the 12 values ``[s; v]`` at ``time`` (s).
+    ``"genuine"`` (a located crossing: ``1 - max |xi|`` reached 0 within an accepted step, or a
+    pitch at the roll-pitch-yaw guard), or ``"numerical"`` (the solver stalled, whatever the
+    margin: the run's outcome is then undetermined). ``dof`` names the worst normalized
+    error; ``xi``, ``e``, ``rho`` are the 12 values ``[s; v]`` at ``time`` (s).
     """
 
     transition: int

@@ -12,8 +12,14 @@ at the samples, so the 10-30 ms spikes after a switch are not missed):
   margin)`` (m);
 * ``obstacles``: the ball never touches a region labelled with an obstacle proposition;
   margin = distance to the nearest such cell minus ``L_hat`` (m);
-* ``wrench_limits`` (when limits are given): ``max ||f_i||`` and ``max ||tau_i||`` within the
-  limits; margin = smallest ``1 - peak / limit``.
+* ``input_limits`` (when limits are given, see :class:`~sim.control.options.WrenchLimit`):
+  every ``||f_i||`` and ``||tau_i||`` within its agent's bounds; margin ``1 - norm / bound``;
+  the detail says which agent and input, when it was first exceeded and by how much.
+
+A failed verdict's figures are taken at its failure: its margin is the value where it first
+fails (<= 0) and ``at`` that time, not the smallest value of an earlier, healthier moment.
+A verdict that cannot be judged (no accepted step, a transition a numerical failure left
+unfinished) says ``undetermined``.
 
 The MITL verdict (:mod:`sim.verdicts.mitl_verdict`) reads the regions reached at the switch times
 (Definition 1), followed by the plan's cycle, as a lasso word, and evaluates the formula
@@ -37,6 +43,7 @@ from grammar.ast import Formula
 from grammar.printers import to_ascii
 from planner import TimedRun, Visit, Workspace
 from sim.control.controller import PPCController
+from sim.control.options import WrenchLimit
 from sim.integrator.solver import SolverSettings
 from sim.model.kinematics import FloatArray
 from sim.model.params import CoupledSystem
@@ -157,9 +164,26 @@ def _trace(ctrl: PPCController, geo: Geometry, records: list[TransitionRecord],
                  z6, np.zeros((0, n_a, 6)), np.zeros((0, n_a, 3)), np.zeros(0, int))
 
 
-def _worst(values: FloatArray, t: FloatArray) -> tuple[float, float]:
-    k = int(np.argmin(values))
-    return float(values[k]), float(t[k])
+def _worst(values: FloatArray, t: FloatArray) -> tuple[float | None, float | None]:
+    """The verdict's figure: where it fails first (rows in any order), its value there
+    (<= 0) and its time; else its smallest value and when. ``(None, None)`` with no rows
+    (a transition that stopped at its first step)."""
+    k = _index(values, t)
+    return (None, None) if k is None else (float(values[k]), float(t[k]))
+
+
+def _index(values: FloatArray, t: FloatArray) -> int | None:
+    """The row of :func:`_worst`."""
+    if values.size == 0:
+        return None
+    bad = np.flatnonzero(~(values > 0.0))
+    if bad.size:
+        return int(bad[np.argmin(t[bad])])
+    return int(np.argmin(values))
+
+
+def _holds(m: float | None) -> bool:
+    return m is not None and m > 0.0
 
 
 def _first(values: FloatArray, t: FloatArray) -> float | None:
@@ -176,22 +200,25 @@ def _transition_verdicts(
     for name, xi in (("funnel_s", tr.xi_s), ("funnel_v", tr.xi_v)):
         gap = 1.0 - np.abs(xi).max(axis=1)
         m, at = _worst(gap, tr.t)
-        k = int(np.argmax(np.abs(xi[int(np.argmin(gap))])))
-        out.append(Verdict(name, bool(np.all(gap > 0.0)), m, "1", at,
-                           f"worst DOF {('x', 'y', 'z', 'roll', 'pitch', 'yaw')[k]}",
-                           _first(gap, tr.t)))
+        row = _index(gap, tr.t)
+        k = 0 if row is None else int(np.argmax(np.abs(xi[row])))
+        out.append(Verdict(name, _holds(m), m, "1", at,
+                           f"worst DOF {('x', 'y', 'z', 'roll', 'pitch', 'yaw')[k]}"
+                           if row is not None else "no accepted step",
+                           _first(gap, tr.t), undetermined=row is None))
     dim = geo.dim
     dist = np.linalg.norm(tr.x[:, :dim] - tr.x_d[:, :dim], axis=1)
     m, at = _worst(geo.l0 - dist, tr.t)
-    out.append(Verdict("tube", m > 0.0, m, "m", at,
+    out.append(Verdict("tube", _holds(m), m, "m", at,
                        f"max ||p_O - p_d|| = {float(dist.max()):.6g} m"
-                       + (" in x-y" if dim == 2 else ""), _first(geo.l0 - dist, tr.t)))
+                       + (" in x-y" if dim == 2 else "") if len(dist) else "no accepted step",
+                       _first(geo.l0 - dist, tr.t), undetermined=not len(dist)))
     lo, hi = geo.union(rec.source, rec.target)
     box = geo.box_margin(tr.x[:, :3], lo, hi)
     m, at = _worst(box, tr.t)
-    out.append(Verdict("containment", m > 0.0, m, "m", at,
+    out.append(Verdict("containment", _holds(m), m, "m", at,
                        f"B(p_O, L_hat) in pi_{rec.source} u pi_{rec.target}",
-                       _first(box, tr.t)))
+                       _first(box, tr.t), undetermined=not len(box)))
     if rec.completed:
         m = geo.definition1(rec.x_end[:3], rec.target)
         out.append(Verdict("arrival", m > 0.0, m, "m", rec.t1,
@@ -199,55 +226,89 @@ def _transition_verdicts(
                            None if m > 0.0 else rec.t1))
     else:
         out.append(Verdict("arrival", False, None, "m", rec.t1, "transition not completed",
-                           rec.t1))
+                           rec.t1, undetermined=True))
     if obstacle_ids:
         d = np.min([geo.distance(tr.x[:, :3], r) for r in obstacle_ids], axis=0) - geo.l_hat
         m, at = _worst(d, tr.t)
-        out.append(Verdict("obstacles", m > 0.0, m, "m", at,
+        out.append(Verdict("obstacles", _holds(m), m, "m", at,
                            f"cells {sorted(obstacle_ids)} never touched by B(p_O, L_hat)",
-                           _first(d, tr.t)))
+                           _first(d, tr.t), undetermined=not len(d)))
     else:
         out.append(Verdict("obstacles", True, None, "m", None, "no obstacle cells"))
     limits = ctrl.options.wrench_limits
     if limits is not None:
-        f_norm = np.linalg.norm(tr.u[..., :3], axis=2)
-        t_norm = np.linalg.norm(tr.torque, axis=2)
-        margins = []
-        for i, lim in enumerate(limits):
-            margins.append(1.0 - f_norm[:, i] / lim.force)
-            margins.append(1.0 - t_norm[:, i] / lim.torque)
-        stack = np.vstack(margins)
-        flat = stack.min(axis=0)
-        m, at = _worst(flat, tr.t)
-        k = int(np.argmin(stack[:, int(np.argmin(flat))]))
-        first = tr.t[np.flatnonzero(flat <= 0.0)[0]] if np.any(flat <= 0.0) else None
-        detail = (f"agent {k // 2 + 1} {'force' if k % 2 == 0 else 'torque'} is the tightest"
-                  + (f"; first exceeded at t = {first:.6g} s" if first is not None else ""))
-        out.append(Verdict("wrench_limits", m > 0.0, m, "1", at, detail, _first(flat, tr.t)))
+        out.append(_limits_verdict(tr, limits))
     return out
+
+
+def _limits_verdict(tr: Trace, limits: tuple[WrenchLimit, ...]) -> Verdict:
+    """``input_limits``: every agent's ``||f_i||`` and ``||tau_i||`` within its bounds; margin
+    ``1 - norm / bound`` (the smallest, or its value where a bound is first exceeded); the
+    detail says which agent and input, when, and by how much (the peak over the bound)."""
+    if not len(tr):
+        return Verdict("input_limits", False, None, "1", None, "no accepted step",
+                       undetermined=True)
+    norms = {"force": (np.linalg.norm(tr.u[..., :3], axis=2), "||f||", "N"),
+             "torque": (np.linalg.norm(tr.torque, axis=2), "||tau||", "N m")}
+    rows, names = [], []
+    for i, lim in enumerate(limits):
+        for kind, bound in (("force", lim.force), ("torque", lim.torque)):
+            rows.append(1.0 - norms[kind][0][:, i] / bound)
+            names.append((i, kind, bound))
+    stack = np.vstack(rows)
+    flat = stack.min(axis=0)
+    m, at = _worst(flat, tr.t)
+    row = _index(flat, tr.t)
+    assert row is not None
+    k = int(np.argmin(stack[:, row]))
+    i, kind, bound = names[k]
+    norm, sym, unit = norms[kind]
+    peak_row = int(np.argmax(norm[:, i]))
+    peak = float(norm[peak_row, i])
+    first = _first(flat, tr.t)
+    if first is None:
+        detail = (f"agent {i + 1} {kind} is the tightest: peak {sym} = {peak:.6g} {unit} at "
+                  f"t = {float(tr.t[peak_row]):.6g} s against its bound {bound:g} {unit}")
+    else:
+        detail = (f"agent {i + 1} {kind} {sym} first exceeded its bound {bound:g} {unit} at "
+                  f"t = {first:.6g} s; its peak {peak:.6g} {unit} at "
+                  f"t = {float(tr.t[peak_row]):.6g} s is over it by {peak - bound:.6g} {unit} "
+                  f"({peak / bound:.3g} times the bound)")
+    return Verdict("input_limits", _holds(m), m, "1", at, detail, first)
 
 
 def _combine(per: list[list[Verdict]], records: list[TransitionRecord]) -> list[Verdict]:
     """The run's verdicts: the worst margin over the transitions; a failed one says where it
-    failed first (its earliest failing instant and transition), then its worst."""
+    failed first (its earliest failing instant and transition) and takes its figures there
+    (margin <= 0, ``at`` = that instant); one left undetermined by a transition that could not
+    be judged, and failed nowhere, is undetermined."""
     out = []
     names = [v.name for v in per[0]] if per else []
     for k, name in enumerate(names):
         vs = [p[k] for p in per]
         with_margin = [v for v in vs if v.margin is not None]
         worst = min(with_margin, key=lambda v: v.margin or 0.0) if with_margin else vs[0]
-        failed = [(v, rec) for v, rec in zip(vs, records, strict=True) if not v.holds]
+        failed = [(v, rec) for v, rec in zip(vs, records, strict=True)
+                  if not v.holds and not v.undetermined]
         first: float | None = None
-        detail = worst.detail
+        detail, margin, at = worst.detail, worst.margin, worst.at
         if failed:
             v0, r0 = min(failed, key=lambda f: (math.inf if f[0].first_failure is None
                                                  else f[0].first_failure))
             first = v0.first_failure if v0.first_failure is not None else v0.at
+            margin, at = v0.margin, v0.at if v0.at is not None else first
             when = "" if first is None else f" at t = {first:.6g} s"
             detail = (f"fails first{when} in transition {r0.source} -> {r0.target}"
-                      + (f"; worst at t = {worst.at:.6g} s" if worst.at is not None else "")
-                      + (f"; {worst.detail}" if worst.detail else ""))
-        out.append(Verdict(name, not failed, worst.margin, worst.unit, worst.at, detail, first))
+                      + (f"; {v0.detail}" if v0.detail else ""))
+            out.append(Verdict(name, False, margin, worst.unit, at, detail, first))
+            continue
+        open_ = [v for v in vs if v.undetermined]
+        if open_:
+            out.append(Verdict(name, False, margin, worst.unit, at,
+                               f"undetermined: {open_[0].detail}", open_[0].first_failure,
+                               undetermined=True))
+            continue
+        out.append(Verdict(name, True, margin, worst.unit, at, detail, None))
     return out
 
 
@@ -258,10 +319,14 @@ def _with_failure(verdicts: list[Verdict], failure: Failure | None) -> list[Verd
     if failure is None or failure.dof is None or failure.cause == "numerical":
         return verdicts
     name = "funnel_s" if failure.dof.startswith("e_s") else "funnel_v"
+    part = failure.xi[:6] if name == "funnel_s" else failure.xi[6:]
+    finite = [abs(x) for x in part if math.isfinite(x)]
+    at_failure = min(0.0, 1.0 - max(finite)) if finite else 0.0
     out = []
     for v in verdicts:
-        if v.name == name and v.holds:
-            v = replace(v, holds=False, first_failure=failure.time,
+        if v.name == name and (v.holds or v.undetermined):
+            v = replace(v, holds=False, undetermined=False, first_failure=failure.time,
+                        margin=at_failure, at=failure.time,
                         detail=f"{failure.dof} reached its funnel at t = {failure.time:.6g} s "
                                f"({failure.cause}; the run stopped there)")
         out.append(v)
@@ -368,7 +433,9 @@ def build_result(
     run_verdicts.append(Verdict("completed", complete, None, "", None,
                                 "" if failure is None else f"{failure.cause}: {failure.message}",
                                 None if complete else (failure.time if failure is not None
-                                                       else records[-1].t1 if records else 0.0)))
+                                                       else records[-1].t1 if records else 0.0),
+                                undetermined=failure is not None
+                                and failure.cause == "numerical"))
     reached: list[int | None] = []
     for k in range(len(visits)):
         p = x0[:3] if k == 0 else (records[k - 1].x_end[:3] if k - 1 < len(records) else None)
@@ -388,7 +455,9 @@ def build_result(
         "ok": ok,
         "verdicts": [v.as_dict() for v in run_verdicts],
         "mitl": mitl,
-        "peak_inputs": peaks(both, names),
+        "peak_inputs": [{**p, "until": None if failure is None else failure.time}
+                        for p in peaks(both, names)],
+        "peaks_until": None if failure is None else failure.time,
         "force_ratios": force_ratios(samples, ctrl.shares, 1e-6),
         "net_wrench_residual": check,
         "max_abs_ez": float(np.abs(both.e_s[:, 2]).max()) if len(both) else None,
