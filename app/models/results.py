@@ -106,6 +106,8 @@ class FailureOut(Out):
     rho: list[Num] = Field(..., description="Funnel radii [s; v] (12).")
     message: str
     solver: dict[str, Any] = Field(..., description="Solver settings and work.")
+    advice: str | None = Field(None, description="What to do about it (a numerical "
+                               "failure: tighten the tolerances, ...).")
 
 
 class NumericsRunOut(Out):

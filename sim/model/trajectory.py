@@ -42,11 +42,14 @@ def timing_law(profile: Profile, tau: FloatArray) -> tuple[FloatArray, FloatArra
     """``s(tau)``, ``ds/dtau``, ``d2s/dtau2`` for ``tau`` clamped to ``[0, 1]`` (dimensionless).
 
     Outside ``[0, 1]`` the segment is at rest at its start or end: ``s`` is 0 or 1 and both
-    derivatives are 0.
+    derivatives are 0. At ``tau = 0`` and ``1`` themselves they are the profile's one-sided
+    values from inside the segment (the linear profile's speed there is ``D / dt``): a
+    transition integrated over its closed interval ``[t0, t0 + dt]`` meets no jump in
+    ``x_d_dot`` at its ends (the funnel restarts at each switch with the new segment's).
     """
     raw = np.asarray(tau, dtype=np.float64)
     t = np.clip(raw, 0.0, 1.0)
-    inside = (raw > 0.0) & (raw < 1.0)
+    inside = (raw >= 0.0) & (raw <= 1.0)
     if profile == "quintic":
         s = t**3 * (10.0 - 15.0 * t + 6.0 * t**2)
         ds = 30.0 * t**2 * (1.0 - t) ** 2
@@ -113,8 +116,8 @@ class Segment:
     def __call__(self, t: float) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``x_d``, ``x_d_dot``, ``x_d_ddot`` (6 each: m, rad; m/s, rad/s; m/s^2, rad/s^2)."""
         tau = (t - self.t0) / self.duration
-        if tau <= 0.0 or tau >= 1.0:
-            s, ds, dds = (0.0 if tau <= 0.0 else 1.0), 0.0, 0.0
+        if tau < 0.0 or tau > 1.0:
+            s, ds, dds = (0.0 if tau < 0.0 else 1.0), 0.0, 0.0
         elif self.profile == "quintic":
             s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
             ds = 30.0 * tau * tau * (1.0 - tau) ** 2
@@ -133,8 +136,8 @@ class Segment:
     def scalar(self, t: float) -> tuple[list[float], list[float]]:
         """``x_d`` and ``x_d_dot`` at ``t`` (s) as plain lists of 6 floats (the fast path)."""
         tau = (t - self.t0) / self.duration
-        if tau <= 0.0 or tau >= 1.0:
-            s, ds = (0.0 if tau <= 0.0 else 1.0), 0.0
+        if tau < 0.0 or tau > 1.0:
+            s, ds = (0.0 if tau < 0.0 else 1.0), 0.0
         elif self.profile == "quintic":
             s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
             ds = 30.0 * tau * tau * (1.0 - tau) ** 2

@@ -285,8 +285,8 @@ def fused_wrench(ctrl: PPCController, funnel: Funnel) -> WrenchFn:
 
     def wrench(t: float, xl: list[float]) -> list[float] | None:
         tau = (t - st0) / dur
-        if tau <= 0.0 or tau >= 1.0:
-            s, d = (0.0 if tau <= 0.0 else 1.0), 0.0
+        if tau < 0.0 or tau > 1.0:
+            s, d = (0.0 if tau < 0.0 else 1.0), 0.0
         elif profile == "quintic":
             s = tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
             d = 30.0 * tau * tau * (1.0 - tau) ** 2

@@ -51,8 +51,8 @@ def desired(t: float, fp: FloatArray, pd: FloatArray, vd: FloatArray) -> None:
     """``x_d`` and ``x_d_dot`` (6 each) of the segment at ``t`` into ``pd``, ``vd``."""
     dur = fp[FP_DUR]
     tau = (t - fp[FP_ST0]) / dur
-    if tau <= 0.0 or tau >= 1.0:
-        s = 0.0 if tau <= 0.0 else 1.0
+    if tau < 0.0 or tau > 1.0:
+        s = 0.0 if tau < 0.0 else 1.0
         d = 0.0
     elif fp[FP_PROF] == 0.0:
         s = tau * tau * tau * (10.0 - 15.0 * tau + 6.0 * tau * tau)

@@ -13,7 +13,9 @@ The run is *converged* when, between the two resolutions (:class:`Bounds`):
 
 * the outcome is the same (verdict and failed verdict) and so is every verdict's status;
 * every first failure moves by at most 1 % of the run's duration;
-* every margin moves by at most ``1e-3 + 2 %`` of the larger of the two: ``1e-3`` is the
+* every margin of a verdict that holds at both moves by at most ``1e-3 + 2 %`` of the larger
+  of the two (a failed verdict's margin is its value at the first step past its bound, which
+  depends on where the steps fall: its first failure is judged instead): ``1e-3`` is the
   margin below which a funnel verdict is warned about (:data:`~sim.verdicts.outcome.
   MARGIN_WARNING`), a thousandth of the funnel's width in its normalised unit and 1 mm on a
   margin in metres (a five-hundredth of the paper's ``l0 = 0.5`` m), less than any change
@@ -37,7 +39,7 @@ from typing import Any, Literal, TypeVar
 
 from sim.errors import ParameterError, SimulationError
 from sim.integrator.solver import SolverSettings
-from sim.verdicts.outcome import judge
+from sim.verdicts.outcome import TIGHTEN, judge
 from sim.verdicts.verify import ExecutionResult
 
 __all__ = ["BOUNDS", "NUMERICS", "Bounds", "NumericsMode", "checked", "compare",
@@ -138,8 +140,16 @@ def checked(run: Callable[[R, Progress | None], ExecutionResult], resolution: R,
             "peaks": [], "bounds": bounds.as_dict()}
         return result
     wall = time.perf_counter() - tic
-    result.summary["numerics"] = compare(result, fine, label(resolution), label(fine_res),
-                                         bounds, refined_wall=wall)
+    check = compare(result, fine, label(resolution), label(fine_res), bounds,
+                    refined_wall=wall)
+    result.summary["numerics"] = check
+    fail = result.failure
+    if not check["converged"] and fail is not None and fail.cause == "genuine":
+        # a located crossing the refined run does not reproduce is not genuine
+        fail = replace(fail, cause="numerical", message=f"{fail.message}; not reproduced at "
+                       f"{label(fine_res)}", advice=TIGHTEN)
+        result.failure = fail
+        result.summary["failure"] = fail.as_dict()
     return result
 
 
@@ -176,7 +186,8 @@ def compare(run: ExecutionResult, fine: ExecutionResult, run_label: str, fine_la
     if (o_run["verdict"], o_run["failed_verdict"]) != (o_fine["verdict"],
                                                        o_fine["failed_verdict"]):
         def say(o: dict[str, Any]) -> str:
-            return o["verdict"] + (f" ({o['failed_verdict']})" if o["failed_verdict"] else "")
+            return str(o["verdict"]) + (f" ({o['failed_verdict']})" if o["failed_verdict"]
+                                        else "")
         moved.append(f"the outcome changed from {say(o_run)} to {say(o_fine)}")
     va, vb = _verdicts(run), _verdicts(fine)
     rows = []
@@ -191,9 +202,9 @@ def compare(run: ExecutionResult, fine: ExecutionResult, run_label: str, fine_la
         if sa != sb:
             ok = False
             moved.append(f"{name} {sa} -> {sb}")
-        if (ma is None) != (mb is None):
+        if sa == sb == "holds" and (ma is None) != (mb is None):
             ok = False
-        elif ma is not None and mb is not None:
+        elif sa == sb == "holds" and ma is not None and mb is not None:
             allowed = bounds.margin_abs + bounds.margin_rel * max(abs(ma), abs(mb))
             if abs(mb - ma) > allowed:
                 ok = False

@@ -85,7 +85,7 @@ def transitions_of(run: TimedRun, cycles: int) -> list[Visit]:
 
 
 def _failure(loop: ClosedLoop, rec: TransitionRecord, t: float, x: FloatArray, cause: Cause,
-             message: str, solver: SolverSettings) -> Failure:
+             message: str, solver: SolverSettings, advice: str = "") -> Failure:
     xi = loop.ctrl.xi(t, x, loop.funnel)
     rho = np.concatenate([loop.funnel.rho_s(t), loop.funnel.rho_v(t)])
     e = xi * rho
@@ -96,6 +96,7 @@ def _failure(loop: ClosedLoop, rec: TransitionRecord, t: float, x: FloatArray, c
         xi=tuple(float(v) for v in xi), e=tuple(float(v) for v in e),
         rho=tuple(float(v) for v in rho), message=message,
         solver={**solver.as_dict(), **rec.stats()},
+        advice=advice or (TIGHTEN if cause == "numerical" else ""),
     )
 
 
@@ -123,12 +124,14 @@ def _cause(loop: ClosedLoop, gap: float, solver: SolverSettings,
             f"following p_d needs |eps_s| ~ {demand:.3g} (peak |x_d_dot| / g_s without "
             f"feedforward), i.e. |xi_s| within exp(-{demand:.3g}) of 1, beyond double "
             "precision: the numerics cannot decide whether the funnel holds; raise g_s, slow "
-            "the transition down or use feedforward")
+            "the transition down or use feedforward (tighter tolerances do not help)")
     near = (" with the error close to its funnel (1 - max|xi| below boundary_band = "
             f"{solver.boundary_band:g})" if gap < solver.boundary_band else "")
-    return "numerical", (f"the solver gave up{near}: the numerics cannot decide this run; "
-                         f"{TIGHTEN}")
+    return "numerical", f"the solver gave up{near}: the numerics cannot decide this run"
 
+
+DEMAND_ADVICE = "raise g_s, slow the transition down or use options.feedforward"
+"""The advice when following ``p_d`` needs ``|xi_s|`` closer to 1 than a double resolves."""
 
 TIGHTEN = ("tighten the tolerances (solver rtol and atol 10 times smaller) or lower "
            "min_step; a stall says nothing about the controller")
@@ -183,7 +186,8 @@ def _integrate(
             cause, why = "genuine", "the pose left the range of the roll-pitch-yaw angles"
         failure = _failure(loop, rec, t_last, y_last, cause,
                            f"solver stalled at t = {t_last:.9g} s with 1 - max|xi| = {gap:.3g} "
-                           f"({message}): {why}", solver)
+                           f"({message}): {why}", solver,
+                           DEMAND_ADVICE if "beyond double precision" in why else "")
     elif exit_ is not None:
         t_exit, y_exit, before = exit_
         cause, why = _cause(loop, before, solver)

@@ -114,8 +114,9 @@ def judge(result: ExecutionResult) -> dict[str, Any]:
         t, _, name, cause = min(found, key=lambda f: (f[0], f[1]))
         when = t if math.isfinite(t) else None
         if not name:
+            advice = fail.advice if fail is not None and fail.advice else TIGHTEN
             return {"verdict": "undetermined", "failed_verdict": None, "time": when,
-                    "cause": cause, "advice": TIGHTEN}
+                    "cause": cause, "advice": advice}
         return {"verdict": "violated", "failed_verdict": name, "time": when, "cause": cause,
                 "advice": None}
     mitl = summary.get("mitl") or {}

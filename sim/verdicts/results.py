@@ -138,12 +138,16 @@ class Failure:
     rho: tuple[float, ...]
     message: str
     solver: dict[str, object] = field(default_factory=dict)
+    advice: str = ""
+    """What to do about it (a numerical failure: tighten the tolerances, or for a demand
+    beyond double precision, change the gains or the timing)."""
 
     def as_dict(self) -> dict[str, object]:
         """Plain-JSON view."""
         out = plain({"transition": self.transition, "time": self.time, "cause": self.cause,
                      "dof": self.dof, "xi": list(self.xi), "e": list(self.e),
-                     "rho": list(self.rho), "message": self.message, "solver": self.solver})
+                     "rho": list(self.rho), "message": self.message, "solver": self.solver,
+                     "advice": self.advice or None})
         assert isinstance(out, dict)
         return out
 

@@ -35,7 +35,9 @@ from sim.control.options import ControllerOptions, WrenchLimit
 from sim.integrator.solver import SolverSettings
 from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 from sim.model.params import paper_rod_system
+from sim.run.checked import compare, execute_checked
 from sim.run.execute import ExecutionResult, execute
+from sim.verdicts.outcome import outcome
 
 WS = paper_workspace()
 FF = ControllerOptions(feedforward=True)
@@ -73,8 +75,8 @@ def configurations() -> Iterator[tuple[str, dict[str, Any]]]:
         "run": run_of([1, 8], [9, 8], dt="1/2"), "formula": PAPER_FORMULA,
         "options": ControllerOptions(wrench_limits=limits)}
     yield "funnel lost (g_s = 0.01)", {"run": run_of([1, 8], [9, 8]), "gains": Gains(g_s=0.01)}
-    yield "loose solver (numerical)", {"run": run_of([1, 8], [9, 8]),
-                                       "solver": {"rtol": 1e-3, "atol": 1e-5}}
+    yield "loose solver (not reproduced)", {"run": run_of([1, 8], [9, 8]),
+                                            "solver": {"rtol": 1e-3, "atol": 1e-5}}
     x0 = paper_initial_state()
     x0[4] = 1.3
     yield "past the Euler guard", {"run": run_of([1], [8, 1]), "initial_state": x0,
@@ -89,6 +91,9 @@ def configurations() -> Iterator[tuple[str, dict[str, Any]]]:
 
 
 CONFIGS = list(configurations())
+UNREPRODUCED = {"loose solver (not reproduced)"}
+"""Runs whose located funnel exit a refined run does not reproduce: where each core puts it
+is a matter of rounding (1.84 s and 2.06 s); the convergence check rejects both."""
 
 
 def simulate(kw: dict[str, Any], core: str) -> ExecutionResult:
@@ -122,7 +127,7 @@ def test_compiled_matches_the_reference(name: str, kw: dict[str, Any]) -> None:
     assert (fa is None) == (fb is None)
     if fa is not None and fb is not None:
         assert (fa.cause, fa.transition, fa.dof) == (fb.cause, fb.transition, fb.dof)
-        if fa.cause != "numerical":
+        if fa.cause != "numerical" and name not in UNREPRODUCED:
             assert fa.time == pytest.approx(fb.time, rel=1e-6, abs=1e-6)
         assert [v["first_failure"] is None for v in va] == [
             v["first_failure"] is None for v in vb]
@@ -143,3 +148,26 @@ def test_compiled_matches_the_reference(name: str, kw: dict[str, Any]) -> None:
     # the samples at 100 Hz (or 20 Hz) agree to the solver's tolerance
     assert np.array_equal(fast.samples.t, ref.samples.t)
     assert np.allclose(fast.samples.x, ref.samples.x, rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize(("name", "kw"), CONFIGS, ids=[c[0] for c in CONFIGS])
+def test_the_cores_agree_within_the_checks_bounds(name: str, kw: dict[str, Any]) -> None:
+    """The compiled core and the reference, compared like two resolutions by the convergence
+    check (:func:`sim.run.checked.compare`: same outcome and statuses, first failures within
+    1 % of the run, margins within 1e-3 + 2 %, a completed run's peaks within 2 %), agree;
+    where the check itself rejects the run, both cores are undetermined alike."""
+    if name in UNREPRODUCED:
+        outs = []
+        for core in ("compiled", "reference"):
+            kw2 = dict(kw)
+            solver = SolverSettings(core=core, **kw2.pop("solver", {}))
+            res = execute_checked(kw2.pop("run"), WS, solver=solver,
+                                  initial_state=paper_initial_state(), **kw2)
+            outs.append(outcome(res))
+        assert [(o["verdict"], o["numerics"]) for o in outs] == [
+            ("undetermined", "not converged")] * 2
+        return
+    fast, ref = simulate(kw, "compiled"), simulate(kw, "reference")
+    check = compare(fast, ref, "compiled", "reference")
+    assert check["converged"], check["moved"]
+    assert outcome(fast)["verdict"] == outcome(ref)["verdict"]

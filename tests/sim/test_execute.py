@@ -22,7 +22,9 @@ from sim.integrator.solver import SolverSettings
 from sim.model.kinematics import net_wrench
 from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 from sim.model.params import paper_rod_system
+from sim.run.checked import execute_checked
 from sim.run.execute import ExecutionResult, execute, transitions_of
+from sim.verdicts.outcome import outcome
 
 WS = paper_workspace()
 
@@ -155,6 +157,11 @@ def test_planar_height_is_held_at_the_initial_z() -> None:
 
 
 def test_a_transition_too_short_is_reported() -> None:
+    """Following p_d needs |xi_s| closer to 1 than a double resolves: the solver stalls. A
+    stall is numerical whatever the margin (issue 27; it was "genuine" before): the verdicts
+    that failed on the accepted steps before it decide. The object lags out of its tube and
+    the stated input bounds are exceeded (where, when, by how much): violated, never
+    satisfied."""
     run = short_run(WS, [1, 8], [9, 8], dt="1/2")
     limits = (WrenchLimit(200.0, 50.0),) * 3
     res = execute(run, WS, initial_state=paper_initial_state(),
@@ -162,39 +169,57 @@ def test_a_transition_too_short_is_reported() -> None:
     assert not res.ok
     fail = res.failure
     assert fail is not None
-    assert fail.cause == "genuine" and fail.transition == 0
+    assert fail.cause == "numerical" and fail.transition == 0
     assert 0.0 < fail.time < 0.5
-    assert "eps_s" in fail.message and fail.dof is not None
+    assert "eps_s" in fail.message and fail.dof is not None and "g_s" in fail.advice
     assert fail.solver["method"] == "Radau" and fail.solver["steps"] > 0
     verdicts = {v["name"]: v for v in res.summary["verdicts"]}
-    assert not verdicts["completed"]["holds"]
-    assert not verdicts["wrench_limits"]["holds"]
-    assert "first exceeded" in res.transitions[0]["verdicts"][-1]["detail"]
+    assert verdicts["completed"]["status"] == "undetermined"
+    lim = verdicts["input_limits"]
+    assert lim["status"] == "fails" and lim["margin"] <= 0.0 and lim["at"] == lim["first_failure"]
+    assert "first exceeded its bound 200 N" in lim["detail"] and "times the bound" in lim["detail"]
     assert res.summary["mitl"]["verdict"] == "undetermined"
+    found = outcome(res)
+    assert found["verdict"] == "violated" and found["failed_verdict"] in ("tube", "input_limits")
+    assert found["time"] is not None and found["time"] <= fail.time
     data = json.loads(res.to_json())
     assert_plain(data)
-    assert data["failure"]["cause"] == "genuine"
+    assert data["failure"]["cause"] == "numerical"
 
 
-def test_gains_that_lose_the_funnel_are_reported() -> None:
+def test_gains_that_lose_the_funnel_are_undetermined_not_violated() -> None:
+    """g_s = 0.01 asks for |eps_s| ~ 150: the funnel is beyond double precision, the solver
+    stalls (issue 27: that stall was counted a genuine exit). Without bounds the outcome is
+    undetermined, naming the fix; the peaks say they run up to the stall."""
     run = short_run(WS, [1, 8], [9, 8])
     res = execute(run, WS, initial_state=paper_initial_state(), gains=Gains(g_s=0.01))
-    assert res.failure is not None and res.failure.cause == "genuine"
+    assert res.failure is not None and res.failure.cause == "numerical"
     assert res.failure.time < 5.0
+    found = outcome(res)
+    assert found["verdict"] == "undetermined" and found["failed_verdict"] is None
+    assert "g_s" in found["advice"]
+    assert res.summary["peaks_until"] == res.failure.time
+    assert all(p["until"] == res.failure.time for p in res.summary["peak_inputs"])
     assert_plain(json.loads(res.to_json()))
 
 
-def test_a_loose_solver_is_a_numerical_failure() -> None:
+def test_a_loose_solver_is_never_a_checked_violation() -> None:
+    """At rtol 1e-3 the funnel exit a single run locates is not reproduced at rtol 1e-4:
+    the check says "not converged", the outcome is undetermined and the failure numerical,
+    on both cores."""
     run = short_run(WS, [1, 8], [9, 8])
-    # At rtol 1e-4 / atol 1e-7 whether the run fails is a matter of rounding (SciPy's Radau
-    # itself completes it at rtol = 1e-4 (1 + 1e-12)); at these tolerances both Radau
-    # implementations fail numerically under any such perturbation.
-    res = execute(run, WS, initial_state=paper_initial_state(),
-                  solver=SolverSettings(rtol=1e-3, atol=1e-5))
-    assert res.failure is not None
-    assert res.failure.cause == "numerical"
-    assert res.failure.solver["rtol"] == 1e-3
-    assert_plain(json.loads(res.to_json()))
+    for core in ("compiled", "reference"):
+        fast = execute(run, WS, initial_state=paper_initial_state(),
+                       solver=SolverSettings(rtol=1e-3, atol=1e-5, core=core))
+        assert fast.failure is not None and fast.failure.solver["rtol"] == 1e-3
+        res = execute_checked(run, WS, initial_state=paper_initial_state(),
+                              solver=SolverSettings(rtol=1e-3, atol=1e-5, core=core))
+        found = outcome(res)
+        assert found["verdict"] == "undetermined" and found["numerics"] == "not converged"
+        assert "first failure" in found["cause"]
+        assert res.failure is not None and res.failure.cause == "numerical"
+        assert "not reproduced at rtol 0.0001" in res.failure.message
+        assert_plain(json.loads(res.to_json()))
 
 
 def test_settings_are_validated() -> None:

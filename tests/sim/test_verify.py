@@ -116,7 +116,7 @@ def test_a_passing_run_and_its_json() -> None:
     assert res.ok
     names = [v["name"] for v in res.summary["verdicts"]]
     assert names == ["initial", "funnel_s", "funnel_v", "tube", "containment", "arrival",
-                     "obstacles", "wrench_limits", "completed"]
+                     "obstacles", "input_limits", "completed"]
     assert len(res.transitions) == 2
     for tr in res.transitions:
         assert all(v["holds"] for v in tr["verdicts"])
@@ -147,13 +147,15 @@ def test_crossing_an_obstacle_fails_and_violates_the_formula() -> None:
     hold = [next(v["holds"] for v in t["verdicts"] if v["name"] == "obstacles")
             for t in res.transitions]
     assert hold == [True, True, False, False]
-    # the run's verdict says where it failed first, not its worst (issue 19, case 6)
+    # the run's verdict says where it failed first, not its worst (issue 19, case 6), and
+    # takes its figures there (issue 27): its margin at that instant (<= 0), "at" its time
     firsts = [next(v["first_failure"] for v in t["verdicts"] if v["name"] == "obstacles")
               for t in res.transitions[2:]]
     obstacles = verdicts["obstacles"]
-    assert obstacles["first_failure"] == min(firsts) < obstacles["at"]
+    assert obstacles["first_failure"] == min(firsts) == obstacles["at"]
+    assert obstacles["status"] == "fails" and obstacles["margin"] <= 0.0
     assert obstacles["detail"].startswith(f"fails first at t = {min(firsts):.6g} s in "
-                                          "transition 3 -> 6; worst at t = ")
+                                          "transition 3 -> 6; cells ")
     # and the MITL verdict says which conjunct failed, when and where
     mitl = res.summary["mitl"]
     assert (mitl["failed"], mitl["failed_at"], mitl["failed_region"]) == ("G !obs", 15.0, 6)

@@ -14,7 +14,7 @@ const VERDICT_NAMES = {
   containment: "B(p_O, L̂) inside the two regions of each move",
   arrival: "arrives in each region on time",
   obstacles: "no obstacle touched",
-  wrench_limits: "inputs within the wrench limits",
+  input_limits: "inputs within their limits",
   completed: "every transition completed",
 };
 
