@@ -38,8 +38,9 @@ EXIT_BAD_INPUT = 3
 """Bad input, nothing computed: an unreadable file, bad JSON, a body that breaks the API's
 rules, a formula or workspace that is refused, or a command line argparse rejects."""
 EXIT_UNDECIDED = 4
-"""No verdict: a budget or limit ran out, the simulation could not run, or a finite word
-leaves the formula undetermined."""
+"""No verdict: a budget or limit ran out, the simulation could not run, its outcome is
+undetermined (the numerics cannot decide), or a finite word leaves the formula
+undetermined."""
 
 EXIT_CODES = f"""exit status (plan, verify, simulate, parse):
   {EXIT_OK}  success: feasible (plan), satisfied (verify, simulate), parsed (parse)
@@ -47,8 +48,9 @@ EXIT_CODES = f"""exit status (plan, verify, simulate, parse):
   {EXIT_INFEASIBLE}  infeasible: no run satisfies the task (plan, simulate)
   {EXIT_BAD_INPUT}  bad input: unreadable file, bad JSON or body, refused formula or workspace,
      bad command line
-  {EXIT_UNDECIDED}  undecided: a budget or limit ran out, the simulation could not run, or a
-     finite word leaves the formula undetermined (verify)
+  {EXIT_UNDECIDED}  undecided: a budget or limit ran out, the simulation could not run or is
+     undetermined (a solver stall, or not converged: simulate), or a finite word leaves the
+     formula undetermined (verify)
 """
 
 EPILOG = f"""examples:
@@ -276,6 +278,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         "objective": (result.get("plan") or {}).get("objective"),
         "mitl": summary["mitl"]["verdict"] if isinstance(summary.get("mitl"), dict) else None,
         "verdicts": {v["name"]: v["holds"] for v in summary["verdicts"]},
+        "numerics": _numerics_report(summary.get("numerics")),
         "peak_inputs": summary.get("peak_inputs"),
         "simulated_time": result["simulated_time"],
         "real_time_factor": summary.get("real_time_factor"),
@@ -290,7 +293,17 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         report["written"] = sorted(["result.json", *plots])
         report["folder"] = str(folder)
     print(json.dumps(report, indent=2, ensure_ascii=False))
-    return EXIT_OK if result["outcome"]["verdict"] == "satisfied" else EXIT_VIOLATED
+    return {"satisfied": EXIT_OK, "violated": EXIT_VIOLATED}.get(result["outcome"]["verdict"],
+                                                                 EXIT_UNDECIDED)
+
+
+def _numerics_report(check: object) -> object:
+    """The convergence check in short: its status, the two resolutions, what moved."""
+    if not isinstance(check, dict):
+        return None
+    refined = check.get("refined") or {}
+    return {"status": check["status"], "run": (check.get("run") or {}).get("label"),
+            "refined": refined.get("label"), "moved": check.get("moved", [])}
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:

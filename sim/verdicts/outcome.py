@@ -106,7 +106,7 @@ def judge(result: ExecutionResult) -> dict[str, Any]:
         found.append((fail.time, math.inf, "", f"numerical: {fail.message}"))
     elif fail is not None:
         name = "completed"
-        if fail.cause == "genuine" and fail.dof is not None:
+        if fail.cause == "genuine" and fail.dof is not None and fail.reached_funnel:
             name = "funnel_s" if fail.dof.startswith("e_s") else "funnel_v"
         # at the same instant as the verdict it failed, the failure itself tells more
         found.append((fail.time, -2.0, name, f"{fail.cause}: {fail.message}"))

@@ -142,6 +142,12 @@ class Failure:
     """What to do about it (a numerical failure: tighten the tolerances, or for a demand
     beyond double precision, change the gains or the timing)."""
 
+    @property
+    def reached_funnel(self) -> bool:
+        """Whether an error was at or past its funnel (some ``|xi| >= 1``, or not finite):
+        a funnel exit or an infeasible start, not a pitch at the guard."""
+        return any(not math.isfinite(v) or abs(v) >= 1.0 for v in self.xi)
+
     def as_dict(self) -> dict[str, object]:
         """Plain-JSON view."""
         out = plain({"transition": self.transition, "time": self.time, "cause": self.cause,

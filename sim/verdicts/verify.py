@@ -316,7 +316,8 @@ def _with_failure(verdicts: list[Verdict], failure: Failure | None) -> list[Verd
     """The verdicts agreeing with the failure that stopped the run: an error that reached its
     funnel (a ``genuine`` failure or an ``infeasible start`` on ``e_s``/``e_v``) fails that
     funnel's verdict at the failure's time, even where the last accepted step still held."""
-    if failure is None or failure.dof is None or failure.cause == "numerical":
+    if failure is None or failure.dof is None or failure.cause == "numerical" \
+            or not failure.reached_funnel:
         return verdicts
     name = "funnel_s" if failure.dof.startswith("e_s") else "funnel_v"
     part = failure.xi[:6] if name == "funnel_s" else failure.xi[6:]

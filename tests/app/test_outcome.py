@@ -1,10 +1,11 @@
 """Simulation outcomes that cannot be misread.
 
 A job's ``status`` says whether it ran; its ``outcome`` says what the execution found:
-``satisfied``, ``violated`` (the first failed verdict, its time and cause) or ``not-run``,
-in ``GET /v1/jobs/{id}``, in the stream's final event and in the CLI's exit status. Also:
-obstacles from the formula's invariants, the margin and peak-input warnings, the plots'
-progress, SVGs only on request, samples only on request.
+``satisfied``, ``violated`` (the first failed verdict, its time and cause), ``undetermined``
+(the numerics cannot decide) or ``not-run``, with the convergence check's ``numerics``, in
+``GET /v1/jobs/{id}``, in the stream's final event and in the CLI's exit status. Also:
+obstacles from the formula's invariants, the margin warnings and the input bounds as a
+verdict, the plots' progress, SVGs only on request, samples only on request.
 """
 
 from __future__ import annotations
@@ -99,37 +100,61 @@ def _with_labels(labels: dict[str, list[str]], request: dict[str, Any]) -> dict[
 
 
 def test_a_violated_execution_says_so_with_the_first_failed_verdict() -> None:
-    out, _, _ = run(body(dt=1.5))
+    """A 1.5 s move over a bound of 100 N: ``input_limits`` fails first (where, when, by how
+    much) and its figures are taken there (margin <= 0, ``at`` = the first failure)."""
+    out, _, _ = run(body(dt=1.5, max_input_force=100))
     assert out["execution"]["ok"] is False
     outcome = out["outcome"]
     assert outcome["verdict"] == "violated"
-    assert outcome["failed_verdict"] in ("funnel_s", "funnel_v")
+    assert outcome["failed_verdict"] == "input_limits"
+    assert outcome["numerics"] == "converged"
     assert 0 < outcome["time"] < 1.5
-    assert outcome["cause"].startswith("genuine:")
+    failed = verdict(out, "input_limits")
+    assert failed["status"] == "fails" and failed["first_failure"] == outcome["time"]
+    assert failed["margin"] <= 0.0 and failed["at"] == failed["first_failure"]
+    assert "agent" in failed["detail"] and "100 N" in failed["detail"]
+    assert "times the bound" in failed["detail"]
+
+
+def test_a_stall_is_undetermined_never_violated() -> None:
+    """The same move without a bound: following p_d needs |xi_s| closer to 1 than a double
+    resolves, the solver stalls with the error inside the boundary band. That was a
+    "genuine" funnel exit (issue 27); it is numerical, the outcome undetermined, with the
+    fix."""
+    out, _, _ = run(body(dt=1.5))
+    outcome = out["outcome"]
+    assert outcome["verdict"] == "undetermined" and outcome["failed_verdict"] is None
+    assert outcome["cause"].startswith("numerical:") and "g_s" in outcome["advice"]
     failure = out["execution"]["failure"]
-    assert outcome["time"] == failure["time"]
-    # the verdict list agrees with the outcome (issue 19, case 6): the funnel whose error
-    # stalled the solver fails there, though its last accepted step was still inside
-    failed = verdict(out, outcome["failed_verdict"])
-    assert failed["holds"] is False and failed["first_failure"] == failure["time"]
-    assert failure["dof"] in failed["detail"]
-    assert verdict(out, "completed")["first_failure"] == failure["time"]
+    assert failure["cause"] == "numerical" and outcome["time"] == failure["time"]
+    assert verdict(out, "completed")["status"] == "undetermined"
+    for name in ("funnel_s", "funnel_v"):
+        assert verdict(out, name)["status"] != "fails"
+    assert out["execution"]["summary"]["peaks_until"] == failure["time"]
 
 
-def test_warnings_name_the_fix_and_the_bound_is_settable() -> None:
+def test_warnings_name_the_fix_and_max_input_force_is_a_verdict() -> None:
     out, _, _ = run(body())
     assert out["outcome"]["verdict"] == "satisfied"
+    assert out["outcome"]["numerics"] == "converged"
     notes = out["warnings"]
     assert notes == out["execution"]["summary"]["warnings"]
     margin = [w for w in notes if w.startswith("funnel_s")]
     assert len(margin) == 1 and "below 0.001" in margin[0]
     assert verdict(out, "funnel_s")["margin"] < 1e-3
-    force = [w for w in notes if w.startswith("peak input")]
-    assert len(force) == 1 and "over max_input_force = 100 N" in force[0]
+    assert not [w for w in notes if w.startswith("peak input")]
     for w in notes:
         assert "feedforward" in w and "g_s" in w and "slower transitions" in w
-    out, _, _ = run(body(max_input_force=1e6))
-    assert not [w for w in out["warnings"] if w.startswith("peak input")]
+    names = [v["name"] for v in out["execution"]["summary"]["verdicts"]]
+    assert "input_limits" not in names  # the paper states no bound: none by default
+    # the run's peak force is over 100 N: a bound of 100 N makes it a violation
+    peak = max(p["force_norm"] for p in out["execution"]["summary"]["peak_inputs"])
+    assert peak > 100.0
+    out, _, _ = run(body(max_input_force=100))
+    assert out["outcome"]["verdict"] == "violated"
+    assert out["outcome"]["failed_verdict"] == "input_limits"
+    out, _, _ = run(body(limits={"force": 1e6, "torque": [1e6, 1e6, 1e6]}))
+    assert out["outcome"]["verdict"] == "satisfied" and verdict(out, "input_limits")["holds"]
     out, _, _ = run(body(options={"feedforward": True}))
     assert out["warnings"] == []
     assert verdict(out, "funnel_s")["margin"] > 1e-3
@@ -154,7 +179,7 @@ def test_plots_report_progress_svg_on_request_samples_on_request() -> None:
 
 def test_outcome_in_the_job_the_list_and_the_final_event(tmp_path: Path) -> None:
     with job_app(tmp_path, job_workers=1) as c:
-        bad = c.post("/v1/simulations", json=body(dt=1.5)).json()
+        bad = c.post("/v1/simulations", json=body(dt=1.5, max_input_force=100)).json()
         with c.stream("GET", f"/v1/jobs/{bad['id']}/events") as events:
             text = events.read().decode()
         last = [b for b in text.split("\n\n") if b][-1]
@@ -164,7 +189,8 @@ def test_outcome_in_the_job_the_list_and_the_final_event(tmp_path: Path) -> None
         assert final["outcome"]["verdict"] == "violated"  # ...and the execution failed
         job = wait_job(c, bad["id"])
         assert job["outcome"] == final["outcome"]
-        assert job["outcome"]["failed_verdict"] in ("funnel_s", "funnel_v")
+        assert job["outcome"]["failed_verdict"] == "input_limits"
+        assert job["outcome"]["numerics"] == "converged"
         listed = c.get("/v1/jobs").json()["items"]
         assert next(j for j in listed if j["id"] == bad["id"])["outcome"] == job["outcome"]
         # a job that never executed: the task is infeasible (green needs 25 s)
@@ -183,16 +209,22 @@ def test_outcome_in_the_job_the_list_and_the_final_event(tmp_path: Path) -> None
 
 def test_cli_exit_status_follows_the_outcome(tmp_path: Path,
                                              capsys: pytest.CaptureFixture[str]) -> None:
-    good, bad = tmp_path / "good.json", tmp_path / "bad.json"
+    good, bad, stall = tmp_path / "good.json", tmp_path / "bad.json", tmp_path / "stall.json"
     good.write_text(json.dumps(body(options={"feedforward": True})))
-    bad.write_text(json.dumps(body(dt=1.5)))
+    bad.write_text(json.dumps(body(dt=1.5, max_input_force=100)))
+    stall.write_text(json.dumps(body(dt=1.5, numerics="fast")))
     assert main(["simulate", str(good)]) == 0
     report = json.loads(capsys.readouterr().out)
     assert report["outcome"]["verdict"] == "satisfied"
+    assert report["numerics"]["status"] == "converged"
     assert main(["simulate", str(bad)]) == 1
     report = json.loads(capsys.readouterr().out)
     assert report["outcome"]["verdict"] == "violated"
-    assert report["outcome"]["failed_verdict"] in ("funnel_s", "funnel_v")
+    assert report["outcome"]["failed_verdict"] == "input_limits"
+    assert main(["simulate", str(stall)]) == 4
+    report = json.loads(capsys.readouterr().out)
+    assert report["outcome"]["verdict"] == "undetermined"
+    assert report["numerics"]["status"] == "unchecked"
 
 
 def test_doctests() -> None:

@@ -36,7 +36,7 @@ def test_a_completed_run_with_its_plan_fits_the_schema() -> None:
     assert result.execution.summary.mitl.verdict == "satisfied"
 
 
-def test_a_run_that_leaves_its_funnel_fits_the_schema() -> None:
+def test_a_run_that_stalls_fits_the_schema() -> None:
     out = _run({"run": {"prefix": [{"region": 1, "time": 0}],
                         "cycle": [{"region": 2, "time": "0.05"}], "period": "0.1"},
                 "workspace": WORKSPACE, "cycles": 1,
@@ -44,8 +44,13 @@ def test_a_run_that_leaves_its_funnel_fits_the_schema() -> None:
     result = SimulationResult.model_validate(out)
     assert result.plan is None and result.execution.samples is None
     failure = result.execution.failure
-    assert failure is not None and failure.cause == "genuine"
+    # a 0.05 s move: the solver stalls (numerical, whatever the margin: issue 27)
+    assert failure is not None and failure.cause == "numerical" and failure.advice
     assert result.execution.summary.failure == failure
+    assert result.outcome.verdict == "undetermined"
+    check = result.execution.summary.numerics
+    assert check is not None and check.status in ("converged", "not converged")
+    assert check.refined is not None and check.refined.label == "rtol 1e-07, atol 1e-10"
 
 
 def test_the_schema_is_strict() -> None:
