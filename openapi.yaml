@@ -1403,7 +1403,8 @@ components:
             minItems: 1
           - type: 'null'
           title: Wrench Limits
-          description: 'Not in the paper: per-agent wrench bounds, only checked.'
+          description: 'Not in the paper: per-agent wrench bounds, only checked (the ''input_limits''
+            verdict, like settings.limits; where both give a bound, the smaller holds).'
       additionalProperties: false
       type: object
       title: ControllerOptionsIn
@@ -1670,6 +1671,12 @@ components:
           type: object
           title: Solver
           description: Solver settings and work.
+        advice:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Advice
+          description: 'What to do about it (a numerical failure: tighten the tolerances, ...).'
       additionalProperties: false
       type: object
       required:
@@ -2116,10 +2123,13 @@ components:
           enum:
           - satisfied
           - violated
+          - undetermined
           - not-run
           title: Verdict
           description: '''satisfied'': every verdict held (the MITL one too, when checked); ''violated'':
-            one failed (see failed_verdict, time, cause); ''not-run'': the job failed or was cancelled
+            one failed (see failed_verdict, time, cause); ''undetermined'': the numerics cannot decide
+            (a solver stall, whatever the margin, or a convergence check that did not converge; see cause
+            and advice), never violated, never satisfied; ''not-run'': the job failed or was cancelled
             before an execution (see cause).'
           examples:
           - violated
@@ -2129,7 +2139,7 @@ components:
           - type: 'null'
           title: Failed Verdict
           description: 'The first verdict to fail: ''initial'', ''funnel_s'', ''funnel_v'', ''tube'',
-            ''containment'', ''arrival'', ''obstacles'', ''wrench_limits'', ''completed'' or ''mitl''.'
+            ''containment'', ''arrival'', ''obstacles'', ''input_limits'', ''completed'' or ''mitl''.'
           examples:
           - funnel_s
         time:
@@ -2146,6 +2156,23 @@ components:
           - type: 'null'
           title: Cause
           description: Why, in words.
+        numerics:
+          anyOf:
+          - type: string
+            enum:
+            - converged
+            - not converged
+            - unchecked
+          - type: 'null'
+          title: Numerics
+          description: 'The convergence check (settings.numerics): ''converged'', ''not converged'' (the
+            cause says what moved) or ''unchecked'' (''fast'').'
+        advice:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Advice
+          description: What to do about an undetermined outcome.
       additionalProperties: false
       type: object
       required:
@@ -2321,6 +2348,46 @@ components:
       - point
       title: LabelPoint
       description: Label the region whose cell contains this point (m).
+    LimitsIn:
+      properties:
+        force:
+          anyOf:
+          - type: number
+            exclusiveMinimum: 0.0
+          - items:
+              type: number
+              exclusiveMinimum: 0.0
+            type: array
+            maxItems: 16
+            minItems: 1
+          - type: 'null'
+          title: Force
+          description: 'Bound on ||f_i|| (N): one number for every agent, or one per agent; none: no bound.'
+          examples:
+          - 100.0
+        torque:
+          anyOf:
+          - type: number
+            exclusiveMinimum: 0.0
+          - items:
+              type: number
+              exclusiveMinimum: 0.0
+            type: array
+            maxItems: 16
+            minItems: 1
+          - type: 'null'
+          title: Torque
+          description: 'Bound on ||tau_i|| (N m): one number for every agent, or one per agent; none:
+            no bound.'
+      additionalProperties: false
+      type: object
+      title: LimitsIn
+      description: 'Bounds on every agent''s inputs, judged by the verdict ``input_limits``: a run over
+        a
+
+        bound is violated there (where, when, by how much), never satisfied. The paper states no
+
+        limits: by default there is none.'
     MitlOut:
       properties:
         verdict:
@@ -2387,6 +2454,198 @@ components:
       - formula
       title: MitlOut
       description: The MITL verdict on the lasso word of the execution.
+    NumericsOut:
+      properties:
+        mode:
+          type: string
+          enum:
+          - checked
+          - fast
+          title: Mode
+        status:
+          type: string
+          enum:
+          - converged
+          - not converged
+          - unchecked
+          title: Status
+        converged:
+          anyOf:
+          - type: boolean
+          - type: 'null'
+          title: Converged
+        moved:
+          items:
+            type: string
+          type: array
+          title: Moved
+          description: What moved beyond the bounds, in words.
+        run:
+          $ref: '#/components/schemas/NumericsRunOut'
+        refined:
+          anyOf:
+          - $ref: '#/components/schemas/NumericsRunOut'
+          - type: 'null'
+        verdicts:
+          items:
+            $ref: '#/components/schemas/NumericsVerdictOut'
+          type: array
+          title: Verdicts
+        peaks:
+          items:
+            $ref: '#/components/schemas/NumericsPeakOut'
+          type: array
+          title: Peaks
+        bounds:
+          additionalProperties:
+            type: number
+          type: object
+          title: Bounds
+        duration:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Duration
+      additionalProperties: false
+      type: object
+      required:
+      - mode
+      - status
+      - converged
+      - moved
+      - run
+      - refined
+      - verdicts
+      - peaks
+      - bounds
+      title: NumericsOut
+      description: The convergence check (settings.numerics).
+    NumericsPeakOut:
+      properties:
+        agent:
+          type: integer
+          title: Agent
+        name:
+          type: string
+          title: Name
+        judged:
+          type: boolean
+          title: Judged
+          description: 'False for a failed run: its peaks run up to the failure, reported but not judged.'
+        until:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Until
+        force_norm:
+          items:
+            type: number
+          type: array
+          title: Force Norm
+        torque_norm:
+          items:
+            type: number
+          type: array
+          title: Torque Norm
+        converged:
+          type: boolean
+          title: Converged
+      additionalProperties: false
+      type: object
+      required:
+      - agent
+      - name
+      - judged
+      - until
+      - force_norm
+      - torque_norm
+      - converged
+      title: NumericsPeakOut
+      description: 'An agent''s peaks at both resolutions: [run, refined, change, relative change].'
+    NumericsRunOut:
+      properties:
+        label:
+          type: string
+          title: Label
+          description: '''rtol 1e-06, atol 1e-09'' or ''dt 0.0005 s''.'
+        outcome:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Outcome
+        failed_verdict:
+          anyOf:
+          - type: string
+          - type: 'null'
+          title: Failed Verdict
+        time:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Time
+        steps:
+          anyOf:
+          - type: integer
+          - type: 'null'
+          title: Steps
+        wall_time:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Wall Time
+        failure:
+          anyOf:
+          - additionalProperties: true
+            type: object
+          - type: 'null'
+          title: Failure
+      additionalProperties: false
+      type: object
+      required:
+      - label
+      title: NumericsRunOut
+      description: One resolution of the convergence check.
+    NumericsVerdictOut:
+      properties:
+        name:
+          type: string
+          title: Name
+        status:
+          items:
+            anyOf:
+            - type: string
+            - type: 'null'
+          type: array
+          title: Status
+        margin:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: Margin
+        first_failure:
+          items:
+            anyOf:
+            - type: number
+            - type: 'null'
+          type: array
+          title: First Failure
+        converged:
+          type: boolean
+          title: Converged
+      additionalProperties: false
+      type: object
+      required:
+      - name
+      - status
+      - margin
+      - first_failure
+      - converged
+      title: NumericsVerdictOut
+      description: 'A verdict at both resolutions: [run, refined] statuses, [run, refined, change].'
     ObjectIn:
       properties:
         mass:
@@ -2561,6 +2820,13 @@ components:
         torque_norm:
           type: number
           title: Torque Norm
+        until:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Until
+          description: 'A failed run''s peaks run up to its failure, at this time (s); null: the whole
+            run.'
       additionalProperties: false
       type: object
       required:
@@ -3443,12 +3709,32 @@ components:
             Default: those the formula forbids everywhere, i.e. p in a top-level invariant G !p or G (!p
             & !q ...); ''obs'' when there is no formula.'
         max_input_force:
-          type: number
-          exclusiveMinimum: 0.0
+          anyOf:
+          - type: number
+            exclusiveMinimum: 0.0
+          - type: 'null'
           title: Max Input Force
-          description: Warn when an agent's peak force ||f_i|| is above this (N); only a warning, never
-            applied.
-          default: 100.0
+          description: 'A bound on every agent''s ||f_i|| (N), as limits.force: a run over it fails the
+            verdict ''input_limits''. None (default): no bound (the paper states none).'
+        limits:
+          anyOf:
+          - $ref: '#/components/schemas/LimitsIn'
+          - type: 'null'
+          description: 'Bounds on every agent''s force and torque, judged by the verdict ''input_limits''
+            (never applied: the run judged is the unclipped one). None (default): no bound (the paper
+            states none).'
+        numerics:
+          type: string
+          enum:
+          - checked
+          - fast
+          title: Numerics
+          description: '''checked'' (default): the run is repeated at a refined resolution (lumped plant:
+            rtol and atol divided by 10; mujoco: the timestep halved, the physics unchanged) and the outcome
+            says ''converged'', or ''not converged'' (then ''undetermined'') with what moved: the outcome,
+            a verdict''s status, a first failure by over 1 % of the run, a margin by over 1e-3 + 2 %,
+            a completed run''s peak force or torque by over 2 %. ''fast'': one run, labelled ''unchecked''.'
+          default: checked
         include_samples:
           type: boolean
           title: Include Samples
@@ -3603,13 +3889,23 @@ components:
           anyOf:
           - $ref: '#/components/schemas/FailureOut'
           - type: 'null'
+        peaks_until:
+          anyOf:
+          - type: number
+          - type: 'null'
+          title: Peaks Until
+          description: A failed run's peaks run up to its failure, at this time (s).
+        numerics:
+          anyOf:
+          - $ref: '#/components/schemas/NumericsOut'
+          - type: 'null'
+          description: The convergence check.
         warnings:
           items:
             type: string
           type: array
           title: Warnings
-          description: Near misses worth a look (a funnel margin below 1e-3, a peak force over settings.max_input_force),
-            each naming a fix.
+          description: Near misses worth a look (a funnel margin below 1e-3), each naming a fix.
       additionalProperties: false
       type: object
       required:
@@ -3782,12 +4078,22 @@ components:
         holds:
           type: boolean
           title: Holds
+        status:
+          type: string
+          enum:
+          - holds
+          - fails
+          - undetermined
+          title: Status
+          description: '''undetermined'': the run cannot judge it (no accepted step, or a transition a
+            numerical failure left unfinished); never a violation.'
         margin:
           anyOf:
           - type: number
           - type: 'null'
           title: Margin
-          description: How far from failing, in 'unit'; null when it does not apply.
+          description: How far from failing, in 'unit'; for a failed verdict its value where it first
+            failed (<= 0); null when it does not apply.
         unit:
           type: string
           title: Unit
@@ -3797,7 +4103,7 @@ components:
           - type: number
           - type: 'null'
           title: At
-          description: The worst instant (s).
+          description: The worst instant (s); for a failed verdict, where it first failed.
         detail:
           type: string
           title: Detail
@@ -3813,6 +4119,7 @@ components:
       required:
       - name
       - holds
+      - status
       - margin
       - unit
       - at
@@ -4138,7 +4445,7 @@ components:
       additionalProperties: false
       type: object
       title: WrenchLimitIn
-      description: Per-agent bounds, checked (a verdict) but never applied.
+      description: Per-agent bounds, checked (the ``input_limits`` verdict) but never applied.
 tags:
 - name: formulas
   description: Parse MITL formulas.

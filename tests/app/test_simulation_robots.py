@@ -28,9 +28,15 @@ def test_a_mujoco_simulation_job_returns_joints_verdicts_and_pictures(tmp_path: 
         assert r.status_code == 202, r.text
         done = wait_job(c, r.json()["id"], timeout=180)
         assert done["status"] == "succeeded", done
-        assert done["outcome"]["verdict"] in ("satisfied", "violated")
+        # checked by default (issue 27): the same engine settings with the timestep halved;
+        # "not converged" makes the outcome undetermined
+        assert done["outcome"]["verdict"] in ("satisfied", "violated", "undetermined")
+        assert done["outcome"]["numerics"] in ("converged", "not converged")
         result = c.get(f"/v1/jobs/{done['id']}/result").json()
         execution = result["execution"]
+        check = execution["summary"]["numerics"]
+        dt = float(check["run"]["label"].split()[1])
+        assert check["refined"]["label"] == f"dt {dt / 2:g} s"
         assert execution["settings"]["plant"] == "mujoco"
         assert execution["robots"]["model"] == "paper"
         assert len(execution["robots"]["q"]) == 3

@@ -85,10 +85,13 @@ def test_the_paper_example_planned_and_simulated(server: str, open_page: Any) ->
     assert page.get_attribute("#outcome", "data-state") == "warnings"
     assert "satisfied with warnings" in page.inner_text("#outcome .status-line")
     warnings = [w.inner_text() for w in page.query_selector_all("#sim-warnings li")]
-    assert len(warnings) == 2, warnings
+    # the peak force is no warning any more: bounds are verdicts, and the paper states none
+    assert len(warnings) == 1, warnings
     assert warnings[0].startswith("funnel_s:") and "at t = 47.46 s" in warnings[0]
-    assert "432.8 N at t = 46.03 s" in warnings[1] and "max_input_force = 100 N" in warnings[1]
     assert all("fix:" in w for w in warnings)
+    # the convergence check, on by default (issue 27)
+    assert page.get_attribute("#numerics", "data-status") == "converged"
+    assert "checked at rtol 1e-07" in page.inner_text("#numerics")
     classes = {r.get_attribute("data-verdict"): r.get_attribute("class") for r in rows}
     assert classes["funnel_s"] == "warned"
     assert all(c == "holds" for n, c in classes.items() if n != "funnel_s"), classes

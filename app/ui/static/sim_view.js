@@ -1,7 +1,9 @@
 // The simulation's answer on the page, outcome first: satisfied (green), satisfied with
-// warnings (amber, each warning in words), or violated (red: the first failure, which
-// verdict, when and where). The verdict table follows and agrees with it; then the peaks,
-// and the plots, each opening full size (PNG, or its SVG) on a click.
+// warnings (amber, each warning in words), violated (red: the first failure, which
+// verdict, when and where) or undetermined (amber: the numerics cannot decide, and what to
+// do). The convergence check follows ("converged", or "not converged" and what moved, or
+// "unchecked"), then the verdict table, which agrees with the outcome, the peaks (up to the
+// failure, for a failed run), and the plots, each opening full size (PNG, or its SVG).
 
 import { call } from "./api.js";
 import { html, setHtml } from "./html.js";
@@ -33,8 +35,12 @@ function warnedName(text) {
   return k > 0 ? text.slice(0, k) : "";
 }
 
-/** The outcome as its three states; returns [state, markup]. */
+/** The outcome as its states; returns [state, markup]. */
 function outcomeView(outcome, warnings) {
+  if (outcome.verdict === "undetermined") {
+    const when = outcome.time === null || outcome.time === undefined ? "" : ` (from t = ${Number(outcome.time).toFixed(3)} s)`;
+    return ["undetermined", html`<div class="outcome warn" id="outcome" data-state="undetermined"><p class="status-line"><span class="badge warn">undetermined</span> the numerics cannot decide${when}: neither violated nor satisfied</p><p id="outcome-cause">${outcome.cause || ""}</p>${outcome.advice ? html`<p id="outcome-advice">What to do: ${outcome.advice}</p>` : ""}</div>`];
+  }
   if (outcome.verdict === "violated") {
     const when = outcome.time === null || outcome.time === undefined ? "" : ` at t = ${Number(outcome.time).toFixed(3)} s`;
     return ["violated", html`<div class="outcome bad" id="outcome" data-state="violated"><p class="status-line"><span class="badge bad">violated</span> first failure: <strong id="outcome-verdict">${outcome.failed_verdict}</strong>${when}</p><p id="outcome-cause">${outcome.cause || ""}</p></div>`];
@@ -48,6 +54,15 @@ function outcomeView(outcome, warnings) {
   return ["other", html`<div class="outcome" id="outcome" data-state="${outcome.verdict}"><p class="status-line"><span class="badge warn">${outcome.verdict}</span> ${outcome.cause || ""}</p></div>`];
 }
 
+/** The convergence check (settings.numerics) in one line, with what moved. */
+function numericsView(check) {
+  if (!check) return "";
+  const badge = check.status === "converged" ? "good" : check.status === "not converged" ? "bad" : "warn";
+  const runs = check.refined ? ` (${check.run.label}, checked at ${check.refined.label})` : check.mode === "fast" ? " (numerics: fast, one run)" : "";
+  const moved = (check.moved || []).length ? html`<ul id="numerics-moved">${check.moved.map((m) => html`<li>${m}</li>`)}</ul>` : "";
+  return html`<div id="numerics" data-status="${check.status}"><p>Convergence check: <span class="badge ${badge}">${check.status}</span>${runs}</p>${moved}</div>`;
+}
+
 export function renderSimulation(node, result, job) {
   const e = result.execution, s = e.summary;
   const outcome = result.outcome || { verdict: s.ok ? "satisfied" : "violated" };
@@ -56,9 +71,11 @@ export function renderSimulation(node, result, job) {
   const [, head] = outcomeView(outcome, warnings);
   const rows = s.verdicts.map((v) => {
     // the table agrees with the outcome: the verdict it names as failed is shown failing
-    const fails = !v.holds || (outcome.verdict === "violated" && outcome.failed_verdict === v.name);
-    const cls = fails ? "fails" : warned.has(v.name) ? "warned" : "holds";
-    const badge = fails ? html`<span class="badge bad">fails</span>`
+    const open = v.status === "undetermined";
+    const fails = !open && (!v.holds || (outcome.verdict === "violated" && outcome.failed_verdict === v.name));
+    const cls = open ? "warned" : fails ? "fails" : warned.has(v.name) ? "warned" : "holds";
+    const badge = open ? html`<span class="badge warn">undetermined</span>`
+      : fails ? html`<span class="badge bad">fails</span>`
       : warned.has(v.name) ? html`<span class="badge warn">holds, barely</span>` : html`<span class="badge good">holds</span>`;
     const first = v.first_failure !== null && v.first_failure !== undefined ? `first fails at ${Number(v.first_failure).toFixed(2)} s; ` : "";
     return html`<tr class="${cls}" data-verdict="${v.name}"><td>${v.name}</td><td>${VERDICT_NAMES[v.name] || ""}</td><td>${badge}</td><td class="num">${fmtMargin(v)}</td><td class="num">${fmtAt(v.at)}</td><td>${first}${v.detail}</td></tr>`;
@@ -66,7 +83,7 @@ export function renderSimulation(node, result, job) {
   const mitl = s.mitl;
   const mitlBadge = mitl.verdict === "satisfied" ? "good" : mitl.verdict === "violated" ? "bad" : "warn";
   const parts = [
-    html`<h3>Simulation</h3>`, head,
+    html`<h3>Simulation</h3>`, head, numericsView(s.numerics),
     html`<p>MITL on the executed word: <span class="badge ${mitlBadge}" id="mitl-verdict">${mitl.verdict}</span>${mitl.failed ? html` <span id="mitl-failed">${mitl.failed}</span>` : ""}${mitl.reason ? html` — ${mitl.reason}` : ""}</p>`,
     html`<p class="hint">${s.simulated_time} s simulated in ${s.wall_time.toFixed(1)} s${s.real_time_factor ? ` (${s.real_time_factor.toFixed(1)}× real time)` : ""} · job ${job.id}</p>`,
     html`<table id="verdicts"><thead><tr><th>verdict</th><th>what</th><th></th><th>margin</th><th>worst at</th><th>detail</th></tr></thead><tbody>${rows}</tbody></table>`,
@@ -75,10 +92,9 @@ export function renderSimulation(node, result, job) {
     const f = e.failure;
     parts.push(html`<h3>Failure</h3><div class="explanation" id="failure">At t = ${f.time.toFixed(3)} s, transition ${f.transition} (${f.cause}${f.dof ? ", " + f.dof : ""}): ${f.message}</div>`);
   }
-  const over = warnings.map((w) => /max_input_force = ([0-9.eE+-]+) N/.exec(w)).find(Boolean);
-  const limit = over ? Number(over[1]) : null;
-  const peaks = s.peak_inputs.map((p) => html`<tr class="${warned.has("peak input") && limit !== null && p.force_norm > limit ? "warned" : ""}"><td>${p.name}</td><td class="num">${p.force_norm.toFixed(1)} N</td><td class="num">${fmtAt(p.force_at)}</td><td class="num">${p.torque_norm.toFixed(1)} N m</td></tr>`);
-  parts.push(html`<h3>Peak inputs (at the solver's steps)</h3><table id="peaks"><thead><tr><th>agent</th><th>force</th><th>at</th><th>torque</th></tr></thead><tbody>${peaks}</tbody></table>`);
+  const peaks = s.peak_inputs.map((p) => html`<tr><td>${p.name}</td><td class="num">${p.force_norm.toFixed(1)} N</td><td class="num">${fmtAt(p.force_at)}</td><td class="num">${p.torque_norm.toFixed(1)} N m</td></tr>`);
+  const until = s.peaks_until === null || s.peaks_until === undefined ? "" : `, up to the failure at t = ${Number(s.peaks_until).toFixed(3)} s`;
+  parts.push(html`<h3 id="peaks-title">Peak inputs (at the solver's steps${until})</h3><table id="peaks"><thead><tr><th>agent</th><th>force</th><th>at</th><th>torque</th></tr></thead><tbody>${peaks}</tbody></table>`);
   setHtml(node, html`${parts}`);
   node.hidden = false;
 }
