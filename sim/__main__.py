@@ -17,7 +17,7 @@ from pathlib import Path
 from sim.control.options import ControllerOptions
 from sim.figures import plots
 from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
-from sim.run.execute import execute
+from sim.run.checked import NUMERICS, execute_checked
 from sim.verdicts.outcome import outcome, warnings
 from sim.verdicts.results import plain
 
@@ -30,6 +30,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--cycles", type=int, default=1, help="copies of the cycle to execute")
     ap.add_argument("--feedforward", action="store_true", help="option not in the paper")
     ap.add_argument("--samples", action="store_true", help="include the traces in result.json")
+    ap.add_argument("--numerics", choices=NUMERICS, default="checked",
+                    help="checked (default): rerun at rtol and atol / 10 and say whether the "
+                    "verdicts converged; fast: one run, unchecked")
     args = ap.parse_args(argv)
     ws = paper_workspace(planar=True)
     run = paper_run(args.plan, ws)
@@ -41,9 +44,10 @@ def main(argv: list[str] | None = None) -> int:
             shown[0] = int(20 * fraction)
             print(f"\r  simulated {100 * fraction:5.1f} %", end="", file=sys.stderr, flush=True)
 
-    result = execute(run, ws, initial_state=paper_initial_state(), formula=PAPER_FORMULA,
-                     options=ControllerOptions(feedforward=args.feedforward),
-                     cycles=args.cycles, progress=progress)
+    result = execute_checked(run, ws, initial_state=paper_initial_state(),
+                             formula=PAPER_FORMULA, numerics=args.numerics,
+                             options=ControllerOptions(feedforward=args.feedforward),
+                             cycles=args.cycles, progress=progress)
     print(file=sys.stderr)
     args.out.mkdir(parents=True, exist_ok=True)
     figures = {
@@ -60,7 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     summary = result.summary
     for v in summary["verdicts"]:
         margin = "-" if v["margin"] is None else f"{v['margin']:.4g} {v['unit']}"
-        print(f"  {v['name']:<14} {'holds' if v['holds'] else 'FAILS':<6} margin {margin}")
+        state = {"holds": "holds", "fails": "FAILS"}.get(v["status"], v["status"])
+        print(f"  {v['name']:<14} {state:<12} margin {margin}")
     print(f"  MITL: {summary['mitl']['verdict']}")
     for p in summary["peak_inputs"]:
         print(f"  {p['name']}: peak |force| {p['force_norm']:.4g} N, "
@@ -71,6 +76,11 @@ def main(argv: list[str] | None = None) -> int:
     if result.failure is not None:
         print(f"  FAILURE: {result.failure.cause} at t = {result.failure.time:.6g} s: "
               f"{result.failure.message}")
+    check = summary["numerics"]
+    runs = f" ({check['run']['label']} checked at {check['refined']['label']})" \
+        if check.get("refined") else ""
+    print(f"  numerics: {check['status']}{runs}"
+          + "".join(f"\n    moved: {m}" for m in check["moved"]))
     for note in warnings(result):
         print(f"  WARNING: {note}")
     print(f"  outcome: {json.dumps(outcome(result))}")
