@@ -277,7 +277,8 @@ def test_simulation_job_runs_the_simulation(tmp_path: Path) -> None:
         assert execution["samples"] is None  # only with settings.include_samples
         assert result["outcome"]["verdict"] == "satisfied"
         assert done["outcome"] == {"verdict": "satisfied", "failed_verdict": None,
-                                   "time": None, "cause": None}
+                                   "time": None, "cause": None, "numerics": "converged",
+                                   "advice": None}
         names = {"workspace", "tracking", "tube", "inputs", "funnels"}
         assert {p.rsplit("/", 1)[1] for p in done["links"]["plots"]} == {
             f"{n}.png" for n in names}  # SVGs only with settings.plot_formats

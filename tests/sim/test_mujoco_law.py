@@ -57,7 +57,13 @@ def _close(a: Any, b: Any, where: str) -> None:
 def _same_verdicts(a: list[dict[str, Any]], b: list[dict[str, Any]], where: str) -> None:
     assert [(v["name"], v["holds"]) for v in a] == [(v["name"], v["holds"]) for v in b], where
     for va, vb in zip(a, b, strict=True):
-        _close(va["margin"], vb["margin"], f"{where}: {va['name']} margin")
+        if va["holds"] or va["margin"] is None or vb["margin"] is None:
+            _close(va["margin"], vb["margin"], f"{where}: {va['name']} margin")
+        else:
+            # a failed verdict's margin is its value at the first step past its bound
+            # (issue 27), where the error grows without bound and amplifies the rounding
+            # (measured: 6e-5 relative on the free body's funnel exit)
+            assert va["margin"] == pytest.approx(vb["margin"], rel=1e-3, abs=ABS), where
         _close(va["at"], vb["at"], f"{where}: {va['name']} at")
 
 
