@@ -30,10 +30,6 @@ from sim.verdicts.verify import _with_failure
 WS = paper_workspace()
 CORES = ("compiled", "reference")
 
-# measured (compiled, paper gains, the fastest plan, 50 s, checked): the refined run at
-# rtol 1e-7 / atol 1e-10 takes 12410 steps (the single run's 5414 are in test_sim_counts)
-REFINED_STEPS = (9900, 13100)
-
 
 def one_transition(dt: int = 5) -> TimedRun:
     return TimedRun((Visit(1, Fraction(0), frozenset(), WS.region(1).center),),
@@ -105,8 +101,6 @@ def test_the_paper_run_is_checked_and_converged() -> None:
     assert check["converged"] and check["moved"] == []
     assert check["run"]["label"] == "rtol 1e-06, atol 1e-09"
     assert check["refined"]["label"] == "rtol 1e-07, atol 1e-10"
-    low, high = REFINED_STEPS
-    assert low <= check["refined"]["steps"] <= high, check["refined"]["steps"]
     rows = {r["name"]: r for r in check["verdicts"]}
     ma, mb, change = rows["funnel_s"]["margin"]
     assert 0.0 < ma < 1e-6 and 0.0 < mb < 1e-6 and change == pytest.approx(mb - ma)

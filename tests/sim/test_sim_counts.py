@@ -19,6 +19,7 @@ from planner.search.run import TimedRun, Visit
 from sim.integrator.solver import SolverSettings
 from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
 from sim.run import core
+from sim.run.checked import execute_checked
 from sim.run.execute import execute
 
 WS = paper_workspace()
@@ -27,6 +28,9 @@ WS = paper_workspace()
 # 3287 Jacobians, 12750 LU factorisations
 PAPER_BOUNDS = {"steps": (4300, 5700), "nfev": (47000, 63000), "njev": (2600, 3460),
                 "nlu": (10200, 13400)}
+# measured (compiled, the same run checked: numerics="checked"): the single run keeps the counts
+# above; the refined run at rtol 1e-7 / atol 1e-10 takes 12410 steps
+CHECKED_BOUNDS = {"steps": (9900, 13100)}
 # measured (reference, one 5 s transition 1 -> 8 with the paper's gains): 589 steps,
 # 6217 evaluations, 333 Jacobians, 1286 LU factorisations
 ONE_BOUNDS = {"steps": (470, 620), "nfev": (4970, 6530), "njev": (266, 350),
@@ -43,6 +47,18 @@ def test_the_paper_run_stays_within_its_counts() -> None:
     # the margin of the paper's gains is its own: the position error rides its funnel
     funnel_s = next(v for v in res.summary["verdicts"] if v["name"] == "funnel_s")
     assert 0.0 < funnel_s["margin"] < 1e-6
+
+
+def test_the_checked_paper_run_stays_within_its_counts() -> None:
+    res = execute_checked(paper_run("fastest", WS), WS, initial_state=paper_initial_state(),
+                          formula=PAPER_FORMULA)
+    check = res.summary["numerics"]
+    assert check["status"] == "converged"
+    for key, (low, high) in PAPER_BOUNDS.items():  # the run itself, as without the check
+        assert low <= res.summary["solver"][key] <= high, (key, res.summary["solver"][key])
+    assert check["run"]["steps"] == res.summary["solver"]["steps"]
+    low, high = CHECKED_BOUNDS["steps"]
+    assert low <= check["refined"]["steps"] <= high, check["refined"]["steps"]
 
 
 def test_the_reference_path_stays_within_its_counts() -> None:
