@@ -285,12 +285,15 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
 
 def _with_robots(found: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     """The outcome, or the joint-space failure (``settings.plant = "mujoco"``) when a robot
-    failed first: which robot, when and why."""
+    failed first: which robot, when and why (unless the convergence check did not converge:
+    the outcome is then undetermined)."""
     first = (summary.get("joint_space") or {}).get("first_failure")
     if first is None or (found["time"] is not None and found["time"] <= first["time"]):
         return found
+    if found.get("numerics") == "not converged":  # the refined run did not confirm it
+        return found
     return {"verdict": "violated", "failed_verdict": first["verdict"], "time": first["time"],
-            "cause": first["why"]}
+            "cause": first["why"], "numerics": found.get("numerics"), "advice": None}
 
 
 def _robots(run: Any, ws: Any, settings: dict[str, Any], common: dict[str, Any],
