@@ -277,7 +277,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         "mitl": summary["mitl"]["verdict"] if isinstance(summary.get("mitl"), dict) else None,
         "verdicts": {v["name"]: v["holds"] for v in summary["verdicts"]},
         "peak_inputs": summary.get("peak_inputs"),
-        "simulated_time": result["simulated_time"],
+        # what was simulated (a stopped run stops early), and what the run asked for
+        "simulated_time": summary["simulated_time"],
+        "planned_time": result["simulated_time"],
         "real_time_factor": summary.get("real_time_factor"),
     }
     out_dir = getattr(args, "out", None)

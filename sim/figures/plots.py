@@ -195,8 +195,16 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None,
 
 
 def _workspace_title(workspace: Workspace, result: ExecutionResult | None) -> str:
-    """The workspace's size, or the executed run's regions, wrapped at 78 characters."""
-    if result is not None and len(result.samples):
+    """The workspace's size, or the executed run's regions (a stopped run's up to where it
+    stopped, and the planned run after), wrapped at 78 characters."""
+    if result is not None and len(result.samples) and result.failure is not None:
+        # a stopped run: the regions it went through, where it stopped, then the plan
+        j = result.failure.transition
+        done = " -> ".join(str(v.region) for v in result.visits[:j + 2])
+        title = (f"Executed run, stopped at t = {result.failure.time:.3g} s in transition "
+                 f"{result.visits[j].region} -> {result.visits[j + 1].region}: {done}"
+                 f" (planned: {' -> '.join(str(v.region) for v in result.visits)})")
+    elif result is not None and len(result.samples):
         title = "Executed run: " + " -> ".join(str(v.region) for v in result.visits)
     else:
         title = (f"Workspace: {workspace.cells[0]}x{workspace.cells[1]}"

@@ -175,3 +175,17 @@ def test_simulate_not_run_is_4(tmp_path: Path, capsys: pytest.CaptureFixture[str
             "max_duration_s": 1}
     assert _run(tmp_path, "simulate", body) == EXIT_UNDECIDED
     assert "simulation-too-long" in capsys.readouterr().err
+
+
+def test_simulate_says_what_was_simulated_of_a_stopped_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # the paper's robots without feedforward leave the velocity funnel within a second
+    body = {"workspace": {"cells": [4, 4], "l_hat": "1.5", "l0": "0.5"},
+            "run": {"prefix": [{"region": 1, "time": 0}], "cycle": [{"region": 2, "time": 5}],
+                    "period": 10},
+            "initial": {"position": [1.6, 2.0, 0.44]}, "formula": "F[0,5] true",
+            "settings": {**QUICK, "plant": "mujoco", "robots": "paper"}}
+    assert _run(tmp_path, "simulate", body) == EXIT_VIOLATED
+    report = json.loads(capsys.readouterr().out)
+    assert report["planned_time"] == 5.0
+    assert 0.0 < report["simulated_time"] < 2.0

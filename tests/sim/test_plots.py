@@ -167,3 +167,13 @@ def test_render_all(result: ExecutionResult) -> None:
                               "workspace.png"]
     for data in images.values():
         not_blank(data)
+
+
+def test_a_stopped_run_is_titled_with_where_it_stopped(result: ExecutionResult) -> None:
+    from sim.verdicts.results import Failure
+
+    stopped = ExecutionResult(**{**result.__dict__, "failure": Failure(
+        0, 1.0215, "genuine", "v_x", (0.0,) * 12, (0.0,) * 12, (1.0,) * 12, "funnel exit", {})})
+    title = plots.plot_workspace(WS, stopped).axes[0].get_title().replace("\n", " ")
+    assert title.startswith("Executed run, stopped at t = 1.02 s in transition 1 -> 8: 1 -> 8 ")
+    assert title.endswith("(planned: 1 -> 8 -> 1)")
