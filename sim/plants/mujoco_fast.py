@@ -189,6 +189,7 @@ class CompiledLaw:
             log.sigma.append(self.sigma.copy())
             log.lost.append(self.lost.copy())
             log.slip.append(self.slip.copy())
+            log.tau.append(np.einsum("nki,nk->ni", self.jac, self.u))
             log.segments.append(self.seg.copy())
             log.qpos.append(d.qpos.copy())
 

@@ -102,7 +102,8 @@ class StepLog:
     ``x`` (n, 12), the joints ``q`` and ``qd`` (n, N, n_i), the smallest singular value of
     each robot's ``J_i`` (n, N), the part of each ``u_i`` no joint torque produces
     (``|u_i - J_i J_i^+ u_i|``, force and moment, (n, N, 2)), the grasps' weld error (n, N)
-    the geoms' segments (n, G, 2, 3) and the engine's whole ``qpos`` (for the pictures);
+    the geoms' segments (n, G, 2, 3), the engine's whole ``qpos`` (for the pictures) and
+    the joint torques ``J_i^T u_i`` of the end effectors' wrenches (n, N, n_i);
     ``exit`` is ``(t, x)`` at the first step outside
     the funnel, or ``None``."""
 
@@ -115,6 +116,7 @@ class StepLog:
     slip: list[FloatArray] = field(default_factory=list)
     segments: list[FloatArray] = field(default_factory=list)
     qpos: list[FloatArray] = field(default_factory=list)
+    tau: list[FloatArray] = field(default_factory=list)
     steps: int = 0
     exit: tuple[float, FloatArray] | None = None
     stopped: str = ""
@@ -371,7 +373,7 @@ class MujocoPlant:
         jacp, jacr = self._jacp, self._jacr
         if self.redundant:
             d.qfrc_applied[:] = 0.0
-        rec: list[list[object]] = [[], [], [], [], []]
+        rec: list[list[object]] = [[], [], [], [], [], []]
         for i in range(self.n):
             point = d.site_xpos[self.ee_site[i]]
             mujoco.mj_jac(m, d, jacp, jacr, point, self.ee[i])
@@ -388,7 +390,8 @@ class MujocoPlant:
                         d.qpos[self.qadr[i]].copy(), d.qvel[dofs].copy(),
                         float(np.linalg.svd(jac, compute_uv=False)[-1]),
                         (float(np.linalg.norm(miss[:3])), float(np.linalg.norm(miss[3:]))),
-                        float(np.linalg.norm(point - x[:3] - levers[i]))), strict=True):
+                        float(np.linalg.norm(point - x[:3] - levers[i])), jac.T @ u[i]),
+                        strict=True):
                     store.append(value)
         if log is not None:
             log.q.append(np.array(rec[0]))
@@ -396,6 +399,7 @@ class MujocoPlant:
             log.sigma.append(np.array(rec[2]))
             log.lost.append(np.array(rec[3]))
             log.slip.append(np.array(rec[4]))
+            log.tau.append(np.array(rec[5]))
             log.segments.append(self.segments())
             log.qpos.append(d.qpos.copy())
 

@@ -7,7 +7,8 @@ Transition by transition, as :func:`~sim.run.execute.execute` does (the same
 :class:`~sim.verdicts.verify.ExecutionResult` built by :func:`sim.verdicts.verify.build_result`
 from the same records (the object's state at the record times, linearly interpolated between them
 for the samples), so the funnel, tube, containment, arrival, obstacle and MITL verdicts read it
-unchanged; it adds ``robots``: the joint trajectories at the samples (at most
+unchanged; it adds ``robots``: the joint trajectories and torques (``J_i^T u_i``, N or N m
+per joint) at the samples with the joints' ranges (at most
 :data:`MAX_JOINT_ROWS` rows, evenly thinned beyond), the joint-space verdicts
 (:mod:`sim.verdicts.joint_space`) and which robot failed first.
 
@@ -241,12 +242,14 @@ def _robots_part(plant: MujocoPlant, logs: list[StepLog], workspace: Workspace,
                  sample_rate: float) -> dict[str, Any]:
     """The joint-space verdicts and the joint trajectories at the sample rate."""
     n_i = plant.scene.model.dof
-    rows = [(t, q, qd, s, lo, sl, sg, x) for lg in logs
-            for t, q, qd, s, lo, sl, sg, x in zip(lg.t, lg.q, lg.qd, lg.sigma, lg.lost, lg.slip,
-                                                   lg.segments, lg.x, strict=False)]
+    rows = [(t, q, qd, s, lo, sl, sg, x, tau) for lg in logs
+            for t, q, qd, s, lo, sl, sg, x, tau in zip(lg.t, lg.q, lg.qd, lg.sigma, lg.lost,
+                                                        lg.slip, lg.segments, lg.x, lg.tau,
+                                                        strict=False)]
     t = np.array([r[0] for r in rows])
     shape = (0, plant.n)
     q = np.array([r[1] for r in rows]).reshape(-1, plant.n, n_i)
+    tau = np.array([r[8] for r in rows]).reshape(-1, plant.n, n_i)
     sigma = np.array([r[3] for r in rows]).reshape(shape if not rows else (-1, plant.n))
     lost = np.array([r[4] for r in rows]).reshape(-1, plant.n, 2)
     slip = np.array([r[5] for r in rows]).reshape(-1, plant.n)
@@ -266,6 +269,10 @@ def _robots_part(plant: MujocoPlant, logs: list[StepLog], workspace: Workspace,
         times = times[np.linspace(0, len(times) - 1, MAX_JOINT_ROWS).astype(int)]
     traj = [[np.interp(times, t, q[:, i, k]) for k in range(n_i)] for i in range(plant.n)] \
         if len(t) else []
+    torques = [[np.interp(times, t, tau[:, i, k]) for k in range(n_i)] for i in range(plant.n)] \
+        if len(t) else []
+    # the platform's x, y and yaw have no range; the arm joints have the model's
+    ranges = [None, None, None, *([float(lo), float(hi)] for lo, hi in model.limits)]
     summary = {
         "ok": first is None, "verdicts": [v.as_dict() for v in verdicts],
         "first_failure": first,
@@ -277,7 +284,8 @@ def _robots_part(plant: MujocoPlant, logs: list[StepLog], workspace: Workspace,
         "max_weld_error": float(slip.max()) if slip.size else None,
     }
     data = {"model": model.name, "dof": n_i, "joint_names": list(model.joint_names),
-            "t": times, "q": traj, "verdicts": summary["verdicts"],
+            "t": times, "q": traj, "tau": torques, "limits": ranges,
+            "verdicts": summary["verdicts"],
             "first_failure": first, "initial": [p.q0 for p in plant.scene.robots]}
     del result
     return {"summary": summary, "data": data}

@@ -9,6 +9,8 @@ import { $, state } from "./state.js";
 import { givenRun, initialRegion, layerChoices, obstacles } from "./view.js";
 import { renderPlan } from "./plan_view.js";
 import { clearPlots, loadPictures, loadPlots, renderSimulation, setupViewer } from "./sim_view.js";
+import { applyControl, buildControls, showControls } from "./settings.js";
+import { drawJointPlots } from "./robots_view.js";
 
 // ---- the body and the formula --------------------------------------------------------------
 
@@ -30,7 +32,7 @@ function pretty(data) {
 
 function setBody(body, { simSettings = null } = {}) {
   state.body = body;
-  state.simSettings = simSettings;
+  if (simSettings) state.simSettings = simSettings;
   $("body").value = pretty(body);
   if (document.activeElement !== $("formula")) $("formula").value = body.formula || "";
   bodyChanged();
@@ -47,7 +49,7 @@ let bodyTimer = null;
 function onBodyInput() {
   clearTimeout(bodyTimer);
   bodyTimer = setTimeout(() => {
-    let data;
+    let data, pasted = false;
     try {
       data = readBody();
     } catch (err) {
@@ -57,26 +59,67 @@ function onBodyInput() {
     }
     if (data.plan && typeof data.plan === "object") {
       // a POST /v1/simulations body: keep its settings, edit its plan
-      state.simSettings = { cycles: data.cycles, settings: data.settings, max_duration_s: data.max_duration_s, pasted: true };
+      state.simSettings = simPart(data);
       applySimSettings();
+      pasted = true;
       data = data.plan;
       $("body").value = pretty(data);
     }
     state.body = data;
     if (document.activeElement !== $("formula")) $("formula").value = data.formula || "";
     bodyChanged();
-    if (state.simSettings && state.simSettings.pasted) {
-      bodyStatus("A simulation body: its plan is above, its settings go with Simulate.", true);
-      state.simSettings.pasted = false;
-    }
+    if (pasted) bodyStatus("A simulation body: its plan is above, its settings are in the controls below and go with Simulate.", true);
   }, 350);
 }
 
+/** The settings part of a POST /v1/simulations body: all but the task (plan, or run...). */
+function simPart(data) {
+  const out = {};
+  for (const [k, v] of Object.entries(data)) {
+    if (!["plan", "run", "workspace", "initial", "formula"].includes(k) && v !== undefined) out[k] = v;
+  }
+  if (!out.settings || typeof out.settings !== "object" || Array.isArray(out.settings)) out.settings = {};
+  return out;
+}
+
+/** The controls and the settings' JSON from state.simSettings. */
 function applySimSettings() {
-  const s = state.simSettings || {};
-  if (s.cycles) $("sim-cycles").value = s.cycles;
-  if (s.settings && s.settings.sample_rate) $("sim-rate").value = s.settings.sample_rate;
-  if (s.settings && typeof s.settings.plots === "boolean") $("sim-plots").checked = s.settings.plots;
+  showControls(state.simSettings);
+  writeSimBody();
+}
+
+function writeSimBody() {
+  if (document.activeElement !== $("sim-body")) $("sim-body").value = pretty(state.simSettings);
+  simBodyStatus("", true);
+}
+
+function simBodyStatus(text, ok) {
+  const node = $("sim-body-status");
+  node.textContent = text;
+  node.className = "body-status " + (ok ? "ok" : "error");
+  $("sim-body").classList.toggle("invalid", !ok);
+}
+
+function onControl(entry, node) {
+  if (applyControl(state.simSettings, entry, node)) writeSimBody();
+}
+
+let simBodyTimer = null;
+function onSimBodyInput() {
+  clearTimeout(simBodyTimer);
+  simBodyTimer = setTimeout(() => {
+    let data;
+    try {
+      data = JSON.parse($("sim-body").value.trim() || "{}");
+      if (data === null || typeof data !== "object" || Array.isArray(data)) throw new SyntaxError("the settings must be a JSON object");
+    } catch (err) {
+      simBodyStatus("Not valid JSON (the controls keep the last valid settings): " + err.message, false);
+      return;
+    }
+    state.simSettings = simPart(data);
+    showControls(state.simSettings);
+    simBodyStatus("JSON ok: the controls show it", true);
+  }, 350);
 }
 
 /** Whatever was planned or simulated from another input: gone once the input changes. */
@@ -275,18 +318,16 @@ function applyRelaxation(event) {
 
 function simulationBody() {
   const planBody = currentPlanBody();
-  const base = (state.simSettings && state.simSettings.settings) || { seed: 0 };
+  const { settings: base, ...rest } = state.simSettings;
   // the page draws the executed path and animates it: it needs the sampled traces
-  const settings = { ...base, sample_rate: Number($("sim-rate").value) || 20, plots: $("sim-plots").checked,
-                     include_samples: true };
+  const settings = { ...base, include_samples: true };
   // each plot opens full size on the page, as PNG and as SVG
-  if (settings.plots && !base.plot_formats) settings.plot_formats = ["png", "svg"];
-  const cycles = Number($("sim-cycles").value) || 1;
-  const body = state.fixedRun
-    ? { run: state.fixedRun, workspace: planBody.workspace, initial: planBody.initial, formula: planBody.formula, cycles, settings }
-    : { plan: planBody, cycles, settings };
+  if (settings.plots !== false && !base.plot_formats) settings.plot_formats = ["png", "svg"];
+  const task = state.fixedRun
+    ? { run: state.fixedRun, workspace: planBody.workspace, initial: planBody.initial, formula: planBody.formula }
+    : { plan: planBody };
+  const body = { ...task, ...rest, settings };
   if (body.run && body.initial === undefined) delete body.initial;
-  if (state.simSettings && state.simSettings.max_duration_s) body.max_duration_s = state.simSettings.max_duration_s;
   return body;
 }
 
@@ -314,6 +355,7 @@ async function simulate() {
   try {
     const job = await call("POST", "/v1/simulations", body);
     state.job = job;
+    state.runBody = body;
     $("cancel-btn").hidden = false;
     showJob(job);
     state.abort = new AbortController();
@@ -326,7 +368,8 @@ async function simulate() {
         state.plan = state.result.plan;
         showPlan(state.plan);
       }
-      renderSimulation($("sim-summary"), state.result, final);
+      renderSimulation($("sim-summary"), state.result, final, body);
+      drawJointPlots($("joint-plots"), state.result);
       setupPlayer(state.result.execution.samples);
       loadPlots($("plots"), final, report).then(() => loadPictures($("plots"), final, report));
       redraw();
@@ -394,7 +437,7 @@ async function loadPaper() {
     const ex = await call("GET", "/v1/examples/paper");
     clearResults();
     const sim = ex.simulation || {};
-    setBody(ex.plan, { simSettings: { cycles: sim.cycles, settings: sim.settings, max_duration_s: sim.max_duration_s } });
+    setBody(ex.plan, { simSettings: simPart(sim) });
     applySimSettings();
     showMessage(ex.notes.join(" "), { kind: "info" });
   } catch (err) {
@@ -409,7 +452,7 @@ async function loadPrinted() {
     const sim = ex.printed_run;
     clearResults();
     const { run, cycles, settings, ...task } = sim;
-    setBody({ ...task, transitions: ex.plan.transitions }, { simSettings: { cycles, settings } });
+    setBody({ ...task, transitions: ex.plan.transitions }, { simSettings: simPart({ cycles, settings }) });
     applySimSettings();
     state.fixedRun = run;
     redraw();
@@ -436,6 +479,9 @@ function start() {
   $("curl-sim-btn").addEventListener("click", () => copyCurl("simulation"));
   $("time-slider").addEventListener("input", () => { stopPlaying(); showInstant(Number($("time-slider").value)); });
   $("play-btn").addEventListener("click", togglePlay);
+  buildControls($("sim-controls"), onControl);
+  applySimSettings();
+  $("sim-body").addEventListener("input", onSimBodyInput);
   $("plan-summary").addEventListener("click", applyRelaxation);
   setupViewer();
   fetch("/ui/model.json").then((r) => (r.ok ? r.json() : null)).then((m) => { state.model = m; }, () => {});

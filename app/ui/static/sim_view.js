@@ -5,6 +5,8 @@
 
 import { call } from "./api.js";
 import { html, setHtml } from "./html.js";
+import { renderRobots } from "./robots_view.js";
+import { runSettings, settingsLine } from "./settings.js";
 
 const VERDICT_NAMES = {
   initial: "starts inside its region (Definition 1)",
@@ -48,7 +50,20 @@ function outcomeView(outcome, warnings) {
   return ["other", html`<div class="outcome" id="outcome" data-state="${outcome.verdict}"><p class="status-line"><span class="badge warn">${outcome.verdict}</span> ${outcome.cause || ""}</p></div>`];
 }
 
-export function renderSimulation(node, result, job) {
+/** Seconds as a person reads them: 1.021499999999943 -> "1.0215", 50.000000000056716 -> "50". */
+export function seconds(t) {
+  const v = Number(t);
+  if (!Number.isFinite(v)) return "—";
+  return String(Number(v.toPrecision(v >= 1 ? 6 : 4)));
+}
+
+/** "1 -> 8": the transition by its regions, as the verdicts name it. */
+function transitionName(execution, index) {
+  const tr = (execution.transitions || []).find((x) => x.index === index);
+  return tr ? `${tr.from} -> ${tr.to}` : `#${index}`;
+}
+
+export function renderSimulation(node, result, job, body = null) {
   const e = result.execution, s = e.summary;
   const outcome = result.outcome || { verdict: s.ok ? "satisfied" : "violated" };
   const warnings = result.warnings || s.warnings || [];
@@ -67,18 +82,21 @@ export function renderSimulation(node, result, job) {
   const mitlBadge = mitl.verdict === "satisfied" ? "good" : mitl.verdict === "violated" ? "bad" : "warn";
   const parts = [
     html`<h3>Simulation</h3>`, head,
+    body ? html`<p class="settings-line" id="settings-line">${settingsLine(body)}</p>` : "",
     html`<p>MITL on the executed word: <span class="badge ${mitlBadge}" id="mitl-verdict">${mitl.verdict}</span>${mitl.failed ? html` <span id="mitl-failed">${mitl.failed}</span>` : ""}${mitl.reason ? html` — ${mitl.reason}` : ""}</p>`,
-    html`<p class="hint">${s.simulated_time} s simulated in ${s.wall_time.toFixed(1)} s${s.real_time_factor ? ` (${s.real_time_factor.toFixed(1)}× real time)` : ""} · job ${job.id}</p>`,
+    html`<p class="hint" id="sim-times">${seconds(s.simulated_time)} s simulated${e.failure && result.simulated_time ? ` of the ${seconds(result.simulated_time)} s planned` : ""} in ${s.wall_time.toFixed(1)} s${s.real_time_factor ? ` (${s.real_time_factor.toFixed(1)}× real time)` : ""} · job ${job.id}</p>`,
     html`<table id="verdicts"><thead><tr><th>verdict</th><th>what</th><th></th><th>margin</th><th>worst at</th><th>detail</th></tr></thead><tbody>${rows}</tbody></table>`,
   ];
   if (e.failure) {
     const f = e.failure;
-    parts.push(html`<h3>Failure</h3><div class="explanation" id="failure">At t = ${f.time.toFixed(3)} s, transition ${f.transition} (${f.cause}${f.dof ? ", " + f.dof : ""}): ${f.message}</div>`);
+    parts.push(html`<h3>Failure</h3><div class="explanation" id="failure">At t = ${seconds(f.time)} s, transition ${transitionName(e, f.transition)} (${f.cause}${f.dof ? ", " + f.dof : ""}): ${f.message}</div>`);
   }
   const over = warnings.map((w) => /max_input_force = ([0-9.eE+-]+) N/.exec(w)).find(Boolean);
   const limit = over ? Number(over[1]) : null;
   const peaks = s.peak_inputs.map((p) => html`<tr class="${warned.has("peak input") && limit !== null && p.force_norm > limit ? "warned" : ""}"><td>${p.name}</td><td class="num">${p.force_norm.toFixed(1)} N</td><td class="num">${fmtAt(p.force_at)}</td><td class="num">${p.torque_norm.toFixed(1)} N m</td></tr>`);
   parts.push(html`<h3>Peak inputs (at the solver's steps)</h3><table id="peaks"><thead><tr><th>agent</th><th>force</th><th>at</th><th>torque</th></tr></thead><tbody>${peaks}</tbody></table>`);
+  if (s.joint_space) parts.push(renderRobots(result));
+  if (body) parts.push(runSettings(body));
   setHtml(node, html`${parts}`);
   node.hidden = false;
 }

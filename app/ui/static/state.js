@@ -4,7 +4,10 @@ export const $ = (id) => document.getElementById(id);
 
 export const state = {
   body: null, // the POST /v1/plans body being edited
-  simSettings: null, // settings of a pasted POST /v1/simulations body
+  // the POST /v1/simulations body but its task: {cycles, settings, max_duration_s}, shown by
+  // the controls and the settings' JSON
+  simSettings: { cycles: 1, settings: {} },
+  runBody: null, // the body of the simulation shown
   workspaceKey: "", preview: null, view: null,
   plan: null, job: null, result: null, model: null,
   fixedRun: null, // a run simulated as given (the paper's printed run), not planned
