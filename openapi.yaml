@@ -1045,18 +1045,20 @@ paths:
           type: string
           description: The picture.
           enum:
-          - scene_0
-          - scene_1
-          - scene_2
-          - scene_3
-          - scene_4
-          - scene_5
-          - scene_6
-          - scene_7
-          - scene_8
-          - scene_9
+          - scene_00
+          - scene_01
+          - scene_02
+          - scene_03
+          - scene_04
+          - scene_05
+          - scene_06
+          - scene_07
+          - scene_08
+          - scene_09
           - scene_10
           - scene_11
+          - top
+          - grasps
           - animation
           title: Name
         description: The picture.
@@ -1100,13 +1102,13 @@ paths:
             application/json:
               schema:
                 $ref: '#/components/schemas/Problem'
-  /v1/jobs/{job_id}/pictures/{name}.gif:
+  /v1/jobs/{job_id}/pictures/{name}.webp:
     get:
       tags:
       - jobs
-      summary: Get the animation of the robots as GIF
-      description: The animation of a finished job's robots, as GIF.
-      operationId: getJobPictureGif
+      summary: Get the animation of the robots as WebP
+      description: The animation of a finished job's robots, as animated WebP.
+      operationId: getJobPictureWebp
       parameters:
       - name: job_id
         in: path
@@ -1121,26 +1123,29 @@ paths:
           type: string
           description: The picture.
           enum:
-          - scene_0
-          - scene_1
-          - scene_2
-          - scene_3
-          - scene_4
-          - scene_5
-          - scene_6
-          - scene_7
-          - scene_8
-          - scene_9
+          - scene_00
+          - scene_01
+          - scene_02
+          - scene_03
+          - scene_04
+          - scene_05
+          - scene_06
+          - scene_07
+          - scene_08
+          - scene_09
           - scene_10
           - scene_11
+          - top
+          - grasps
           - animation
           title: Name
         description: The picture.
       responses:
         '200':
-          description: The animation of a run by robots (settings.plant 'mujoco') as an animated GIF.
+          description: The animation of a run by robots (settings.plant 'mujoco') as an animated WebP
+            (full colour).
           content:
-            image/gif:
+            image/webp:
               schema:
                 type: string
                 format: binary
@@ -1962,7 +1967,8 @@ components:
             type: string
           type: array
           title: Pictures
-          description: 'The robots'' pictures (settings.plant ''mujoco''): scene_k.png stills and animation.gif.'
+          description: 'The robots'' pictures (settings.plant ''mujoco''): scene_00.png ... stills, top.png,
+            grasps.png and animation.webp.'
       additionalProperties: false
       type: object
       required:
@@ -3480,7 +3486,8 @@ components:
           description: 'The plant: ''lumped'' (the agents as task-space bodies, the paper''s coupled equations,
             integrated by Radau) or ''mujoco'' (the robots of ''robots'' and the object in the MuJoCo
             physics engine, grasps as welds, joint torques J_i^T u_i; adds the joint-space verdicts, the
-            joint trajectories and, with ''plots'', scene_k.png stills and animation.gif).'
+            joint trajectories and, with ''plots'', the pictures: scene_00.png ... stills, top.png, grasps.png
+            and animation.webp).'
           default: lumped
         robots:
           type: string

@@ -21,7 +21,7 @@ Status = Literal["queued", "running", "succeeded", "failed", "cancelled"]
 STATUSES: tuple[Status, ...] = ("queued", "running", "succeeded", "failed", "cancelled")
 TERMINAL: frozenset[str] = frozenset({"succeeded", "failed", "cancelled"})
 
-MEDIA_TYPES = {"png": "image/png", "svg": "image/svg+xml", "gif": "image/gif",
+MEDIA_TYPES = {"png": "image/png", "svg": "image/svg+xml", "webp": "image/webp",
                "ndjson": "application/x-ndjson"}
 
 

@@ -214,6 +214,13 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     except SimulationError as exc:
         raise JobFailed(f"{type(exc).__name__}: {exc}") from None
     execution = result.as_dict(include_samples=bool(settings.get("include_samples", False)))
+    if settings.get("plant", "lumped") == "mujoco" and settings.get("include_samples", False):
+        # the robots' replay in 3-D comes with the samples (bounded: sim.figures.replay)
+        from sim.figures.replay import replay_data
+
+        robots = execution["robots"]
+        assert isinstance(robots, dict)
+        robots["replay"] = replay_data(result)
     notes = warnings(result, float(settings.get("max_input_force", DEFAULT_MAX_FORCE)))
     artifacts: Artifacts = {}
     if execution.get("samples") is not None:
@@ -271,17 +278,21 @@ def _robots(run: Any, ws: Any, settings: dict[str, Any], common: dict[str, Any])
 
 
 def _pictures(result: Any, out: dict[str, Any]) -> Artifacts:
-    """The scene at the start, the switches and the end (``scene_k.png``) and the animation
-    (``animation.gif``), when offscreen rendering works here (else a warning says why)."""
+    """The scene at the start, the switches and the end (``scene_00.png``, ``scene_01.png``
+    ...: names that sort), the top view with the trail (``top.png``), the close-up of the
+    grasps (``grasps.png``) and the animation (``animation.webp``), when offscreen rendering
+    works here (else a warning says why)."""
     from sim.figures import render
 
     why = render.available()
     if why is not None:
         out["warnings"].append(f"no robot pictures: {why}")
         return {}
-    pictures: Artifacts = {f"scene_{k}.png": png
+    pictures: Artifacts = {f"scene_{k:02d}.png": png
                            for k, png in enumerate(render.stills(result).values())}
-    pictures["animation.gif"] = render.animation(result)
+    pictures["top.png"] = render.top_view(result)
+    pictures["grasps.png"] = render.grasps(result)
+    pictures["animation.webp"] = render.animation(result)
     return pictures
 
 

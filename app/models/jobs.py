@@ -27,21 +27,25 @@ class PlotName(StrEnum):
 
 class PictureName(StrEnum):
     """The pictures of a simulation job with ``settings.plant: "mujoco"`` (and ``plots``), as
-    :mod:`sim.figures.render` draws them: ``scene_k`` (``.png``: the start, every switch, the end;
-    at most 12) and ``animation`` (``.gif``)."""
+    :mod:`sim.figures.render` draws them (``.png``): ``scene_00`` to ``scene_11`` (the whole
+    workspace from a fixed camera at the start, every switch and the end, at most 12), ``top``
+    (the grid from above with the object's trail), ``grasps`` (a close-up of the robots on the
+    rod) and ``animation`` (``.webp``: the run, animated)."""
 
-    scene_0 = "scene_0"
-    scene_1 = "scene_1"
-    scene_2 = "scene_2"
-    scene_3 = "scene_3"
-    scene_4 = "scene_4"
-    scene_5 = "scene_5"
-    scene_6 = "scene_6"
-    scene_7 = "scene_7"
-    scene_8 = "scene_8"
-    scene_9 = "scene_9"
+    scene_00 = "scene_00"
+    scene_01 = "scene_01"
+    scene_02 = "scene_02"
+    scene_03 = "scene_03"
+    scene_04 = "scene_04"
+    scene_05 = "scene_05"
+    scene_06 = "scene_06"
+    scene_07 = "scene_07"
+    scene_08 = "scene_08"
+    scene_09 = "scene_09"
     scene_10 = "scene_10"
     scene_11 = "scene_11"
+    top = "top"
+    grasps = "grasps"
     animation = "animation"
 
 
@@ -56,8 +60,8 @@ class JobLinks(Out):
     samples: str | None = Field(None, description="The simulation's samples as NDJSON (when "
                                 "it was run with include_samples).")
     pictures: list[str] = Field(default_factory=list, description="The robots' pictures "
-                                "(settings.plant 'mujoco'): scene_k.png stills and "
-                                "animation.gif.")
+                                "(settings.plant 'mujoco'): scene_00.png ... stills, "
+                                "top.png, grasps.png and animation.webp.")
 
 
 class JobOutcome(Out):

@@ -202,7 +202,8 @@ class SimulationSettingsIn(Strict):
         "paper's coupled equations, integrated by Radau) or 'mujoco' (the robots of "
         "'robots' and the object in the MuJoCo physics engine, grasps as welds, joint "
         "torques J_i^T u_i; adds the joint-space verdicts, the joint trajectories and, with "
-        "'plots', scene_k.png stills and animation.gif).")
+        "'plots', the pictures: scene_00.png ... stills, top.png, grasps.png and "
+        "animation.webp).")
     robots: Literal["paper", "arm6"] = Field(
         "paper", description="With plant 'mujoco': 'paper' (the paper's mobile manipulator: "
         "a platform moving in x-y and yaw, two joints, three links; 5 actuated DOF) or "

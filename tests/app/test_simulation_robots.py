@@ -38,8 +38,10 @@ def test_a_mujoco_simulation_job_returns_joints_verdicts_and_pictures(tmp_path: 
         links = done["links"]["pictures"]
         assert not any("scene_" in p for p in done["links"]["plots"])
         if render.available() is None:
-            gif = next(p for p in links if p.endswith("/animation.gif"))
-            got = c.get(gif)
-            assert got.status_code == 200 and got.headers["content-type"] == "image/gif"
-            assert got.content.startswith(b"GIF89a")
-            assert any(p.endswith("/scene_0.png") for p in links)
+            webp = next(p for p in links if p.endswith("/animation.webp"))
+            got = c.get(webp)
+            assert got.status_code == 200 and got.headers["content-type"] == "image/webp"
+            assert got.content[8:12] == b"WEBP"
+            assert any(p.endswith("/scene_00.png") for p in links)
+            for name in ("top", "grasps", "scene_00"):
+                assert c.get(f"/v1/jobs/{done['id']}/pictures/{name}.png").status_code == 200

@@ -3,6 +3,7 @@ the pictures (short runs: fractions of a second of simulated time)."""
 
 from __future__ import annotations
 
+import io
 import math
 from fractions import Fraction
 
@@ -155,20 +156,49 @@ def _render_reason() -> str | None:
     return render.available()
 
 
-def test_pictures_are_bounded_pngs_and_a_gif() -> None:
-    """Rendering runs here: .ci/run installs libegl1 and libegl-mesa0 (MUJOCO_GL=egl)."""
+def _image(data: bytes) -> np.ndarray:
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(data)).convert("RGB"), dtype=np.float64)
+
+
+def test_pictures_show_the_workspace_and_the_robots_in_full_colour() -> None:
+    """Rendering runs here: .ci/run installs libegl1 and libegl-mesa0 (MUJOCO_GL=egl). The
+    overview frames the whole grid (its blocks, its light floor, no black sky), the robots
+    keep their colours (the paper's blue is blue, not teal), the animation is an animated
+    WebP of several frames."""
     why = _render_reason()
     if why is not None:
         pytest.skip(why)
+    from PIL import Image
+
     from sim.figures import render
 
     result = _run("paper", "1/4", start=(2.0, 2.0))
-    stills = render.stills(result, [0.0, 0.1], width=160, height=120)
+    stills = render.stills(result, [0.0, 0.1], width=320, height=240)
     assert len(stills) == 2 and all(v.startswith(b"\x89PNG") for v in stills.values())
-    gif = render.animation(result, frames=4, width=64, height=48)
-    assert gif.startswith(b"GIF89a") and len(gif) < 200_000
+    img = _image(next(iter(stills.values())))
+    assert img.shape == (240, 320, 3)
+    dark = (img.sum(axis=2) < 60).mean()
+    assert dark < 0.05, dark  # a light background: no black sky
+    # the obstacle blocks (dark red) and the green and blue cells are in view
+    assert ((img[..., 0] > 110) & (img[..., 1] < 80) & (img[..., 2] < 80)).mean() > 0.01
+    # the close-up in the corner shows the blue robot as blue
+    corner = img[150:, 200:]
+    blue = (corner[..., 2] > 150) & (corner[..., 0] < 90) & (corner[..., 1] < 130)
+    assert blue.mean() > 0.002, blue.mean()
+    top = _image(render.top_view(result, width=200, height=200))
+    assert top.shape == (200, 200, 3) and top.std() > 10
+    close = _image(render.grasps(result, width=200, height=150))
+    assert ((close[..., 0] > 150) & (close[..., 1] < 90)).mean() > 0.01  # the red robot, big
+    webp = render.animation(result, frames=4, width=160, height=120)
+    assert webp[:4] == b"RIFF" and webp[8:12] == b"WEBP" and len(webp) < 200_000
+    anim = Image.open(io.BytesIO(webp))
+    assert anim.n_frames == 4 and anim.size == (160, 120)
     with pytest.raises(ParameterError):
         render.animation(result, frames=1000)
+    with pytest.raises(ParameterError):
+        render.stills(result, [0.0], width=5000, height=100)
 
 
 def test_paper_initial_state_is_the_default_start() -> None:
@@ -197,7 +227,10 @@ def test_the_simulation_job_runs_the_mujoco_plant_with_pictures() -> None:
     assert execution["robots"]["model"] == "paper"
     assert execution["summary"]["joint_space"]["verdicts"]
     if _render_reason() is None:
-        assert "animation.gif" in artifacts and "scene_0.png" in artifacts
+        assert {"animation.webp", "scene_00.png", "scene_01.png", "top.png",
+                "grasps.png"} <= set(artifacts)
+        stills = sorted(n for n in artifacts if n.startswith("scene_"))
+        assert stills == sorted(stills, key=lambda n: int(n[6:8]))  # names that sort
     else:
         assert any("no robot pictures" in w for w in out["warnings"])
 
@@ -240,3 +273,22 @@ def test_the_joint_trajectories_are_bounded(monkeypatch: pytest.MonkeyPatch) -> 
     out = execute_robots(run, ws, initial_state=paper_initial_state(), sample_rate=1000)
     rows = out.as_dict(include_samples=False)["robots"]
     assert len(rows["t"]) == 8 and len(rows["q"][0][0]) == 8
+
+
+def test_the_replay_is_the_recorded_run_bounded() -> None:
+    from sim.figures.replay import MAX_REPLAY_FRAMES, replay_data
+
+    result = _run("paper", "1/4", start=(2.0, 2.0))
+    data = replay_data(result, frames=5)
+    assert len(data["t"]) == 5 and data["t"][0] == 0.0
+    assert len(data["geoms"]) == 13  # the rod and four geoms a robot
+    assert np.array(data["pos"]).shape == (5, 13, 3)
+    quat = np.array(data["quat"])
+    assert quat.shape == (5, 13, 4) and np.allclose(np.linalg.norm(quat, axis=2), 1, atol=1e-3)
+    # the rod (the first geom) starts where the object starts
+    assert np.allclose(data["pos"][0][0], result.samples.x[0, :3], atol=1e-3)
+    assert {c["id"] for c in data["cells"] if c["obstacle"]} == {6, 10}
+    assert sum(s["size"][2] > 0.2 for s in data["static"]) == 2  # the two blocks
+    assert len(replay_data(result)["t"]) <= MAX_REPLAY_FRAMES
+    with pytest.raises(ParameterError):
+        replay_data(result, frames=MAX_REPLAY_FRAMES + 1)

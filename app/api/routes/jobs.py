@@ -318,17 +318,17 @@ def get_job_picture_png(job_id: str, name: PictureNameParam, jobs: JobsDep) -> R
 
 
 @router.get(
-    "/jobs/{job_id}/pictures/{name}.gif", operation_id="getJobPictureGif",
-    response_class=Response, summary="Get the animation of the robots as GIF",
+    "/jobs/{job_id}/pictures/{name}.webp", operation_id="getJobPictureWebp",
+    response_class=Response, summary="Get the animation of the robots as WebP",
     responses={200: {"description": "The animation of a run by robots (settings.plant "
-                     "'mujoco') as an animated GIF.",
-                     "content": {"image/gif": {"schema": {"type": "string",
-                                                          "format": "binary"}}}},
+                     "'mujoco') as an animated WebP (full colour).",
+                     "content": {"image/webp": {"schema": {"type": "string",
+                                                           "format": "binary"}}}},
                **problem_responses(401, 404, 422, 503)},
 )
-def get_job_picture_gif(job_id: str, name: PictureNameParam, jobs: JobsDep) -> Response:
-    """The animation of a finished job's robots, as GIF."""
-    return _plot(jobs, job_id, name, "gif")
+def get_job_picture_webp(job_id: str, name: PictureNameParam, jobs: JobsDep) -> Response:
+    """The animation of a finished job's robots, as animated WebP."""
+    return _plot(jobs, job_id, name, "webp")
 
 
 @router.post("/test-jobs", operation_id="createTestJob", status_code=202,

@@ -104,6 +104,15 @@ function onControl(entry, node) {
   if (applyControl(state.simSettings, entry, node)) writeSimBody();
 }
 
+/** The paper's robots: plant mujoco, robots paper, feedforward on (which they need). */
+function paperRobots() {
+  const s = state.simSettings.settings;
+  s.plant = "mujoco";
+  delete s.robots;
+  s.options = { ...(s.options || {}), feedforward: true };
+  applySimSettings();
+}
+
 let simBodyTimer = null;
 function onSimBodyInput() {
   clearTimeout(simBodyTimer);
@@ -482,6 +491,7 @@ function start() {
   buildControls($("sim-controls"), onControl);
   applySimSettings();
   $("sim-body").addEventListener("input", onSimBodyInput);
+  $("robots-btn").addEventListener("click", paperRobots);
   $("plan-summary").addEventListener("click", applyRelaxation);
   setupViewer();
   fetch("/ui/model.json").then((r) => (r.ok ? r.json() : null)).then((m) => { state.model = m; }, () => {});

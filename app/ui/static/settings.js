@@ -33,7 +33,7 @@ export const SETTINGS = [
     hint: "how the desired position moves along each transition" },
   { id: "sim-seed", path: "settings.seed", label: "seed", kind: "int", def: 0, min: 0, step: 1,
     hint: "seed of the bounded disturbances" },
-  { group: "Gains (the paper's)" },
+  { group: "Gains (the paper's)", closed: true },
   { id: "sim-g_s", path: "settings.gains.g_s", label: "g_s (1/s)", kind: "perdof", def: 0.1,
     hint: "pose gain; one number, or six (x, y, z, roll, pitch, yaw)" },
   { id: "sim-g_v", path: "settings.gains.g_v", label: "g_v", kind: "number", def: 2.5, min: 0, step: "any",
@@ -123,18 +123,29 @@ function readControl(entry, node) {
 /** The table of controls, built once into `table`. */
 export function buildControls(table, onChange) {
   const body = document.createElement("tbody");
+  let group = "";
   for (const s of SETTINGS) {
     const tr = document.createElement("tr");
     if (s.group) {
+      group = s.group;
       const th = document.createElement("th");
       th.colSpan = 2;
       th.className = "group";
-      th.textContent = s.group;
+      const toggle = document.createElement("button");
+      toggle.type = "button";
+      toggle.className = "group-toggle";
+      toggle.dataset.group = group;
+      toggle.setAttribute("aria-expanded", s.closed ? "false" : "true");
+      toggle.textContent = group;
+      toggle.addEventListener("click", () => openGroup(table, toggle.dataset.group, toggle.getAttribute("aria-expanded") !== "true"));
+      th.appendChild(toggle);
       tr.appendChild(th);
       body.appendChild(tr);
       continue;
     }
     tr.dataset.setting = s.path;
+    tr.dataset.group = group;
+    if (SETTINGS.find((g) => g.group === group).closed) tr.classList.add("closed");
     const name = document.createElement("td");
     const label = document.createElement("label");
     label.htmlFor = s.id;
@@ -184,6 +195,16 @@ export function buildControls(table, onChange) {
   table.replaceChildren(body);
 }
 
+/** Show (or fold) the rows of a group of settings. */
+function openGroup(table, group, open) {
+  for (const b of table.querySelectorAll("button.group-toggle")) {
+    if (b.dataset.group === group) b.setAttribute("aria-expanded", open ? "true" : "false");
+  }
+  for (const tr of table.querySelectorAll("tr[data-group]")) {
+    if (tr.dataset.group === group) tr.classList.toggle("closed", !open);
+  }
+}
+
 /** Every control from the settings body `sim` ({cycles, settings, max_duration_s}). */
 export function showControls(sim) {
   for (const s of ENTRIES) {
@@ -207,6 +228,11 @@ export function showControls(sim) {
     }
     node.classList.remove("invalid");
     document.getElementById(s.id + "-error").textContent = "";
+    // a setting away from its default is never folded away
+    const row = node.closest("tr");
+    if (value !== undefined && !same(value, s.def) && row.classList.contains("closed")) {
+      openGroup(node.closest("table"), row.dataset.group, true);
+    }
   }
   refreshOnly(sim);
 }

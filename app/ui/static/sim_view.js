@@ -145,7 +145,8 @@ export async function loadPlots(box, job, onError) {
   }
 }
 
-// settings.plant "mujoco": the robots' stills (scene_k.png) and animation (animation.gif),
+// settings.plant "mujoco": the robots' stills (scene_00.png ...), top view, close-up of the
+// grasps and animation (animation.webp),
 // after the plots, each opening full size like them; nothing when the job has none.
 export async function loadPictures(box, job, onError) {
   for (const path of job.links.pictures || []) {
