@@ -11,6 +11,7 @@ import { renderPlan } from "./plan_view.js";
 import { clearPlots, loadPictures, loadPlots, renderSimulation, setupViewer } from "./sim_view.js";
 import { applyControl, buildControls, showControls } from "./settings.js";
 import { drawJointPlots } from "./robots_view.js";
+import { clearReplay, setupReplay, setupReplayControls } from "./replay_view.js";
 
 // ---- the body and the formula --------------------------------------------------------------
 
@@ -150,6 +151,7 @@ function clearResults() {
   $("curl-text").textContent = "";
   stopPlaying();
   showCloseup(false);
+  clearReplay();
   setSimulateEnabled(true);
 }
 
@@ -379,6 +381,7 @@ async function simulate() {
       }
       renderSimulation($("sim-summary"), state.result, final, body);
       drawJointPlots($("joint-plots"), state.result);
+      setupReplay(state.result);
       setupPlayer(state.result.execution.samples);
       loadPlots($("plots"), final, report).then(() => loadPictures($("plots"), final, report));
       redraw();
@@ -492,6 +495,7 @@ function start() {
   applySimSettings();
   $("sim-body").addEventListener("input", onSimBodyInput);
   $("robots-btn").addEventListener("click", paperRobots);
+  setupReplayControls();
   $("plan-summary").addEventListener("click", applyRelaxation);
   setupViewer();
   fetch("/ui/model.json").then((r) => (r.ok ? r.json() : null)).then((m) => { state.model = m; }, () => {});

@@ -2,7 +2,7 @@
 // on the grid and in the close-up; Play runs through the samples.
 
 import { drawInstant } from "./grid.js";
-import { setJointCursor } from "./robots_view.js";
+import { setTime } from "./replay_view.js";
 import { $, state } from "./state.js";
 
 export function setupPlayer(samples) {
@@ -29,7 +29,7 @@ export function showInstant(i) {
   const l0 = Number(state.result.execution.settings.workspace.l0);
   drawInstant(state.view, $("closeup"), samples, i, grasps, l0);
   $("time-label").textContent = `t = ${samples.t[i].toFixed(2)} s`;
-  setJointCursor(samples.t[i]);
+  setTime(samples.t[i]);
 }
 
 export function stopPlaying() {
