@@ -195,17 +195,13 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None,
 
 
 def _workspace_title(workspace: Workspace, result: ExecutionResult | None) -> str:
-    """The workspace's size, or the executed run's regions (a stopped run's up to where it
-    stopped, and the planned run after), wrapped at 78 characters."""
-    if result is not None and len(result.samples) and result.failure is not None:
-        # a stopped run: the regions it went through, where it stopped, then the plan
-        j = result.failure.transition
-        done = " -> ".join(str(v.region) for v in result.visits[:j + 2])
-        title = (f"Executed run, stopped at t = {result.failure.time:.3g} s in transition "
-                 f"{result.visits[j].region} -> {result.visits[j + 1].region}: {done}"
-                 f" (planned: {' -> '.join(str(v.region) for v in result.visits)})")
-    elif result is not None and len(result.samples):
-        title = "Executed run: " + " -> ".join(str(v.region) for v in result.visits)
+    """The workspace's size, or the executed run's regions (a stopped one's too), wrapped."""
+    if result is not None and len(result.samples):
+        title = "Executed run: " + (plan := " -> ".join(str(v.region) for v in result.visits))
+        if (f := result.failure) is not None:  # a stopped run: where it stopped, then the plan
+            done = [str(v.region) for v in result.visits[:f.transition + 2]]
+            title = (f"Executed run, stopped at t = {f.time:.3g} s in transition "
+                     f"{' -> '.join(done[-2:])}: {' -> '.join(done)} (planned: {plan})")
     else:
         title = (f"Workspace: {workspace.cells[0]}x{workspace.cells[1]}"
                  + (f"x{workspace.cells[2]}" if not workspace.planar else "")

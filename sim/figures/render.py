@@ -164,9 +164,11 @@ class _Painter:
             m.stat.center[:] = focus
             m.stat.extent = 1.5
         if m.nlight:
-            # slanted, and placed so that the shadow map's depth range holds the scene
             m.light_dir[0] = np.array([0.35, 0.45, -1.0]) / np.linalg.norm([0.35, 0.45, -1.0])
-            m.light_pos[0] = np.asarray(m.stat.center) - m.light_dir[0] * m.stat.extent
+            if focus is not None:
+                # a close-up: the light placed so that the shadow map's depth range holds the
+                # robots (from the model's 6 m above, their shadows show acne)
+                m.light_pos[0] = np.asarray(m.stat.center) - m.light_dir[0] * m.stat.extent
             m.light_castshadow[0] = 1 if shadows else 0
             m.light_diffuse[0] = [0.75, 0.75, 0.75]
             m.light_ambient[0] = [0.25, 0.25, 0.25]

@@ -323,14 +323,16 @@ export class Replay {
     ctx.lineWidth = 3;
     for (const cell of this.data.cells) {
       const z = cell.obstacle ? this.data.block_height : 0;
-      const p = this.project([(cell.lower[0] + cell.upper[0]) / 2, (cell.lower[1] + cell.upper[1]) / 2, z]);
+      // at the tile's near left corner, clear of the robots in its middle
+      const w = cell.upper[0] - cell.lower[0], h = cell.upper[1] - cell.lower[1];
+      const p = this.project([cell.lower[0] + 0.12 * w, cell.lower[1] + 0.14 * h, z]);
       if (!p) continue;
       // text only: a name is drawn as it is, never parsed
       const text = String(cell.id) + (cell.labels.length ? " " + cell.labels.join(" ") : "");
       ctx.strokeStyle = "rgba(255,255,255,0.85)";
       ctx.fillStyle = cell.obstacle ? "#5d1410" : "#1d2733";
-      ctx.strokeText(text, p[0] - 10, p[1]);
-      ctx.fillText(text, p[0] - 10, p[1]);
+      ctx.strokeText(text, p[0], p[1]);
+      ctx.fillText(text, p[0], p[1]);
     }
     this.drawTrail(ctx);
   }
