@@ -3366,6 +3366,18 @@ components:
           type: array
           title: Warnings
           description: The execution's warnings (as in its summary).
+        plot_axes:
+          additionalProperties:
+            items:
+              items:
+                type: number
+              type: array
+            type: array
+          type: object
+          title: Plot Axes
+          description: 'Per plot whose x axis is time (tracking, tube, inputs, funnels), each axes'' box
+            in the picture and its time range: [left, top, right, bottom, t_from, t_to] (fractions of
+            the width and height from the top left; s); empty without plots.'
       additionalProperties: false
       type: object
       required:

@@ -122,10 +122,13 @@ def _controller(settings: dict[str, Any]) -> tuple[Any, Any]:
 
 
 def _plots(result: Any, make: bool, formats: list[str], progress: Progress,
-           start: float) -> Artifacts:
+           start: float, axes: dict[str, list[list[float]]] | None = None) -> Artifacts:
     """The execution's figures (``workspace``, ``tracking``, ``tube``, ``inputs``,
     ``funnels``) in ``formats`` (PNG by default; SVG only when asked), from
-    :func:`sim.figures.plots.figure`; progress goes from ``start`` to 1 as they render."""
+    :func:`sim.figures.plots.figure`; progress goes from ``start`` to 1 as they render.
+    ``axes`` gets, per figure whose x axis is time, each axes' box in the picture and its
+    time range: ``[left, top, right, bottom, t_from, t_to]`` (fractions of the width and
+    height from the top left; seconds), where the page draws its time cursor."""
     if not make:
         return {}
     from sim.figures import plots
@@ -139,6 +142,10 @@ def _plots(result: Any, make: bool, formats: list[str], progress: Progress,
             out[f"{name}.{fmt}"] = plots.render(fig, fmt)  # type: ignore[arg-type]
             done += 1
             progress(start + (1.0 - start) * done / total)
+        if axes is not None and name != "workspace":
+            axes[name] = [[round(float(v), 5) for v in (
+                box.x0, 1.0 - box.y1, box.x1, 1.0 - box.y0, *ax.get_xlim())]
+                for ax in fig.axes if (box := ax.get_position())]
     return out
 
 
@@ -246,7 +253,10 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
         "execution": execution,
     }
     formats = list(dict.fromkeys(settings.get("plot_formats") or ["png"]))
-    artifacts = {**artifacts, **_plots(result, make_plots, formats, progress, 1.0 - share)}
+    axes: dict[str, list[list[float]]] = {}
+    artifacts = {**artifacts, **_plots(result, make_plots, formats, progress, 1.0 - share,
+                                       axes)}
+    out["plot_axes"] = axes
     if make_plots and settings.get("plant", "lumped") == "mujoco":
         artifacts.update(_pictures(result, out))
     return out, artifacts

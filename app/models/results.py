@@ -177,3 +177,8 @@ class SimulationResult(Out):
     outcome: JobOutcome = Field(..., description="What the execution found (also on the job).")
     warnings: list[str] = Field(default_factory=list,
                                 description="The execution's warnings (as in its summary).")
+    plot_axes: dict[str, list[list[float]]] = Field(
+        default_factory=dict, description="Per plot whose x axis is time (tracking, tube, "
+        "inputs, funnels), each axes' box in the picture and its time range: [left, top, "
+        "right, bottom, t_from, t_to] (fractions of the width and height from the top left; "
+        "s); empty without plots.")

@@ -1,8 +1,8 @@
 """The robots as their users see them, in Debian's chromium against a live server (issue 28):
 the paper's robots simulated from the page's controls with no JSON edited, their joint-space
 verdicts and joint plots, the 3-D replay (WebGL through SwiftShader) played and scrubbed in
-step with the slider, the timeline and the plots, the pictures; hostile robot, label and
-region names; a stopped run's transition, rounding and title."""
+step with the slider, the timeline, the joint plots and a cursor line on every time plot, the
+pictures; hostile robot, label and region names; a stopped run's transition and rounding."""
 
 from __future__ import annotations
 
@@ -175,6 +175,15 @@ def test_the_paper_robots_from_the_controls_replayed_in_3d(server: str, open_pag
     assert {"animation.webp", "top.png", "grasps.png", "scene_00.png"} <= set(names), names
     scenes = [x for x in names if x.startswith("scene_")]
     assert scenes == sorted(scenes)
+    # every time plot has the same cursor, inside its axes
+    page.wait_for_function("() => [...document.querySelectorAll('#plots img[data-plot]')]"
+                           ".every(i => i.complete && i.naturalWidth > 0)")
+    _slide(page, n // 3)
+    lines = page.evaluate("[...document.querySelectorAll('#plots svg.plot-cursors line')]"
+                          ".map(l => [l.closest('button').querySelector('img').dataset.plot,"
+                          " Number(l.getAttribute('x1')), l.dataset.t])")
+    assert {name for name, _, _ in lines} == {"tracking", "tube", "inputs", "funnels"}, lines
+    assert all(0 < x < 1000 and t == _cursors(page)["replay"] for _, x, t in lines), lines
     page.locator("#view").screenshot(path=str(ARTIFACTS / "22-robots-view.png"))
     assert p.errors == [], p.errors
     assert p.hosts == set(), p.hosts

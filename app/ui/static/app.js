@@ -383,7 +383,8 @@ async function simulate() {
       drawJointPlots($("joint-plots"), state.result);
       setupReplay(state.result);
       setupPlayer(state.result.execution.samples);
-      loadPlots($("plots"), final, report).then(() => loadPictures($("plots"), final, report));
+      loadPlots($("plots"), final, report, state.result.plot_axes)
+        .then(() => { loadPictures($("plots"), final, report); showInstant(Number($("time-slider").value)); });
       redraw();
     } else if (final && final.status === "failed") {
       showMessage("The simulation failed: " + (final.error || "no reason was given") + ".");

@@ -5,6 +5,7 @@
 
 import { makeReplay } from "./replay.js";
 import { setJointCursor } from "./robots_view.js";
+import { setPlotCursor } from "./sim_view.js";
 import { $, state } from "./state.js";
 
 const SVG = "http://www.w3.org/2000/svg";
@@ -112,6 +113,7 @@ export function setTime(t) {
     timeline.cursor.dataset.t = String(t);
   }
   setJointCursor(t);
+  setPlotCursor(t);
 }
 
 export function setupReplayControls() {

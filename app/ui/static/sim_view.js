@@ -117,8 +117,43 @@ export function clearPlots(box) {
   closeViewer();
 }
 
-export async function loadPlots(box, job, onError) {
+const SVGNS = "http://www.w3.org/2000/svg";
+let plotCursors = []; // [{line, left, right, t0, t1}]
+
+/** A cursor line over each time axes of a plot picture (axes: [left, top, right, bottom,
+ * t_from, t_to] fractions of the picture, from result.plot_axes). */
+function cursorOverlay(axes) {
+  const svg = document.createElementNS(SVGNS, "svg");
+  svg.setAttribute("viewBox", "0 0 1000 1000");
+  svg.setAttribute("preserveAspectRatio", "none");
+  svg.setAttribute("class", "plot-cursors");
+  svg.setAttribute("aria-hidden", "true");
+  for (const [left, top, right, bottom, t0, t1] of axes) {
+    const line = document.createElementNS(SVGNS, "line");
+    line.setAttribute("y1", String(1000 * top));
+    line.setAttribute("y2", String(1000 * bottom));
+    line.setAttribute("class", "cursor");
+    line.setAttribute("vector-effect", "non-scaling-stroke");
+    svg.appendChild(line);
+    plotCursors.push({ line, left, right, t0, t1 });
+  }
+  return svg;
+}
+
+/** Every plot's cursor at time t (s); hidden outside an axes' time range. */
+export function setPlotCursor(t) {
+  for (const c of plotCursors) {
+    const inside = c.t1 > c.t0 && t >= c.t0 && t <= c.t1;
+    const x = inside ? 1000 * (c.left + (c.right - c.left) * (t - c.t0) / (c.t1 - c.t0)) : -10;
+    c.line.setAttribute("x1", x.toFixed(1));
+    c.line.setAttribute("x2", x.toFixed(1));
+    c.line.dataset.t = String(t);
+  }
+}
+
+export async function loadPlots(box, job, onError, plotAxes = {}) {
   clearPlots(box);
+  plotCursors = [];
   const all = job.links.plots || [];
   for (const path of all.filter((p) => p.endsWith(".png"))) {
     const name = path.split("/").pop().replace(/\.png$/, "");
@@ -132,6 +167,7 @@ export async function loadPlots(box, job, onError) {
     img.alt = name + " plot";
     img.dataset.plot = name;
     button.appendChild(img);
+    if (plotAxes && plotAxes[name]) button.appendChild(cursorOverlay(plotAxes[name]));
     const cap = document.createElement("figcaption");
     cap.textContent = name + " · click to enlarge";
     fig.append(button, cap);
