@@ -92,6 +92,10 @@ def test_the_compiled_law_gives_the_reference_result(name: str) -> None:
         _close(ua["moment"], ur["moment"], "unrealised moment")
     qa, qr = np.asarray(fast.robots["q"]), np.asarray(ref.robots["q"])
     assert qa.shape == qr.shape and np.allclose(qa, qr, rtol=REL, atol=ABS)
+    # the joint torques J_i^T u_i the page plots, recorded by each loop in its own way
+    tq, tqr = np.asarray(fast.robots["tau"]), np.asarray(ref.robots["tau"])
+    assert tq.shape == tqr.shape == qa.shape and np.abs(tqr).max() > 0.1
+    assert np.allclose(tq, tqr, rtol=REL, atol=ABS * max(1.0, float(np.abs(tqr).max())))
     ta, tr = fast.frames, ref.frames
     assert ta is not None and tr is not None
     assert np.array_equal(ta[0], tr[0]) and np.allclose(ta[1], tr[1], rtol=REL, atol=ABS)
