@@ -92,3 +92,29 @@ def test_the_page_is_served_with_a_content_security_policy() -> None:
     # the page's markup has no inline script or style for the policy to refuse
     page = c.get("/").text
     assert "style=" not in page and re.findall(r"<script(?![^>]*\ssrc=)", page) == []
+
+
+def test_the_page_settings_are_the_wire_settings_with_their_defaults() -> None:
+    """Each control of the page's simulation settings (app/ui/static/settings.js) names a
+    field of POST /v1/simulations and shows that field's default, so that a default changed
+    in the wire model cannot leave the page showing the old one."""
+    from pathlib import Path
+
+    from app.models.simulations import SimulationRequest
+
+    text = (Path(__file__).resolve().parents[2] / "app/ui/static/settings.js").read_text()
+    entries = re.findall(r'\{ id: "[^"]+", path: "([^"]+)".*?def: ([^,]+),', text, re.S)
+    assert len(entries) >= 18
+    defaults = SimulationRequest.model_validate({"run": {
+        "prefix": [{"region": 1, "time": 0}], "cycle": [{"region": 1, "time": 1}],
+        "period": 1}, "workspace": {"cells": [1, 1], "l_hat": "1", "l0": "1"}}).model_dump()
+    for path, shown in entries:
+        value: object = defaults
+        for key in path.split("."):
+            assert isinstance(value, dict) and key in value, f"{path}: not a wire field"
+            value = value[key]
+        page = {"true": True, "false": False, "null": None}.get(shown.strip(), None)
+        if shown.strip() not in ("true", "false", "null"):
+            page = shown.strip().strip('"') if shown.strip().startswith('"') \
+                else float(shown)
+        assert page == value, f"{path}: the page says {shown.strip()}, the model {value!r}"

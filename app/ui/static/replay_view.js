@@ -6,7 +6,7 @@
 import { makeReplay } from "./replay.js";
 import { setJointCursor } from "./robots_view.js";
 import { setPlotCursor } from "./sim_view.js";
-import { $, state } from "./state.js";
+import { $ } from "./state.js";
 
 const SVG = "http://www.w3.org/2000/svg";
 let replay = null;
@@ -131,5 +131,4 @@ export function setupReplayControls() {
     replay.draw();
   });
   window.addEventListener("resize", () => { if (replay) replay.draw(); });
-  void state;
 }
