@@ -113,8 +113,8 @@ def test_the_page_settings_are_the_wire_settings_with_their_defaults() -> None:
         for key in path.split("."):
             assert isinstance(value, dict) and key in value, f"{path}: not a wire field"
             value = value[key]
-        page = {"true": True, "false": False, "null": None}.get(shown.strip(), None)
-        if shown.strip() not in ("true", "false", "null"):
-            page = shown.strip().strip('"') if shown.strip().startswith('"') \
-                else float(shown)
+        word = shown.strip()
+        words: dict[str, object] = {"true": True, "false": False, "null": None}
+        page = words[word] if word in words else word.strip('"') if word.startswith('"') \
+            else float(word)
         assert page == value, f"{path}: the page says {shown.strip()}, the model {value!r}"
