@@ -242,3 +242,34 @@ def test_a_setting_out_of_range_is_refused_at_its_control(server: str, open_page
     page.wait_for_selector(f"{control}.invalid")
     assert page.inner_text(f"{control}-error")
     assert json.loads(page.input_value("#sim-body")) == {"cycles": 1, "settings": {}}
+
+
+def test_two_runs_compared_side_by_side(server: str, open_page: Any) -> None:
+    p = open_page(server)
+    page = p.page
+    body = {"workspace": {"cells": [2, 1], "l_hat": "0.1", "l0": "0.5",
+                          "labels": {"2": ["green"]}},
+            "initial": {"region": 1}, "formula": "F[0,10] green", "transitions": {"duration": 4}}
+    page.fill("#body", json.dumps(body))
+    page.wait_for_selector("#grid rect.cell")
+    page.wait_for_selector("#formula-status.ok")
+    page.uncheck("#sim-plots")
+    page.click("#simulate-btn")
+    page.wait_for_selector(ENDED, timeout=300_000)
+    page.wait_for_selector("#keep-btn:not([hidden])")
+    page.click("#keep-btn")
+    assert "Kept for comparison: lumped plant" in page.inner_text("#kept-note")
+    assert page.query_selector("#grid polyline.exec-path.kept") is not None
+    # a higher pose gain, the same task
+    page.click("button.group-toggle[data-group^='Gains']")
+    page.fill("#sim-g_s", "0.5")
+    page.click("#simulate-btn")
+    page.wait_for_selector("#compare", timeout=300_000)
+    heads = [h.inner_text() for h in page.query_selector_all("#compare thead th")]
+    assert "the paper's gains" in heads[1] and "g_s = 0.5" in heads[2], heads
+    rows = {r.get_attribute("data-verdict") for r in page.query_selector_all("#compare tr")}
+    assert {"funnel_s", "tube", "arrival"} <= rows
+    assert page.query_selector("#compare td.better") is not None
+    assert len(page.query_selector_all("#grid polyline.exec-path")) == 2  # both paths
+    p.shot("24-compared")
+    assert p.errors == [], p.errors

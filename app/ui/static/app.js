@@ -9,7 +9,8 @@ import { $, state } from "./state.js";
 import { givenRun, initialRegion, layerChoices, obstacles } from "./view.js";
 import { renderPlan } from "./plan_view.js";
 import { clearPlots, loadPictures, loadPlots, renderSimulation, setupViewer } from "./sim_view.js";
-import { applyControl, buildControls, showControls } from "./settings.js";
+import { applyControl, buildControls, settingsLine, showControls } from "./settings.js";
+import { comparison } from "./compare.js";
 import { drawJointPlots } from "./robots_view.js";
 import { clearReplay, setupReplay, setupReplayControls } from "./replay_view.js";
 
@@ -149,6 +150,7 @@ function clearResults() {
   delete $("sim-status").dataset.status;
   $("curl-box").hidden = true;
   $("curl-text").textContent = "";
+  $("keep-btn").hidden = true;
   stopPlaying();
   showCloseup(false);
   clearReplay();
@@ -162,6 +164,16 @@ function setSimulateEnabled(on, why = "") {
   $("simulate-hint").hidden = !why;
 }
 
+/** Keep this run to compare the next ones with: its path stays on the grid, dashed. */
+function keepRun() {
+  if (!state.result || !state.runBody) return;
+  state.kept = { result: state.result, body: state.runBody, job: state.job && state.job.id };
+  $("kept-note").textContent = `Kept for comparison: ${settingsLine(state.runBody)}. The next simulation is shown beside it.`;
+  $("kept-note").hidden = false;
+  $("keep-btn").hidden = true;
+  redraw();
+}
+
 function bodyChanged() {
   if (state.plan || state.result || state.job || state.fixedRun) clearResults();
   bodyStatus(state.body ? "JSON ok" : "", true);
@@ -169,6 +181,9 @@ function bodyChanged() {
   const key = JSON.stringify(state.body && state.body.workspace);
   if (key !== state.workspaceKey) {
     state.workspaceKey = key;
+    // another workspace: a kept run no longer compares
+    state.kept = null;
+    $("kept-note").hidden = true;
     refreshWorkspace();
   } else if (state.preview) {
     redraw();
@@ -262,7 +277,7 @@ function redraw() {
   });
   drawRun(state.view, state.plan ? state.plan.run : givenRun());
   const samples = state.result && state.result.execution.samples;
-  drawExecuted(state.view, samples);
+  drawExecuted(state.view, samples, state.kept && state.kept.result.execution.samples);
   legend($("legend"), state.view, { executed: Boolean(samples) });
   if (samples) showInstant(Number($("time-slider").value));
 }
@@ -380,6 +395,8 @@ async function simulate() {
         showPlan(state.plan);
       }
       renderSimulation($("sim-summary"), state.result, final, body);
+      if (state.kept) $("sim-summary").appendChild(comparison(state.kept, { result: state.result, body }));
+      $("keep-btn").hidden = false;
       drawJointPlots($("joint-plots"), state.result);
       setupReplay(state.result);
       setupPlayer(state.result.execution.samples);
@@ -496,6 +513,7 @@ function start() {
   applySimSettings();
   $("sim-body").addEventListener("input", onSimBodyInput);
   $("robots-btn").addEventListener("click", paperRobots);
+  $("keep-btn").addEventListener("click", keepRun);
   setupReplayControls();
   $("plan-summary").addEventListener("click", applyRelaxation);
   setupViewer();

@@ -180,18 +180,21 @@ export function drawRun(view, run) {
 }
 
 /** The object's executed path (samples.p_O), over the planned run. */
-export function drawExecuted(view, samples) {
+export function drawExecuted(view, samples, kept = null) {
   const g = view.layers.exec;
   g.replaceChildren();
-  if (!samples || !samples.p_O.length) return;
-  // one polyline per stretch drawn (a 3-D path leaves the layer shown, then comes back)
-  const runs = [[]];
-  samples.p_O.forEach((p, i) => {
-    const xy = p[0] === null || p[1] === null ? null : view.at(p, samples.region[i] || null);
-    if (!xy) { if (runs[runs.length - 1].length) runs.push([]); return; }
-    runs[runs.length - 1].push(`${xy[0].toFixed(1)},${xy[1].toFixed(1)}`);
-  });
-  for (const pts of runs) if (pts.length > 1) el("polyline", { class: "exec-path", points: pts.join(" ") }, g);
+  // the run kept for comparison first, dashed, under this one
+  for (const [s, cls] of [[kept, "exec-path kept"], [samples, "exec-path"]]) {
+    if (!s || !s.p_O.length) continue;
+    // one polyline per stretch drawn (a 3-D path leaves the layer shown, then comes back)
+    const runs = [[]];
+    s.p_O.forEach((p, i) => {
+      const xy = p[0] === null || p[1] === null ? null : view.at(p, s.region[i] || null);
+      if (!xy) { if (runs[runs.length - 1].length) runs.push([]); return; }
+      runs[runs.length - 1].push(`${xy[0].toFixed(1)},${xy[1].toFixed(1)}`);
+    });
+    for (const pts of runs) if (pts.length > 1) el("polyline", { class: cls, points: pts.join(" ") }, g);
+  }
 }
 
 function rotate(eta, r) {

@@ -8,6 +8,7 @@ export const state = {
   // the controls and the settings' JSON
   simSettings: { cycles: 1, settings: {} },
   runBody: null, // the body of the simulation shown
+  kept: null, // {result, body}: a run kept to compare the next ones with
   workspaceKey: "", preview: null, view: null,
   plan: null, job: null, result: null, model: null,
   fixedRun: null, // a run simulated as given (the paper's printed run), not planned
