@@ -60,6 +60,7 @@ EPILOG = f"""examples:
   python -m app plan request.json           # a body as for POST /v1/plans
   python -m app simulate paper --out sim/   # plan and simulate the paper's example here
   python -m app demo --out demo-output      # the paper's example end to end, with plots
+  python -m app demo --robots --out robots   # its printed run by the paper's robots (MuJoCo)
   python -m app verify word.json            # a body as for POST /v1/verify
   python -m app parse "{PAPER_FORMULA}"
   python -m app parse --json '$\\lozenge_{{[0,50]}} \\mathsf{{green}}$'
@@ -126,6 +127,9 @@ def _parser() -> argparse.ArgumentParser:
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     d.add_argument("--out", default="demo-output", help="folder for the plots and the result")
+    d.add_argument("--robots", action="store_true",
+                   help="the paper's printed run (50 s) executed by the paper's robots in MuJoCo "
+                   "(feedforward on, which they need), with their pictures")
     o = sub.add_parser("openapi", help="print the OpenAPI document of the service as YAML")
     o.add_argument("--json", action="store_true", help="print JSON instead of YAML")
     return ap
@@ -223,6 +227,17 @@ def _cmd_body(args: argparse.Namespace) -> int:
     return {"satisfied": EXIT_OK, "violated": EXIT_VIOLATED}.get(out["verdict"], EXIT_UNDECIDED)
 
 
+def robots_demo_request() -> dict[str, object]:
+    """``demo --robots``: the paper's printed run, as the page's example has it, executed by
+    the paper's robots in MuJoCo with feedforward (docs/robots.md: without it they leave the
+    velocity funnel at once)."""
+    from app.api.routes.examples import PRINTED_RUN_REQUEST
+
+    settings = {**PRINTED_RUN_REQUEST["settings"], "plant": "mujoco", "robots": "paper",
+                "options": {"feedforward": True}, "plots": True}
+    return {**PRINTED_RUN_REQUEST, "settings": settings}
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
     """``simulate`` and ``demo``: run a simulation request in this process."""
     from pathlib import Path
@@ -238,7 +253,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     request = getattr(args, "request", "paper")
     try:
-        raw: object = PAPER_SIMULATION_REQUEST if request == "paper" else _read_json(request)
+        raw: object = robots_demo_request() if getattr(args, "robots", False) else \
+            PAPER_SIMULATION_REQUEST if request == "paper" else _read_json(request)
     except _BadInput as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT

@@ -189,3 +189,15 @@ def test_simulate_says_what_was_simulated_of_a_stopped_run(
     report = json.loads(capsys.readouterr().out)
     assert report["planned_time"] == 5.0
     assert 0.0 < report["simulated_time"] < 2.0
+
+
+def test_the_robots_demo_is_the_printed_run_by_the_paper_robots() -> None:
+    from app.cli import _parser, robots_demo_request
+    from app.models.simulations import SimulationRequest
+
+    body = SimulationRequest.model_validate(robots_demo_request())
+    assert body.run is not None and [v.region for v in body.run.prefix] == \
+        [1, 2, 3, 4, 5, 12, 13, 14, 11, 12, 5]
+    s = body.settings
+    assert (s.plant, s.robots, s.options.feedforward, s.plots) == ("mujoco", "paper", True, True)
+    assert _parser().parse_args(["demo", "--robots"]).robots is True
