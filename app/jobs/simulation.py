@@ -157,10 +157,13 @@ def input_limits(settings: dict[str, Any], n: int) -> Any:
 
 
 def _plots(result: Any, make: bool, formats: list[str], progress: Progress,
-           start: float) -> Artifacts:
+           start: float, axes: dict[str, list[list[float]]] | None = None) -> Artifacts:
     """The execution's figures (``workspace``, ``tracking``, ``tube``, ``inputs``,
     ``funnels``) in ``formats`` (PNG by default; SVG only when asked), from
-    :func:`sim.figures.plots.figure`; progress goes from ``start`` to 1 as they render."""
+    :func:`sim.figures.plots.figure`; progress goes from ``start`` to 1 as they render.
+    ``axes`` gets, per figure whose x axis is time, each axes' box in the picture and its
+    time range: ``[left, top, right, bottom, t_from, t_to]`` (fractions of the width and
+    height from the top left; seconds), where the page draws its time cursor."""
     if not make:
         return {}
     from sim.figures import plots
@@ -174,6 +177,10 @@ def _plots(result: Any, make: bool, formats: list[str], progress: Progress,
             out[f"{name}.{fmt}"] = plots.render(fig, fmt)  # type: ignore[arg-type]
             done += 1
             progress(start + (1.0 - start) * done / total)
+        if axes is not None and name != "workspace":
+            axes[name] = [[round(float(v), 5) for v in (
+                box.x0, 1.0 - box.y1, box.x1, 1.0 - box.y0, *ax.get_xlim())]
+                for ax in fig.axes if (box := ax.get_position())]
     return out
 
 
@@ -252,6 +259,13 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
     except SimulationError as exc:
         raise JobFailed(f"{type(exc).__name__}: {exc}") from None
     execution = result.as_dict(include_samples=bool(settings.get("include_samples", False)))
+    if settings.get("plant", "lumped") == "mujoco" and settings.get("include_samples", False):
+        # the robots' replay in 3-D comes with the samples (bounded: sim.figures.replay)
+        from sim.figures.replay import replay_data
+
+        robots = execution["robots"]
+        assert isinstance(robots, dict)
+        robots["replay"] = replay_data(result)
     notes = warnings(result)
     artifacts: Artifacts = {}
     if execution.get("samples") is not None:
@@ -277,7 +291,10 @@ def simulate(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts
         "execution": execution,
     }
     formats = list(dict.fromkeys(settings.get("plot_formats") or ["png"]))
-    artifacts = {**artifacts, **_plots(result, make_plots, formats, progress, 1.0 - share)}
+    axes: dict[str, list[list[float]]] = {}
+    artifacts = {**artifacts, **_plots(result, make_plots, formats, progress, 1.0 - share,
+                                       axes)}
+    out["plot_axes"] = axes
     if make_plots and settings.get("plant", "lumped") == "mujoco":
         artifacts.update(_pictures(result, out))
     return out, artifacts
@@ -320,17 +337,21 @@ def _robots(run: Any, ws: Any, settings: dict[str, Any], common: dict[str, Any],
 
 
 def _pictures(result: Any, out: dict[str, Any]) -> Artifacts:
-    """The scene at the start, the switches and the end (``scene_k.png``) and the animation
-    (``animation.gif``), when offscreen rendering works here (else a warning says why)."""
+    """The scene at the start, the switches and the end (``scene_00.png``, ``scene_01.png``
+    ...: names that sort), the top view with the trail (``top.png``), the close-up of the
+    grasps (``grasps.png``) and the animation (``animation.webp``), when offscreen rendering
+    works here (else a warning says why)."""
     from sim.figures import render
 
     why = render.available()
     if why is not None:
         out["warnings"].append(f"no robot pictures: {why}")
         return {}
-    pictures: Artifacts = {f"scene_{k}.png": png
+    pictures: Artifacts = {f"scene_{k:02d}.png": png
                            for k, png in enumerate(render.stills(result).values())}
-    pictures["animation.gif"] = render.animation(result)
+    pictures["top.png"] = render.top_view(result)
+    pictures["grasps.png"] = render.grasps(result)
+    pictures["animation.webp"] = render.animation(result)
     return pictures
 
 

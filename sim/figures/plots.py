@@ -195,9 +195,13 @@ def plot_workspace(workspace: Workspace, result: ExecutionResult | None = None,
 
 
 def _workspace_title(workspace: Workspace, result: ExecutionResult | None) -> str:
-    """The workspace's size, or the executed run's regions, wrapped at 78 characters."""
+    """The workspace's size, or the executed run's regions (a stopped one's too), wrapped."""
     if result is not None and len(result.samples):
-        title = "Executed run: " + " -> ".join(str(v.region) for v in result.visits)
+        title = "Executed run: " + (plan := " -> ".join(str(v.region) for v in result.visits))
+        if (f := result.failure) is not None:  # a stopped run: where it stopped, then the plan
+            done = [str(v.region) for v in result.visits[:f.transition + 2]]
+            title = (f"Executed run, stopped at t = {f.time:.3g} s in transition "
+                     f"{' -> '.join(done[-2:])}: {' -> '.join(done)} (planned: {plan})")
     else:
         title = (f"Workspace: {workspace.cells[0]}x{workspace.cells[1]}"
                  + (f"x{workspace.cells[2]}" if not workspace.planar else "")

@@ -213,3 +213,29 @@ def test_an_unexpected_error_is_plain_words_and_4(monkeypatch: pytest.MonkeyPatc
     assert main(["parse", "F p"]) == EXIT_UNDECIDED
     err = capsys.readouterr().err
     assert err.startswith("error: unexpected KeyError") and "Traceback" not in err
+
+
+def test_simulate_says_what_was_simulated_of_a_stopped_run(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    # the paper's robots without feedforward leave the velocity funnel within a second
+    body = {"workspace": {"cells": [4, 4], "l_hat": "1.5", "l0": "0.5"},
+            "run": {"prefix": [{"region": 1, "time": 0}], "cycle": [{"region": 2, "time": 5}],
+                    "period": 10},
+            "initial": {"position": [1.6, 2.0, 0.44]}, "formula": "F[0,5] true",
+            "settings": {**QUICK, "plant": "mujoco", "robots": "paper"}}
+    assert _run(tmp_path, "simulate", body) == EXIT_VIOLATED
+    report = json.loads(capsys.readouterr().out)
+    assert report["planned_time"] == 5.0
+    assert 0.0 < report["simulated_time"] < 2.0
+
+
+def test_the_robots_demo_is_the_printed_run_by_the_paper_robots() -> None:
+    from app.cli import _parser, robots_demo_request
+    from app.models.simulations import SimulationRequest
+
+    body = SimulationRequest.model_validate(robots_demo_request())
+    assert body.run is not None and [v.region for v in body.run.prefix] == \
+        [1, 2, 3, 4, 5, 12, 13, 14, 11, 12, 5]
+    s = body.settings
+    assert (s.plant, s.robots, s.options.feedforward, s.plots) == ("mujoco", "paper", True, True)
+    assert _parser().parse_args(["demo", "--robots"]).robots is True

@@ -7,6 +7,8 @@
 
 import { call } from "./api.js";
 import { html, setHtml } from "./html.js";
+import { renderRobots } from "./robots_view.js";
+import { runSettings, settingsLine } from "./settings.js";
 
 const VERDICT_NAMES = {
   initial: "starts inside its region (Definition 1)",
@@ -63,7 +65,20 @@ function numericsView(check) {
   return html`<div id="numerics" data-status="${check.status}"><p>Convergence check: <span class="badge ${badge}">${check.status}</span>${runs}</p>${moved}</div>`;
 }
 
-export function renderSimulation(node, result, job) {
+/** Seconds as a person reads them: 1.021499999999943 -> "1.0215", 50.000000000056716 -> "50". */
+export function seconds(t) {
+  const v = Number(t);
+  if (!Number.isFinite(v)) return "—";
+  return String(Number(v.toPrecision(v >= 1 ? 6 : 4)));
+}
+
+/** "1 -> 8": the transition by its regions, as the verdicts name it. */
+function transitionName(execution, index) {
+  const tr = (execution.transitions || []).find((x) => x.index === index);
+  return tr ? `${tr.from} -> ${tr.to}` : `#${index}`;
+}
+
+export function renderSimulation(node, result, job, body = null) {
   const e = result.execution, s = e.summary;
   const outcome = result.outcome || { verdict: s.ok ? "satisfied" : "violated" };
   const warnings = result.warnings || s.warnings || [];
@@ -84,17 +99,20 @@ export function renderSimulation(node, result, job) {
   const mitlBadge = mitl.verdict === "satisfied" ? "good" : mitl.verdict === "violated" ? "bad" : "warn";
   const parts = [
     html`<h3>Simulation</h3>`, head, numericsView(s.numerics),
+    body ? html`<p class="settings-line" id="settings-line">${settingsLine(body)}</p>` : "",
     html`<p>MITL on the executed word: <span class="badge ${mitlBadge}" id="mitl-verdict">${mitl.verdict}</span>${mitl.failed ? html` <span id="mitl-failed">${mitl.failed}</span>` : ""}${mitl.reason ? html` — ${mitl.reason}` : ""}</p>`,
-    html`<p class="hint">${s.simulated_time} s simulated in ${s.wall_time.toFixed(1)} s${s.real_time_factor ? ` (${s.real_time_factor.toFixed(1)}× real time)` : ""} · job ${job.id}</p>`,
+    html`<p class="hint" id="sim-times">${seconds(s.simulated_time)} s simulated${e.failure && result.simulated_time ? ` of the ${seconds(result.simulated_time)} s planned` : ""} in ${s.wall_time.toFixed(1)} s${s.real_time_factor ? ` (${s.real_time_factor.toFixed(1)}× real time)` : ""} · job ${job.id}</p>`,
     html`<table id="verdicts"><thead><tr><th>verdict</th><th>what</th><th></th><th>margin</th><th>worst at</th><th>detail</th></tr></thead><tbody>${rows}</tbody></table>`,
   ];
   if (e.failure) {
     const f = e.failure;
-    parts.push(html`<h3>Failure</h3><div class="explanation" id="failure">At t = ${f.time.toFixed(3)} s, transition ${f.transition} (${f.cause}${f.dof ? ", " + f.dof : ""}): ${f.message}</div>`);
+    parts.push(html`<h3>Failure</h3><div class="explanation" id="failure">At t = ${seconds(f.time)} s, transition ${transitionName(e, f.transition)} (${f.cause}${f.dof ? ", " + f.dof : ""}): ${f.message}</div>`);
   }
   const peaks = s.peak_inputs.map((p) => html`<tr><td>${p.name}</td><td class="num">${p.force_norm.toFixed(1)} N</td><td class="num">${fmtAt(p.force_at)}</td><td class="num">${p.torque_norm.toFixed(1)} N m</td></tr>`);
-  const until = s.peaks_until === null || s.peaks_until === undefined ? "" : `, up to the failure at t = ${Number(s.peaks_until).toFixed(3)} s`;
+  const until = s.peaks_until === null || s.peaks_until === undefined ? "" : `, up to the failure at t = ${seconds(s.peaks_until)} s`;
   parts.push(html`<h3 id="peaks-title">Peak inputs (at the solver's steps${until})</h3><table id="peaks"><thead><tr><th>agent</th><th>force</th><th>at</th><th>torque</th></tr></thead><tbody>${peaks}</tbody></table>`);
+  if (s.joint_space) parts.push(renderRobots(result));
+  if (body) parts.push(runSettings(body));
   setHtml(node, html`${parts}`);
   node.hidden = false;
 }
@@ -115,8 +133,43 @@ export function clearPlots(box) {
   closeViewer();
 }
 
-export async function loadPlots(box, job, onError) {
+const SVGNS = "http://www.w3.org/2000/svg";
+let plotCursors = []; // [{line, left, right, t0, t1}]
+
+/** A cursor line over each time axes of a plot picture (axes: [left, top, right, bottom,
+ * t_from, t_to] fractions of the picture, from result.plot_axes). */
+function cursorOverlay(axes) {
+  const svg = document.createElementNS(SVGNS, "svg");
+  svg.setAttribute("viewBox", "0 0 1000 1000");
+  svg.setAttribute("preserveAspectRatio", "none");
+  svg.setAttribute("class", "plot-cursors");
+  svg.setAttribute("aria-hidden", "true");
+  for (const [left, top, right, bottom, t0, t1] of axes) {
+    const line = document.createElementNS(SVGNS, "line");
+    line.setAttribute("y1", String(1000 * top));
+    line.setAttribute("y2", String(1000 * bottom));
+    line.setAttribute("class", "cursor");
+    line.setAttribute("vector-effect", "non-scaling-stroke");
+    svg.appendChild(line);
+    plotCursors.push({ line, left, right, t0, t1 });
+  }
+  return svg;
+}
+
+/** Every plot's cursor at time t (s); hidden outside an axes' time range. */
+export function setPlotCursor(t) {
+  for (const c of plotCursors) {
+    const inside = c.t1 > c.t0 && t >= c.t0 && t <= c.t1;
+    const x = inside ? 1000 * (c.left + (c.right - c.left) * (t - c.t0) / (c.t1 - c.t0)) : -10;
+    c.line.setAttribute("x1", x.toFixed(1));
+    c.line.setAttribute("x2", x.toFixed(1));
+    c.line.dataset.t = String(t);
+  }
+}
+
+export async function loadPlots(box, job, onError, plotAxes = {}) {
   clearPlots(box);
+  plotCursors = [];
   const all = job.links.plots || [];
   for (const path of all.filter((p) => p.endsWith(".png"))) {
     const name = path.split("/").pop().replace(/\.png$/, "");
@@ -130,6 +183,7 @@ export async function loadPlots(box, job, onError) {
     img.alt = name + " plot";
     img.dataset.plot = name;
     button.appendChild(img);
+    if (plotAxes && plotAxes[name]) button.appendChild(cursorOverlay(plotAxes[name]));
     const cap = document.createElement("figcaption");
     cap.textContent = name + " · click to enlarge";
     fig.append(button, cap);
@@ -143,7 +197,8 @@ export async function loadPlots(box, job, onError) {
   }
 }
 
-// settings.plant "mujoco": the robots' stills (scene_k.png) and animation (animation.gif),
+// settings.plant "mujoco": the robots' stills (scene_00.png ...), top view, close-up of the
+// grasps and animation (animation.webp),
 // after the plots, each opening full size like them; nothing when the job has none.
 export async function loadPictures(box, job, onError) {
   for (const path of job.links.pictures || []) {
