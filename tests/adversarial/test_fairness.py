@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import http.client
 import json
+import select
 import socket
 import time
 from collections.abc import Iterator
@@ -66,6 +67,12 @@ def test_a_lone_client_may_take_every_planning_slot(url: str) -> None:
             third = _post(url, PAPER_PLAN, "127.0.0.1", 5)
             if third[0] == 503:
                 break
+            # A hopeless plan that was answered already lost the race for its slot to a probe
+            # (wait 0: it got 503 at once): send it again.
+            answered, _, _ = select.select(held, [], [], 0)
+            for s in answered:
+                s.close()
+                held[held.index(s)] = _hold(url, HOPELESS)
             time.sleep(0.2)
         assert third is not None and third[0] == 503, third
         assert third[1]["type"] == "urn:mitl-planner:problem:busy"
