@@ -265,7 +265,10 @@ def _robots(run: Any, ws: Any, settings: dict[str, Any], common: dict[str, Any])
     if common["initial_state"] is None:
         c = ws.region(run.prefix[0].region).center
         common["initial_state"] = np.array([float(v) for v in c] + [0.0] * 9)
-    engine = EngineSettings(timestep=float(settings.get("timestep", 0.0005)))
+    default = EngineSettings()
+    engine = EngineSettings(
+        timestep=float(settings.get("timestep", default.timestep)),
+        weld_timeconst=float(settings.get("weld_timeconst", default.weld_timeconst)))
     return execute_robots(run, ws, robots=settings.get("robots", "paper"), engine=engine,
                           **common)
 

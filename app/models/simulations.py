@@ -208,12 +208,25 @@ class SimulationSettingsIn(Strict):
         "a platform moving in x-y and yaw, two joints, three links; 5 actuated DOF) or "
         "'arm6' (a 6-joint arm on a holonomic base; 9 DOF).")
     timestep: float = Field(0.0005, ge=1e-5, le=0.01, description="With plant 'mujoco': "
-                            "the engine's fixed step (s); the funnel is checked at every step.")
+                            "the engine's fixed step (s); the funnel is checked at every step. "
+                            "At most weld_timeconst / 2 (MuJoCo's stability bound).")
+    weld_timeconst: float = Field(
+        0.001, gt=0, le=1.0, description="With plant 'mujoco': each grasp weld's time "
+        "constant (s, MuJoCo's solref[0]; damping ratio 1): how stiffly the end effectors "
+        "hold the object, a physical setting that does not change with the timestep. A "
+        "timestep above weld_timeconst / 2 is refused (MuJoCo would clamp the time constant "
+        "to 2 timesteps, a model that changes with the step).")
 
     @model_validator(mode="after")
     def _agents(self) -> SimulationSettingsIn:
         if self.agents is not None:
             _check_agents(self.agents)
+        if self.plant == "mujoco" and self.timestep > self.weld_timeconst / 2.0:
+            raise ValueError(
+                f"timestep {self.timestep:g} s is too coarse for weld_timeconst "
+                f"{self.weld_timeconst:g} s: MuJoCo needs weld_timeconst >= 2 * timestep; use "
+                f"timestep <= {self.weld_timeconst / 2.0:g} s or weld_timeconst >= "
+                f"{2.0 * self.timestep:g} s")
         limits = self.options.wrench_limits
         n = 3 if self.agents is None else len(self.agents)
         if limits is not None and len(limits) != n:

@@ -22,6 +22,15 @@ centred at ``z = 0.1`` m; column 0.5 kg; arm links 1.0 / 0.5 kg (paper) and 1.0 
 0.2 kg (arm6) as capsules of radius 0.03-0.02 m; joint damping 2 N s/m (slides), 0.5 N m s
 (platform yaw) and 0.05 N m s (arm joints), armature 0.01; joint ranges (checked by a
 verdict, not enforced by the engine) ``q_i1 in [-1.4, 1.4]``, ``q_i2 in [-2.6, 2.6]`` rad.
+Each grasp is a weld: MuJoCo's soft equality constraint, whose stiffness and damping are set by
+its ``solref = (timeconst, dampratio)`` (a mass-spring-damper of that time constant and damping
+ratio, per unit of the constraint's effective mass) and ``solimp`` (MuJoCo's default
+``0.9 0.95 0.001 0.5 2``, written out: no term of it depends on the step). The time constant is
+a physical setting of the scene (:data:`WELD_TIMECONST`, 1 ms by default, the weld the findings
+of docs/robots.md were first measured with), never a multiple of the step. MuJoCo integrates
+such a constraint stably only when ``timeconst >= 2 * timestep``; below that, its ``refsafe``
+flag (on by default) silently replaces the time constant by ``2 * timestep``, which would make
+the model depend on the step: :func:`check_weld` refuses that pair instead, naming both.
 Bodies do not collide in the engine (contacts off): collisions are a verdict
 (:mod:`sim.verdicts.joint_space`), so a run that would hit something shows where, rather
 than being deflected.
@@ -51,7 +60,36 @@ from sim.errors import ParameterError
 from sim.model.kinematics import FloatArray, rotation
 from sim.model.params import CoupledSystem, paper_rod_system
 
-__all__ = ["MODELS", "ArmJoint", "RobotModel", "RobotPlacement", "Scene", "build_scene", "engine"]
+__all__ = ["MODELS", "SOLIMP", "WELD_DAMPRATIO", "WELD_TIMECONST", "ArmJoint", "RobotModel",
+           "RobotPlacement", "Scene", "build_scene", "check_weld", "engine"]
+
+WELD_TIMECONST = 0.001
+"""Default time constant of each grasp weld (s): MuJoCo's ``solref[0]``, a physical property
+of the grasp (how stiffly the end effector holds the object), not of the step. 1 ms is the
+weld every finding in docs/robots.md was first measured with (then ``2 * 0.5 ms``); it admits
+steps up to 0.5 ms (see :func:`check_weld`)."""
+WELD_DAMPRATIO = 1.0
+"""Default damping ratio of each grasp weld (``solref[1]``): critically damped."""
+SOLIMP = (0.9, 0.95, 0.001, 0.5, 2.0)
+"""The welds' ``solimp`` (MuJoCo's default, written out so that the scene states it): the
+impedance rises from 0.9 to 0.95 over a 1 mm violation; nothing here depends on the step."""
+
+
+def check_weld(timeconst: float, dampratio: float, timestep: float) -> None:
+    """Refuse a weld MuJoCo would not integrate as stated: ``timeconst`` (s) finite and > 0,
+    ``dampratio`` finite and > 0, and ``timeconst >= 2 * timestep`` (below it MuJoCo's
+    ``refsafe`` clamps the time constant to ``2 * timestep``: a step-dependent model)."""
+    if not (math.isfinite(timeconst) and timeconst > 0.0):
+        raise ParameterError("weld_timeconst", f"must be a finite time > 0 s, got {timeconst}")
+    if not (math.isfinite(dampratio) and dampratio > 0.0):
+        raise ParameterError("weld_dampratio", f"must be finite and > 0, got {dampratio}")
+    if timeconst < 2.0 * timestep:
+        raise ParameterError(
+            "timestep", f"timestep {timestep:g} s is too coarse for the welds' time constant "
+            f"weld_timeconst {timeconst:g} s: MuJoCo needs timeconst >= 2 * timestep (else it "
+            f"clamps the time constant to 2 * timestep, a model that changes with the step); "
+            f"use timestep <= {timeconst / 2.0:g} s or a softer weld "
+            f"(weld_timeconst >= {2.0 * timestep:g} s)")
 
 
 def engine() -> Any:
@@ -253,8 +291,9 @@ def _heading(rot: FloatArray) -> float:
 
 
 def build_scene(system: CoupledSystem, robots: str, pose: FloatArray, *,
-                timestep: float = 0.001, integrator: str = "implicitfast",
-                gravity_compensation: bool = False,
+                timestep: float = 0.0005, integrator: str = "implicitfast",
+                gravity_compensation: bool = False, weld_timeconst: float = WELD_TIMECONST,
+                weld_dampratio: float = WELD_DAMPRATIO,
                 decor: tuple[tuple[FloatArray, FloatArray, str], ...] = ()) -> Scene:
     """The MJCF of the object (a free body: the system's mass and inertia, drawn as a rod of
     the paper's 0.4 m along its x axis) at ``pose`` (``[p_O; eta_O]``) and one robot of model
@@ -265,7 +304,9 @@ def build_scene(system: CoupledSystem, robots: str, pose: FloatArray, *,
     ``gravity_compensation`` the engine cancels the weight of the robots' own links (MuJoCo's
     ``gravcomp``: not in the paper, whose agents' dynamics are unknown to the controller).
     ``decor`` are visual-only boxes ``(centre, half-size, rgba)`` (the regions, for the
-    pictures)."""
+    pictures). Each weld has ``solref = (weld_timeconst, weld_dampratio)`` and
+    :data:`SOLIMP`, whatever the ``timestep`` (checked by :func:`check_weld`)."""
+    check_weld(weld_timeconst, weld_dampratio, timestep)
     if robots not in MODELS:
         raise ParameterError("robots", f"must be one of {sorted(MODELS)}, got {robots!r}")
     model = MODELS[robots]
@@ -292,7 +333,9 @@ def build_scene(system: CoupledSystem, robots: str, pose: FloatArray, *,
         tag = f"r{i + 1}"
         bodies.append(_robot_xml(model, tag, platform, q_arm, True, COLOURS[i % len(COLOURS)],
                                  1.0 if gravity_compensation else 0.0))
-        welds.append(f'<weld body1="{tag}_ee" body2="object" solref="{2 * timestep:.9g} 1"/>')
+        welds.append(f'<weld body1="{tag}_ee" body2="object" '
+                     f'solref="{weld_timeconst:.12g} {weld_dampratio:.12g}" '
+                     f'solimp="{_f(SOLIMP)}"/>')
         motors.extend(
             f'<general name="{tag}_u{k}" site="{tag}_ee" refsite="world" '
             f'gear="{_f(np.eye(6)[k])}" biastype="affine" biasprm="0 0 0"/>' for k in range(6))

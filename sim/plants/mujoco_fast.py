@@ -2,17 +2,20 @@
 the default; ``"reference"`` is the pure-Python loop of
 :meth:`sim.plants.mujoco_plant.MujocoPlant.step`, which this one must match).
 
-Per engine step, Python makes three calls: ``mj_step1``, one call of the compiled law
-(:func:`sim.plants.mujoco_law.law`: the object's state, each agent's estimate through its
-grasp, the funnel law, the implicit gains, the actuators, the disturbances, all written into
-MuJoCo's own arrays) and ``mj_step2``. Redundant robots add one ``mj_jac`` per robot and one
-compiled call for the null-space torques; so do record steps (``record_rate``: the joints,
-``J_i``'s smallest singular value, the wrench no torque produces, the weld error, the geoms'
-segments), compiled as well (:func:`sim.plants.mujoco_law.joint_terms`, ``segments``).
+Python makes one call per record interval (``record_rate``, 100 Hz: 20 engine steps at
+0.5 ms): :func:`sim.plants.mujoco_law.interval`, machine code that calls MuJoCo's C
+``mj_step1``, the compiled law (the object's state, each agent's estimate through its grasp,
+the funnel law, the implicit gains, the actuators, the disturbances, all written into MuJoCo's
+own arrays), the null-space torques of redundant robots (``mj_jac`` per robot) and
+``mj_step2`` for each step, and at the interval's first step the record (the joints, ``J_i``'s
+smallest singular value, the wrench no torque produces, the weld error, the geoms' segments,
+``qpos``), which Python then appends to the log. The C functions are found by name in
+``libmujoco``, which :func:`load_engine` loads into the process (the very library the
+``mujoco`` bindings use) before the compiled module is imported.
 
 The machine code is cached on disk (numba's ``cache=True``) in a directory chosen as
 :func:`sim.run.core.cache_dir` chooses its own (the same bases, a leaf keyed by a hash of the
-compiled sources, numba's version and Python's): ``sim-mujoco-<hash>``.
+compiled sources, numba's, MuJoCo's and Python's versions): ``sim-mujoco-<hash>``.
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ MujocoPlant = Any
 StepLog = Any
 """A :class:`sim.plants.mujoco_plant.StepLog`."""
 
-__all__ = ["CompiledLaw", "cache_dir", "pack_funnel"]
+__all__ = ["CompiledLaw", "cache_dir", "load_engine", "pack_funnel"]
 
 _SOURCES = (Path(__file__).resolve().parent / "mujoco_law.py",
             Path(__file__).resolve().parent / "core_model.py")
@@ -50,7 +53,10 @@ _PROFILES = {"quintic": 0.0, "cubic": 1.0, "linear": 2.0}
 def _digest() -> str:
     import numba
 
-    h = hashlib.sha256(f"{numba.__version__} {sys.version} {platform.machine()}".encode())
+    from sim.model.robots import engine
+
+    h = hashlib.sha256(f"{numba.__version__} {engine().__version__} {sys.version} "
+                       f"{platform.machine()}".encode())
     for path in _SOURCES:
         h.update(path.read_bytes())
     return h.hexdigest()[:16]
@@ -79,13 +85,40 @@ def cache_dir() -> Path:
 
 
 _LAW: Any = None
+_ENGINE_LIB: str | None = None
+
+
+def load_engine() -> str:
+    """Load the ``mujoco`` package's own ``libmujoco`` into the process's symbol table (once;
+    its path): the compiled loop calls its C functions by name. Raises
+    :class:`~sim.errors.SimulationError` when the package ships no such library."""
+    global _ENGINE_LIB
+    if _ENGINE_LIB is None:
+        import llvmlite.binding as llvm
+
+        from sim.model.robots import engine
+
+        here = Path(engine().__file__).resolve().parent
+        found = sorted(p for p in here.iterdir()
+                       if p.name.startswith("libmujoco.") or p.name.startswith("mujoco.dll")
+                       or p.name.startswith("libmujoco.dylib"))
+        found = [p for p in found if "filament" not in p.name]
+        if not found:
+            raise SimulationError(f"no libmujoco beside the mujoco package in {here}: use "
+                                  "the reference law (settings law 'reference')")
+        llvm.load_library_permanently(str(found[0]))
+        _ENGINE_LIB = str(found[0])
+    return _ENGINE_LIB
 
 
 def _law() -> Any:
-    """:mod:`sim.plants.mujoco_law`, imported with numba's cache at :func:`cache_dir`."""
+    """:mod:`sim.plants.mujoco_law`, imported with numba's cache at :func:`cache_dir` (after
+    :func:`load_engine`)."""
     global _LAW
     if _LAW is None:
         from numba.core import config
+
+        load_engine()
 
         old = getattr(config, "CACHE_DIR")  # noqa: B009 - numba's config has no stub for it
         setattr(config, "CACHE_DIR", str(cache_dir()))  # noqa: B010
@@ -164,33 +197,12 @@ class CompiledLaw:
         self.sigma, self.lost, self.slip = np.zeros(n), np.zeros((n, 2)), np.zeros(n)
         self.geoms = np.array(plant.geoms, dtype=np.int64)
         self.seg = np.zeros((len(plant.geoms), 2, 3))
-
-    def _joint_terms(self, plant: MujocoPlant, mujoco: Any, log: StepLog | None) -> None:
-        """The null-space torques (redundant robots) and, with ``log``, the record."""
-        m, d = plant.model, plant.data
-        jacp, jacr = plant._jacp, plant._jacr
-        for i in range(plant.n):
-            mujoco.mj_jac(m, d, jacp, jacr, d.site_xpos[plant.ee_site[i]], plant.ee[i])
-            self.jac[i, :3] = jacp[:, self.dofs[i]]
-            self.jac[i, 3:] = jacr[:, self.dofs[i]]
-        rec = log is not None
-        if rec:
-            np.multiply(self.views[0][:, 2], d.actuator_velocity, out=self.u.reshape(-1))
-            self.u.reshape(-1)[:] += d.ctrl
-        self.mod.joint_terms(self.jac, self.dofs, self.qadr, self.q_start, d.qpos, d.qvel,
-                             self.kp, self.kd, plant.redundant, rec, self.u, self.x,
-                             self.levers, d.site_xpos, self.sites, d.qfrc_applied, self.q,
-                             self.qd, self.sigma, self.lost, self.slip)
-        if log is not None:
-            self.mod.segments(self.geoms, m.geom_type, m.geom_size, d.geom_xpos, d.geom_xmat,
-                              self.seg)
-            log.q.append(self.q.copy())
-            log.qd.append(self.qd.copy())
-            log.sigma.append(self.sigma.copy())
-            log.lost.append(self.lost.copy())
-            log.slip.append(self.slip.copy())
-            log.segments.append(self.seg.copy())
-            log.qpos.append(d.qpos.copy())
+        self.ee = np.array(plant.ee, dtype=np.int64)
+        self.jacp, self.jacr = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        self.qpos_rec = np.zeros(m.nq)
+        self.out = np.zeros(16)
+        if d.site_xpos.strides != (24, 8) or not d.site_xpos.flags.c_contiguous:
+            raise SimulationError("MuJoCo's site_xpos is not a contiguous (nsite, 3) array")
 
     def run(self, plant: MujocoPlant, ctrl: PPCController, funnel: Funnel, t_end: float,
             record_every: int, log: StepLog, mujoco: Any) -> bool:
@@ -206,42 +218,46 @@ class CompiledLaw:
     def _run(self, plant: MujocoPlant, ctrl: PPCController, funnel: Funnel, t_end: float,
              record_every: int, log: StepLog, mujoco: Any) -> bool:
         m, d = plant.model, plant.data
-        law, step1, step2 = self.mod.law, mujoco.mj_step1, mujoco.mj_step2
-        biasprm, xmat, qpos, qvel, sxpos, sxmat, vel, ctrl_v, xfrc, _ = self.views
+        interval = self.mod.interval
+        biasprm, xmat, qpos, qvel, sxpos, sxmat, vel, ctrl_v, xfrc, qfrc = self.views
         fp, limit, grasp, obj = pack_funnel(ctrl, funnel), float(ctrl.pitch_limit), \
             self.grasp, int(plant.obj)
-        sites, r_off, offsets, shares = self.sites, self.r_off, self.offsets, self.shares
-        eta_obj, eta_agent, dist, dbod = self.eta_obj, self.eta_agent, self.dist, \
-            self.dist_bodies
-        x, levers, info, sc = self.x, self.levers, self.info, self.sc
-        redundant = plant.redundant
+        mp, dp, dt = int(m._address), int(d._address), float(m.opt.timestep)
         max_steps = plant.settings.max_steps
         n_steps = round((t_end - d.time) / plant.settings.timestep)
         left = max_steps - log.steps  # the reference stops once log.steps reaches max_steps
-        k = -1
-        try:
-            for k in range(n_steps):  # k counts the steps taken (see finally)
-                step1(m, d)
-                t = d.time
-                code = law(t, grasp, fp, limit, obj, xmat, qpos, qvel, sites, sxpos, sxmat,
-                           vel, r_off, offsets, shares, eta_obj, eta_agent, dist, dbod, x,
-                           levers, ctrl_v, biasprm, xfrc, info, sc)
-                if code:
-                    k -= 1
-                    self._stop(code, t, ctrl, log)
-                    return False
-                if k % record_every == 0:
-                    self._joint_terms(plant, mujoco, log)
-                    log.t.append(t)
-                    log.x.append(x.copy())
-                elif redundant:
-                    self._joint_terms(plant, mujoco, None)
-                step2(m, d)
-                if k + 1 >= left:
-                    log.stopped = f"more than max_steps = {max_steps} engine steps"
-                    return False
-        finally:
-            log.steps += k + 1
+        out, seg, qpos_rec = self.out, self.seg, self.qpos_rec
+        rest = (self.sites, sxpos, sxmat, vel, self.r_off, self.offsets, self.shares,
+                self.eta_obj, self.eta_agent, self.dist, self.dist_bodies, self.x,
+                self.levers, ctrl_v, biasprm, xfrc, self.info, self.sc, self.ee, self.jacp,
+                self.jacr, self.jac, self.dofs, self.qadr, self.q_start, self.kp, self.kd,
+                self.u, qfrc, self.q, self.qd, self.sigma, self.lost, self.slip, self.geoms,
+                m.geom_type, m.geom_size, d.geom_xpos, d.geom_xmat, seg, qpos_rec, out)
+        redundant = bool(plant.redundant)
+        start = 0
+        while start < n_steps:
+            count = max(1, min(record_every, n_steps - start, left - start))
+            code = interval(mp, dp, count, float(d.time), dt, True, redundant, grasp, fp,
+                            limit, obj, xmat, qpos, qvel, *rest)
+            taken = int(out[0])
+            log.steps += taken
+            if out[1]:
+                log.q.append(self.q.copy())
+                log.qd.append(self.qd.copy())
+                log.sigma.append(self.sigma.copy())
+                log.lost.append(self.lost.copy())
+                log.slip.append(self.slip.copy())
+                log.segments.append(seg.copy())
+                log.qpos.append(qpos_rec.copy())
+                log.t.append(float(out[3]))
+                log.x.append(out[4:16].copy())
+            if code:
+                self._stop(int(code), float(out[2]), ctrl, log)
+                return False
+            start += taken
+            if start >= left:
+                log.stopped = f"more than max_steps = {max_steps} engine steps"
+                return False
         mujoco.mj_forward(m, d)
         return True
 

@@ -1,4 +1,4 @@
-"""The ``"mujoco"`` plant's per-step law, compiled: one call per engine step.
+"""The ``"mujoco"`` plant's stepping loop, compiled: one call per record interval.
 
 The same arithmetic as the reference path of :class:`sim.plants.mujoco_plant.MujocoPlant`
 (``object_state``, ``_apply_grasps`` / ``_apply``, :func:`~sim.plants.mujoco_plant.\
@@ -11,6 +11,14 @@ velocity funnel's ``a`` and its diagonal derivative here too).
 :func:`law` returns a code (:data:`OK`, :data:`EXIT`, :data:`SINGULAR_OBJECT`,
 :data:`SINGULAR_EE`, :data:`PITCH`) and ``info = [agent, angle]`` says which agent and which
 pitch; the caller raises the reference's exceptions from them.
+
+:func:`interval` runs up to one record interval of engine steps in one call: MuJoCo's C
+``mj_step1``, the law, the null-space and record terms (``mj_jac`` for each robot) and
+``mj_step2``, called directly from the machine code as external symbols of ``libmujoco``
+(the library the ``mujoco`` package ships and its bindings use; loaded into the process once
+by :func:`load_engine`, before this module is imported: numba resolves the symbols by name, so
+the cached machine code holds no address). ``mjModel*`` and ``mjData*`` are the bindings'
+``_address``.
 """
 
 from __future__ import annotations
@@ -18,16 +26,25 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from sim.model.kinematics import FloatArray
 from sim.plants.core_model import FP_GV, IntArray, _funnel_a, wrench_of
 
-__all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "joint_terms", "law",
-           "segments"]
+__all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "interval", "joint_terms",
+           "law", "segments"]
 
 OK, EXIT, SINGULAR_OBJECT, SINGULAR_EE, PITCH = 0, 1, 2, 3, 4
 TWO_PI = 2.0 * math.pi
+
+_PTR = types.uintp
+mj_step1 = types.ExternalFunction("mj_step1", types.void(_PTR, _PTR))
+mj_step2 = types.ExternalFunction("mj_step2", types.void(_PTR, _PTR))
+mj_step = types.ExternalFunction("mj_step", types.void(_PTR, _PTR))
+mj_jac = types.ExternalFunction("mj_jac", types.void(_PTR, _PTR, _PTR, _PTR, _PTR,
+                                                     types.intc))
+"""MuJoCo's C functions (``mjModel*``, ``mjData*`` as addresses): resolved by name in the
+process's loaded libraries (:func:`sim.plants.mujoco_fast.load_engine`)."""
 
 
 @njit(cache=True)
@@ -160,6 +177,24 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
 
 
 @njit(cache=True)
+def _pinv(j: FloatArray, out: FloatArray) -> float:
+    """The Moore-Penrose inverse of ``j`` (6, m) into ``out`` (m, 6) from one SVD (singular
+    values below ``1e-15`` times the largest count as zero, as ``np.linalg.pinv``'s); returns
+    the smallest singular value."""
+    u, s, vt = np.linalg.svd(j, full_matrices=False)
+    k = s.shape[0]
+    cut = 1e-15 * s[0]
+    for a in range(vt.shape[1]):
+        for b in range(u.shape[0]):
+            acc = 0.0
+            for c in range(k):
+                if s[c] > cut:
+                    acc += vt[c, a] * u[b, c] / s[c]
+            out[a, b] = acc
+    return s[k - 1]
+
+
+@njit(cache=True)
 def joint_terms(jac: FloatArray, dofs: IntArray, qadr: IntArray, q_start: FloatArray,
                 qpos: FloatArray, qvel: FloatArray, kp: float, kd: float, redundant: bool,
                 record: bool, u: FloatArray, x: FloatArray, levers: FloatArray,
@@ -176,9 +211,10 @@ def joint_terms(jac: FloatArray, dofs: IntArray, qadr: IntArray, q_start: FloatA
     tau0 = np.empty(m)
     y = np.empty(6)
     z = np.empty(m)
+    pinv = np.empty((m, 6))
     for i in range(n):
         j = jac[i]
-        pinv = np.linalg.pinv(j)  # (m, 6)
+        smallest = _pinv(j, pinv)
         if redundant:
             for k in range(m):
                 tau0[k] = (-kp * (qpos[qadr[i, k]] - q_start[i, k]) - kd * qvel[dofs[i, k]])
@@ -197,8 +233,7 @@ def joint_terms(jac: FloatArray, dofs: IntArray, qadr: IntArray, q_start: FloatA
         for k in range(m):
             q[i, k] = qpos[qadr[i, k]]
             qd[i, k] = qvel[dofs[i, k]]
-        sv = np.linalg.svd(j, full_matrices=False)[1]
-        sigma[i] = sv[sv.shape[0] - 1]
+        sigma[i] = smallest
         for k in range(m):
             acc = 0.0
             for a in range(6):
@@ -240,3 +275,73 @@ def segments(geoms: IntArray, gtype: IntArray, gsize: FloatArray, gxpos: FloatAr
         else:
             for a in range(3):
                 out[k, 0, a] = out[k, 1, a] = c[a]
+
+
+@njit(cache=True)
+def bare_steps(mp: int, dp: int, n: int) -> None:
+    """``n`` calls of MuJoCo's ``mj_step`` from machine code (a baseline of the benchmark)."""
+    for _ in range(n):
+        mj_step(mp, dp)
+
+
+@njit(cache=True)
+def interval(mp: int, dp: int, n: int, t: float, dt: float, record: bool, redundant: bool,
+             grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: FloatArray,
+             qpos: FloatArray, qvel: FloatArray, sites: IntArray, site_xpos: FloatArray,
+             site_xmat: FloatArray, vel: FloatArray, r_off: FloatArray, offsets: FloatArray,
+             shares: FloatArray, eta_obj: FloatArray, eta_agent: FloatArray, dist: FloatArray,
+             dist_bodies: IntArray, x: FloatArray, levers: FloatArray, ctrl: FloatArray,
+             biasprm: FloatArray, xfrc: FloatArray, info: FloatArray, sc: FloatArray,
+             ee: IntArray, jacp: FloatArray, jacr: FloatArray, jac: FloatArray,
+             dofs: IntArray, qadr: IntArray, q_start: FloatArray, kp: float, kd: float,
+             u: FloatArray, qfrc: FloatArray, q: FloatArray, qd: FloatArray,
+             sigma: FloatArray, lost: FloatArray, slip: FloatArray, geoms: IntArray,
+             gtype: IntArray, gsize: FloatArray, gxpos: FloatArray, gxmat: FloatArray,
+             seg: FloatArray, qpos_rec: FloatArray, out: FloatArray) -> int:
+    """Up to ``n`` engine steps from time ``t`` (the engine's; ``dt`` its step, added after
+    each step as MuJoCo adds it), each: ``mj_step1``, :func:`law` (its code ends the call
+    before the step is integrated), the joint terms (redundant robots, and the record at the
+    first step when ``record``: the joints, ``J_i``'s figures, the segments into ``seg``, the
+    whole ``qpos`` into ``qpos_rec``) and ``mj_step2``. ``out`` (16) = ``[steps taken,
+    recorded (0 / 1), the time of the last law call, the record's time, the record's object
+    state (12)]``. The same order of operations as the
+    reference loop of :meth:`sim.plants.mujoco_plant.MujocoPlant.step`."""
+    out[0] = 0.0
+    out[1] = 0.0
+    n_rob, m = dofs.shape
+    jp, jr = jacp.ctypes.data, jacr.ctypes.data
+    spos = site_xpos.ctypes.data
+    for k in range(n):
+        mj_step1(mp, dp)
+        out[2] = t
+        code = law(t, grasp, fp, limit, obj, xmat, qpos, qvel, sites, site_xpos, site_xmat,
+                   vel, r_off, offsets, shares, eta_obj, eta_agent, dist, dist_bodies, x,
+                   levers, ctrl, biasprm, xfrc, info, sc)
+        if code != OK:
+            return code
+        rec = record and k == 0
+        if rec or redundant:
+            for i in range(n_rob):
+                mj_jac(mp, dp, jp, jr, spos + 24 * sites[i], np.intc(ee[i]))
+                for a in range(3):
+                    for c in range(m):
+                        jac[i, a, c] = jacp[a, dofs[i, c]]
+                        jac[i, 3 + a, c] = jacr[a, dofs[i, c]]
+            if rec:
+                for i in range(n_rob):
+                    for a in range(6):
+                        u[i, a] = biasprm[6 * i + a, 2] * vel[6 * i + a] + ctrl[6 * i + a]
+            joint_terms(jac, dofs, qadr, q_start, qpos, qvel, kp, kd, redundant, rec, u, x,
+                        levers, site_xpos, sites, qfrc, q, qd, sigma, lost, slip)
+            if rec:
+                segments(geoms, gtype, gsize, gxpos, gxmat, seg)
+                for a in range(qpos.shape[0]):
+                    qpos_rec[a] = qpos[a]
+                out[1] = 1.0
+                out[3] = t
+                for a in range(12):
+                    out[4 + a] = x[a]
+        mj_step2(mp, dp)
+        t += dt
+        out[0] = k + 1.0
+    return OK

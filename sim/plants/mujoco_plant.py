@@ -41,7 +41,14 @@ from sim.control.funnel import Funnel
 from sim.errors import KinematicSingularityError, ParameterError
 from sim.model.kinematics import FloatArray
 from sim.model.params import CoupledSystem
-from sim.model.robots import Scene, build_scene, engine
+from sim.model.robots import (
+    WELD_DAMPRATIO,
+    WELD_TIMECONST,
+    Scene,
+    build_scene,
+    check_weld,
+    engine,
+)
 from sim.plants.mujoco_fast import CompiledLaw
 
 __all__ = ["EngineSettings", "MujocoPlant", "StepLog", "velocity_gains"]
@@ -62,8 +69,12 @@ class EngineSettings:
     agent computes the object's state from its own end effector through its grasp,
     ``R_O = R_Ei Rbar_i^T``, ``p_O = p_Ei - R_O r_i``, ``omega_O = omega_Ei``) or
     ``"object"`` (every agent reads the object's free body itself); ``law``: ``"compiled"``
-    (default, :mod:`sim.plants.mujoco_fast`: one compiled call per engine step) or
-    ``"reference"`` (this module's pure-Python loop, which the compiled one must match)."""
+    (default, :mod:`sim.plants.mujoco_fast`: one compiled call per record interval) or
+    ``"reference"`` (this module's pure-Python loop, which the compiled one must match);
+    ``weld_timeconst`` (s) and ``weld_dampratio``: each grasp weld's ``solref``, physical
+    properties of the grasp that do not change with the step (1 ms, 1 by default,
+    :data:`sim.model.robots.WELD_TIMECONST`); a ``timestep`` above ``weld_timeconst / 2`` is
+    refused (:func:`sim.model.robots.check_weld`)."""
 
     timestep: float = 0.0005
     integrator: str = "implicitfast"
@@ -72,6 +83,8 @@ class EngineSettings:
     gravity_compensation: bool = False
     feedback: str = "grasp"
     law: str = "compiled"
+    weld_timeconst: float = WELD_TIMECONST
+    weld_dampratio: float = WELD_DAMPRATIO
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.timestep) and 1e-5 <= self.timestep <= 0.01):
@@ -87,13 +100,15 @@ class EngineSettings:
             raise ParameterError("law", "must be compiled or reference")
         if self.max_steps < 1:
             raise ParameterError("max_steps", f"must be >= 1, got {self.max_steps}")
+        check_weld(self.weld_timeconst, self.weld_dampratio, self.timestep)
 
     def as_dict(self) -> dict[str, object]:
         """Plain-JSON view."""
         return {"engine": "mujoco", "timestep": self.timestep, "integrator": self.integrator,
                 "record_rate": self.record_rate, "max_steps": self.max_steps,
                 "gravity_compensation": self.gravity_compensation,
-                "feedback": self.feedback, "law": self.law}
+                "feedback": self.feedback, "law": self.law,
+                "weld_timeconst": self.weld_timeconst, "weld_dampratio": self.weld_dampratio}
 
 
 @dataclass
@@ -156,7 +171,9 @@ class MujocoPlant:
         self.scene: Scene = build_scene(
             system, robots, pose, timestep=self.settings.timestep,
             integrator=self.settings.integrator,
-            gravity_compensation=self.settings.gravity_compensation, decor=decor)
+            gravity_compensation=self.settings.gravity_compensation,
+            weld_timeconst=self.settings.weld_timeconst,
+            weld_dampratio=self.settings.weld_dampratio, decor=decor)
         self.model = mujoco.MjModel.from_xml_string(self.scene.xml)
         self.data = mujoco.MjData(self.model)
         m = self.model

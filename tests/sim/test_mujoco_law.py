@@ -1,6 +1,7 @@
-"""The ``"mujoco"`` plant's compiled per-step law (:mod:`sim.plants.mujoco_law`) against its
-pure-Python reference (``EngineSettings(law="reference")``), and a count of the Python work
-per engine step (machine-independent: calls, not seconds)."""
+"""The ``"mujoco"`` plant's compiled loop (:mod:`sim.plants.mujoco_law`: one call per record
+interval, MuJoCo's C step called from machine code) against its pure-Python reference
+(``EngineSettings(law="reference")``), and a count of the Python work per record interval
+(machine-independent: calls, not seconds)."""
 
 from __future__ import annotations
 
@@ -28,9 +29,9 @@ operations (measured: agreement to about 1e-11 on these cases)."""
 
 CASES = {
     # robots, feedforward, feedback, transition (s), timestep (s)
-    "paper, feedforward": ("paper", True, "grasp", "2", 0.001),
-    "paper, the paper's gains (funnel exit at 0.284 s)": ("paper", False, "grasp", "5", 0.0005),
-    "arm6, feedforward (null-space torques)": ("arm6", True, "grasp", "1", 0.001),
+    "paper, feedforward": ("paper", True, "grasp", "2", 0.0005),
+    "paper, the paper's gains (funnel exit)": ("paper", False, "grasp", "5", 0.0005),
+    "arm6, feedforward (null-space torques)": ("arm6", True, "grasp", "1", 0.0005),
     "paper, feedforward, the free body (funnel exit)": ("paper", True, "object", "5", 0.0005),
 }
 
@@ -104,17 +105,17 @@ def test_the_law_setting_is_checked() -> None:
 
 
 STEPS = 400
-"""Engine steps of the counted case (0.2 s at 0.5 ms, recorded at 100 Hz: 20 records)."""
-PY_CALLS_PER_STEP = 1.5
-"""Most Python-level function calls per engine step in the compiled loop (committed bound;
-measured 1.18: the compiled law, which the profiler sees as one Python call, and the record
-steps' bookkeeping; the reference makes over ten per step: each agent's estimate, law and
-gains)."""
-C_CALLS_PER_STEP = 4.0
-"""Most calls of built-in functions per engine step (``mj_step1``, ``mj_step2``, plus the
-record steps' ``mj_jac``, appends and copies; measured 3.1)."""
-
-
+"""Engine steps of the counted case (0.2 s at 0.5 ms, recorded at 100 Hz: 20 records, so 20
+record intervals)."""
+INTERVALS = STEPS // 20
+PY_CALLS_PER_INTERVAL = 2.0
+"""Most Python-level function calls per record interval in the compiled loop (committed bound;
+measured 1.65: the one compiled call per interval, which the profiler sees as one Python call,
+and the transition's set-up; the per-step loop before it made 1.18 per step, 23.6 per interval;
+the reference makes over ten per step)."""
+C_CALLS_PER_INTERVAL = 25.0
+"""Most calls of built-in functions per record interval (the record's copies and appends; no
+``mj_step1`` / ``mj_step2`` / ``mj_jac`` from Python any more: measured 19.6)."""
 def _count(law: str) -> tuple[int, int, int]:
     system = paper_rod_system()
     x = paper_initial_state()
@@ -140,10 +141,32 @@ def _count(law: str) -> tuple[int, int, int]:
     return log.steps, counts["call"], counts["c_call"]
 
 
-def test_the_compiled_loop_does_no_python_work_per_agent_per_step() -> None:
+def test_the_compiled_loop_makes_one_call_per_record_interval() -> None:
     steps, py_calls, c_calls = _count("compiled")
     assert steps == STEPS
-    assert py_calls <= PY_CALLS_PER_STEP * STEPS, py_calls / STEPS
-    assert c_calls <= C_CALLS_PER_STEP * STEPS, c_calls / STEPS
+    assert py_calls <= PY_CALLS_PER_INTERVAL * INTERVALS, py_calls / INTERVALS
+    assert c_calls <= C_CALLS_PER_INTERVAL * INTERVALS, c_calls / INTERVALS
     ref_steps, ref_py, _ = _count("reference")
     assert ref_steps == STEPS and ref_py > 10 * STEPS  # the bound would catch the old loop
+
+
+def test_the_compiled_loop_keeps_the_engine_time_and_the_step_cap() -> None:
+    """The compiled loop adds ``dt`` to its time as MuJoCo does (the record times are the
+    engine's, exactly) and stops at ``max_steps`` at the same step as the reference."""
+    system = paper_rod_system()
+    x = paper_initial_state()
+    out = {}
+    for law in ("compiled", "reference"):
+        plant = MujocoPlant(system, "paper", x[:6], EngineSettings(law=law, max_steps=130))
+        ctrl = PPCController(system.grasps, system.load_shares, l0=0.5,
+                             options=ControllerOptions(feedforward=True))
+        funnel = ctrl.start(0.0, plant.object_state(), Segment(
+            (1.6, 2.0, 0.44), (2.0, 2.0, 0.44), 0.0, 5.0))
+        log = StepLog()
+        done = plant.step(ctrl, funnel, 0.1, 20, log)
+        out[law] = (done, log.steps, log.t, log.stopped, float(plant.data.time),
+                    np.array(log.x))
+    fast, ref = out["compiled"], out["reference"]
+    assert fast[:4] == ref[:4] and not fast[0] and fast[1] == 130 and "max_steps" in fast[3]
+    assert fast[4] == ref[4] == pytest.approx(130 * 0.0005)
+    assert len(fast[2]) == 7 and np.allclose(fast[5], ref[5], rtol=REL, atol=ABS)

@@ -14,7 +14,14 @@ from sim.control.controller import PPCController
 from sim.errors import ParameterError
 from sim.model.paper import paper_initial_state, paper_workspace
 from sim.model.params import paper_rod_system
-from sim.model.robots import MODELS, build_scene, engine
+from sim.model.robots import (
+    MODELS,
+    SOLIMP,
+    WELD_DAMPRATIO,
+    WELD_TIMECONST,
+    build_scene,
+    engine,
+)
 from sim.model.trajectory import Segment
 from sim.plants.mujoco_plant import EngineSettings, MujocoPlant, StepLog, velocity_gains
 from sim.run.robots import execute_robots
@@ -40,6 +47,45 @@ def test_the_paper_robots_stand_where_section_v_puts_them() -> None:
         assert np.allclose(d.site_xpos[m.site(f"r{i + 1}_ee").id], g, atol=1e-9)
     assert m.neq == 3 and m.nu == 18  # a weld and six grasp actuators per robot
     assert MODELS["paper"].dof == 5 and MODELS["arm6"].dof == 9
+
+
+def test_the_welds_time_constant_is_the_setting_at_every_timestep() -> None:
+    """The physics does not change with the step: each weld's solref in the compiled model is
+    ``(weld_timeconst, weld_dampratio)`` at 0.5 and 0.25 ms, and the two scenes differ in
+    nothing but the ``timestep`` option (on main the weld was ``2 * timestep``)."""
+    system = paper_rod_system()
+    xmls, refs = [], []
+    for dt in (0.0005, 0.00025):
+        plant = MujocoPlant(system, "paper", POSE, EngineSettings(timestep=dt))
+        m = plant.model
+        assert m.opt.timestep == dt
+        refs.append(m.eq_solref.copy())
+        assert np.array_equal(m.eq_solimp, np.tile(SOLIMP, (3, 1)))
+        xmls.append(plant.scene.xml.replace(f'timestep="{dt:.9g}"', 'timestep=""'))
+    assert np.array_equal(refs[0], refs[1])
+    assert np.array_equal(refs[0], np.tile([WELD_TIMECONST, WELD_DAMPRATIO], (3, 1)))
+    assert xmls[0] == xmls[1]
+    soft = MujocoPlant(system, "paper", POSE, EngineSettings(timestep=0.001,
+                                                               weld_timeconst=0.004))
+    assert np.array_equal(soft.model.eq_solref[:, 0], [0.004] * 3)
+    assert EngineSettings().as_dict()["weld_timeconst"] == WELD_TIMECONST
+
+
+def test_a_timestep_too_coarse_for_the_welds_is_refused_naming_both() -> None:
+    """MuJoCo clamps ``solref[0]`` to ``2 * timestep`` (its ``refsafe`` flag): a step-dependent
+    model, so the pair is refused rather than silently changed."""
+    with pytest.raises(ParameterError, match=r"timestep 0.001 s .*weld_timeconst 0.001 s"):
+        EngineSettings(timestep=0.001)
+    with pytest.raises(ParameterError, match=r"timestep 0.0005 s .*weld_timeconst 0.0008 s"):
+        EngineSettings(timestep=0.0005, weld_timeconst=0.0008)
+    with pytest.raises(ParameterError, match="weld_timeconst"):
+        build_scene(paper_rod_system(), "paper", POSE, timestep=0.002, weld_timeconst=0.003)
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(ParameterError, match="weld_timeconst"):
+            EngineSettings(weld_timeconst=bad)
+    with pytest.raises(ParameterError, match="weld_dampratio"):
+        EngineSettings(weld_dampratio=0.0)
+    EngineSettings(timestep=0.0005, weld_timeconst=0.001)  # exactly 2 steps: MuJoCo's bound
 
 
 def test_an_unreachable_grasp_is_refused_with_the_agent_named() -> None:
@@ -213,7 +259,7 @@ def test_the_paper_robots_hold_the_funnels_on_a_transition_with_feedforward() ->
     c1, c2 = ws.region(1), ws.region(2)
     run = TimedRun(prefix=(Visit(1, Fraction(0), c1.labels, c1.center),),
                    cycle=(Visit(2, Fraction(5), c2.labels, c2.center),), period=Fraction(10))
-    engine_settings = EngineSettings(timestep=0.001)
+    engine_settings = EngineSettings(timestep=0.0005)
     ok = execute_robots(run, ws, robots="paper", initial_state=paper_initial_state(),
                         options=ControllerOptions(feedforward=True), engine=engine_settings,
                         sample_rate=10)
@@ -221,7 +267,7 @@ def test_the_paper_robots_hold_the_funnels_on_a_transition_with_feedforward() ->
     assert all(v["holds"] for v in ok.summary["verdicts"]), ok.summary["verdicts"]
     assert all(v["holds"] for v in ok.summary["joint_space"]["verdicts"])
     assert ok.summary["joint_space"]["first_failure"] is None and ok.ok
-    assert ok.summary["solver"]["steps"] == 5000  # fixed step: exactly 5 s / 1 ms
+    assert ok.summary["solver"]["steps"] == 10000  # fixed step: exactly 5 s / 0.5 ms
     bad = execute_robots(run, ws, robots="paper", initial_state=paper_initial_state(),
                          engine=engine_settings, sample_rate=10)
     assert bad.failure is not None and bad.failure.cause == "genuine"
