@@ -12,15 +12,16 @@ multiple of ``dt``). Two results agree when
 
 * the outcome is the same: ``ok``, the MITL verdict, and the set of failing verdicts (task space
   and joint space);
-* the first failure (if any) is in the same transition and within 1 % of the horizon;
+* the first failure (if any) is in the same transition and DOF and within 1 % of the horizon;
 * every agent's peak force ``||f_i||`` is within 2 %. In a failed run the peak is taken up to
-  1 % of the horizon before the earlier of the two failures (the record, 100 Hz): the law's
+  1 % of the horizon before the earlier of the two failures (the record, 100 Hz; the peaks up
+  to the failures when that leaves nothing): the law's
   input grows without bound as ``|xi| -> 1``, so the force in the last steps before an exit
   is a property of how close to the boundary the last step lands, not of the closed loop (both
   runs' peaks up to their failures are reported beside it).
 
 A case stops at its first agreement (``converged at dt``: the coarser of the two agreeing
-steps, whose result is the finding), at ``--min-dt`` (the engine's smallest step, 10 us) or
+steps, whose result is the finding), at ``--min-dt`` (1 us, the engine's smallest step) or
 when the next halving would exceed ``--budget`` wall seconds for the case (its cost doubles
 with each halving): then it is reported *not converged* with the finest step reached.
 Writes ``bench/results/sim_convergence.json`` (every run, each pair's changes, package
@@ -61,7 +62,7 @@ FAILURE_TOL = 0.01
 PEAK_TOL = 0.02
 """Peak forces agree within this relative change."""
 START_DT = 0.0005
-MIN_DT = 1e-5
+MIN_DT = 1e-6
 
 
 def _versions() -> dict[str, str]:
@@ -133,9 +134,11 @@ def compare(a: dict[str, Any], b: dict[str, Any], horizon: float) -> dict[str, A
         moved = None
     else:
         moved = abs(fa["time"] - fb["time"])
-        failure_ok = fa["transition"] == fb["transition"] and moved <= FAILURE_TOL * horizon
+        failure_ok = (fa["transition"], fa["dof"]) == (fb["transition"], fb["dof"]) and \
+            moved <= FAILURE_TOL * horizon
     pa, pb, cut = a["peak_force"], b["peak_force"], None
-    if fa is not None and fb is not None:
+    if fa is not None and fb is not None and \
+            min(fa["time"], fb["time"]) - FAILURE_TOL * horizon > 0.0:
         cut = min(fa["time"], fb["time"]) - FAILURE_TOL * horizon
         pa, pb = _peaks_before(a, cut), _peaks_before(b, cut)
     peaks = [abs(x - y) / max(abs(y), 1e-12) for x, y in zip(pa, pb, strict=True)]

@@ -8,8 +8,14 @@ wall time, and engine steps per wall second; the ``ref`` rows step the pure-Pyth
 per-step law (``EngineSettings.law = "reference"``), the others the compiled one (the
 default). The lumped rows are :func:`sim.run.execute.execute` on the same run, the baseline in
 the same process. Goal: >= 10x real time with the paper's robots.
-Writes ``bench/results/sim_robots.json``. Kept apart from ``bench/sim.py`` so that the two
-benches can change independently; ``mujoco_rows`` is the function to call from there.
+``loop_ratio`` (``--loop-repeats N``): the stepping loop alone (:meth:`MujocoPlant.step` over
+the first transition with feedforward, the paper's robots, compiled and reference laws) per
+engine step against a bare ``mujoco.mj_step`` Python loop on the same model from the same start
+(no law: the robots hang in their welds) for the same number of steps, in the same process,
+repeats interleaved, medians (warm: the machine code is loaded before); the ratio is bare /
+loop (goal >= 0.8). A bare loop of the C ``mj_step`` called from machine code is reported
+beside it. Writes ``bench/results/sim_robots.json``. Kept apart from ``bench/sim.py`` so that
+the two benches can change independently; ``mujoco_rows`` is the function to call from there.
 """
 
 from __future__ import annotations
@@ -28,9 +34,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from fractions import Fraction
 
 from planner import TimedRun, Visit, Workspace
+from sim.control.controller import PPCController
 from sim.control.options import ControllerOptions
 from sim.model.paper import paper_initial_state, paper_workspace
-from sim.plants.mujoco_plant import EngineSettings
+from sim.model.params import paper_rod_system
+from sim.model.trajectory import Segment
+from sim.plants import mujoco_fast
+from sim.plants.mujoco_plant import EngineSettings, MujocoPlant, StepLog
 from sim.run.execute import execute
 from sim.run.robots import execute_robots
 
@@ -55,6 +65,17 @@ CASES = [("lumped, paper gains", None, False, 0.0, ""),
          ("mujoco arm6, ff, 1 ms", "arm6", True, 0.001, "compiled")]
 """(name, robots (None: the lumped plant), feedforward, engine timestep, the per-step law:
 ``"compiled"`` (the default) or ``"reference"`` (the pure-Python loop, the baseline))."""
+
+
+def _versions() -> dict[str, str]:
+    import mujoco
+    import numba
+    import numpy
+    import scipy
+
+    return {"python": platform.python_version(), "numpy": numpy.__version__,
+            "scipy": scipy.__version__, "numba": numba.__version__,
+            "mujoco": mujoco.__version__}
 
 
 def mujoco_rows(repeats: int = 3) -> list[dict[str, object]]:
@@ -87,10 +108,78 @@ def mujoco_rows(repeats: int = 3) -> list[dict[str, object]]:
     return rows
 
 
+LOOP_SECONDS = 3.0
+"""Simulated seconds of the loop-ratio case (of a 5 s, 0.4 m move in x from the paper's
+start, feedforward; the case of tests/sim/test_mujoco_law.py's count)."""
+
+
+def _loop(law: str, dt: float) -> tuple[float, int, MujocoPlant]:
+    """Wall s of :meth:`MujocoPlant.step` over :data:`LOOP_SECONDS` (the first transition of
+    the paper's run, feedforward), its engine steps and the plant."""
+    system = paper_rod_system()
+    x = paper_initial_state()
+    plant = MujocoPlant(system, "paper", x[:6], EngineSettings(timestep=dt, law=law))
+    ctrl = PPCController(system.grasps, system.load_shares, l0=0.5,
+                         options=ControllerOptions(feedforward=True))
+    segment = Segment((1.6, 2.0, 0.44), (2.0, 2.0, 0.44), 0.0, 5.0)
+    funnel = ctrl.start(0.0, plant.object_state(), segment)
+    log = StepLog()
+    every = max(1, round(0.01 / dt))
+    t0 = time.perf_counter()
+    done = plant.step(ctrl, funnel, LOOP_SECONDS, every, log)
+    wall = time.perf_counter() - t0
+    assert done, log.stopped
+    return wall, log.steps, plant
+
+
+def loop_ratio(repeats: int = 5, dt: float | None = None) -> dict[str, object]:
+    """The loop's cost per engine step against bare ``mj_step`` loops (see the module)."""
+    import mujoco
+
+    dt = EngineSettings().timestep if dt is None else dt
+    law = mujoco_fast._law()  # the compiled module, for the bare C loop
+    _loop("compiled", dt)  # load the machine code
+    per: dict[str, list[float]] = {"compiled": [], "reference": [], "bare_mj_step": [],
+                                   "bare_c_mj_step": []}
+    steps = 0
+    for _ in range(repeats):
+        for name in ("compiled", "reference"):
+            wall, steps, plant = _loop(name, dt)
+            per[name].append(wall / steps)
+        m = plant.model
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            mujoco.mj_step(m, d)
+        per["bare_mj_step"].append((time.perf_counter() - t0) / steps)
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        t0 = time.perf_counter()
+        law.bare_steps(m._address, d._address, steps)
+        per["bare_c_mj_step"].append((time.perf_counter() - t0) / steps)
+    med = {k: statistics.median(v) * 1e6 for k, v in per.items()}
+    return {"timestep": dt, "steps": steps, "repeats": repeats, "us_per_step": med,
+            "ratio_compiled": med["bare_mj_step"] / med["compiled"],
+            "ratio_reference": med["bare_mj_step"] / med["reference"],
+            "ratio_compiled_to_bare_c": med["bare_c_mj_step"] / med["compiled"],
+            "goal_ratio": 0.8,
+            "all_us_per_step": {k: [x * 1e6 for x in v] for k, v in per.items()}}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--loop-repeats", type=int, default=5)
     args = ap.parse_args()
+    loop = loop_ratio(args.loop_repeats)
+    us = loop["us_per_step"]
+    assert isinstance(us, dict)
+    print(f"loop per engine step at {loop['timestep']} s ({loop['steps']} steps, medians of "
+          f"{args.loop_repeats}): compiled {us['compiled']:.2f} us, reference "
+          f"{us['reference']:.2f} us, bare mj_step {us['bare_mj_step']:.2f} us, bare C "
+          f"mj_step {us['bare_c_mj_step']:.2f} us; ratio bare/compiled "
+          f"{loop['ratio_compiled']:.3f} (goal >= 0.8)")
     rows = mujoco_rows(args.repeats)
     print(f"{'case':<30} {'sim s':>7} {'median wall s':>14} {'x real time':>12} {'steps':>7}"
           f" {'steps/s':>9} {'stopped at':>11}")
@@ -103,7 +192,9 @@ def main() -> None:
                                "machine": {"python": platform.python_version(),
                                            "cpus": os.cpu_count(),
                                            "load": os.getloadavg()[0]},
-                               "goal_x_real_time_paper_robots": 10.0, "rows": rows},
+                               "versions": _versions(),
+                               "goal_x_real_time_paper_robots": 10.0,
+                               "loop_ratio": loop, "rows": rows},
                               indent=1) + "\n", encoding="utf-8")
 
 

@@ -207,7 +207,7 @@ class SimulationSettingsIn(Strict):
         "paper", description="With plant 'mujoco': 'paper' (the paper's mobile manipulator: "
         "a platform moving in x-y and yaw, two joints, three links; 5 actuated DOF) or "
         "'arm6' (a 6-joint arm on a holonomic base; 9 DOF).")
-    timestep: float = Field(0.0005, ge=1e-5, le=0.01, description="With plant 'mujoco': "
+    timestep: float = Field(0.00025, ge=1e-5, le=0.01, description="With plant 'mujoco': "
                             "the engine's fixed step (s); the funnel is checked at every step. "
                             "At most weld_timeconst / 2 (MuJoCo's stability bound).")
     weld_timeconst: float = Field(

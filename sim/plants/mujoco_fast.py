@@ -183,7 +183,7 @@ class CompiledLaw:
         self.x = np.zeros(12)
         self.levers = np.zeros((n, 3))
         self.info = np.zeros(2)
-        self.sc = np.zeros(64)
+        self.sc = np.zeros(96)
         self.eta_obj = np.zeros(3)
         self.eta_agent = np.zeros((n, 3))
         self.views = (m.actuator_biasprm, d.xmat, d.qpos, d.qvel, d.site_xpos, d.site_xmat,

@@ -4,9 +4,12 @@ The same arithmetic as the reference path of :class:`sim.plants.mujoco_plant.Muj
 (``object_state``, ``_apply_grasps`` / ``_apply``, :func:`~sim.plants.mujoco_plant.\
 velocity_gains` and ``_disturb``) written for numba over the engine's own arrays (MuJoCo's
 numpy views of ``MjData`` / ``MjModel``, written in place) and preallocated buffers: nothing
-here allocates. The funnel's and the segment's numbers come packed in ``fp`` as for the
-lumped plant's compiled core (:mod:`sim.plants.core_model`, whose ``_funnel_a`` computes the
-velocity funnel's ``a`` and its diagonal derivative here too).
+here allocates (but the record's and the redundant robots' SVDs). The funnel's and the
+segment's numbers come packed in ``fp`` as for the lumped plant's compiled core
+(:mod:`sim.plants.core_model`); they are computed once per step (:func:`_prepare`: the
+desired pose, ``rho_s``, ``rho_v``) and each agent's law reads them (:func:`_net`: the
+velocity funnel's ``a`` and its diagonal derivative, as ``core_model._funnel_a`` computes
+them, with one ``atanh`` where it takes two ``log1p``).
 
 :func:`law` returns a code (:data:`OK`, :data:`EXIT`, :data:`SINGULAR_OBJECT`,
 :data:`SINGULAR_EE`, :data:`PITCH`) and ``info = [agent, angle]`` says which agent and which
@@ -29,7 +32,21 @@ import numpy as np
 from numba import njit, types
 
 from sim.model.kinematics import FloatArray
-from sim.plants.core_model import FP_GV, IntArray, _funnel_a, wrench_of
+from sim.plants.core_model import (
+    FP_DS,
+    FP_DV,
+    FP_FF,
+    FP_GS,
+    FP_GV,
+    FP_LS,
+    FP_LV,
+    FP_SINF,
+    FP_T0F,
+    FP_VINF,
+    IntArray,
+    desired,
+    wrench_of,
+)
 
 __all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "interval", "joint_terms",
            "law", "segments"]
@@ -72,19 +89,50 @@ def _rates(eta: FloatArray, wx: float, wy: float, wz: float, out: FloatArray) ->
 
 
 @njit(cache=True)
-def _net(t: float, x: FloatArray, fp: FloatArray, limit: float, w: FloatArray,
+def _prepare(t: float, fp: FloatArray, pre: FloatArray) -> None:
+    """The funnel's and the segment's numbers at ``t``, the same for every agent, into ``pre``
+    (24): ``x_d`` (6), ``x_d_dot`` (6), ``rho_s`` (6) and ``rho_v`` (6), as
+    :func:`sim.plants.core_model._funnel_a` computes them (one exp per distinct rate)."""
+    desired(t, fp, pre[0:6], pre[6:12])
+    dt = t - fp[FP_T0F]
+    ls_, es, lv_, ev = math.nan, 0.0, math.nan, 0.0
+    for k in range(6):
+        if fp[FP_LS + k] != ls_:
+            ls_ = fp[FP_LS + k]
+            es = math.exp(-ls_ * dt)
+        if fp[FP_LV + k] != lv_:
+            lv_ = fp[FP_LV + k]
+            ev = math.exp(-lv_ * dt)
+        pre[12 + k] = fp[FP_DS + k] * es + fp[FP_SINF + k]
+        pre[18 + k] = fp[FP_DV + k] * ev + fp[FP_VINF + k]
+
+
+@njit(cache=True)
+def _net(x: FloatArray, fp: FloatArray, pre: FloatArray, limit: float, w: FloatArray,
          g: FloatArray, sc: FloatArray) -> int:
-    """The net wrench ``w`` (6) of the law at ``(t, x)`` and its velocity gains
-    ``g_v d a_k / d e_v,k`` (6) into ``g``: :data:`OK`, :data:`EXIT` outside the funnel,
-    :data:`PITCH` past the pitch guard (checked after the funnel, as the reference does)."""
-    a, dp, dv = sc[12:18], sc[18:24], sc[24:30]
-    if not _funnel_a(t, x, fp, math.inf, a, dp, dv, sc):
-        return EXIT
+    """The net wrench ``w`` (6) of the law at ``x`` (the funnel's numbers at this step in
+    ``pre``, :func:`_prepare`) and its velocity gains ``g_v d a_k / d e_v,k`` (6) into ``g``:
+    :data:`OK`, :data:`EXIT` outside the funnel, :data:`PITCH` past the pitch guard (checked
+    after the funnel, as the reference does). ``log1p(xi) - log1p(-xi)`` is computed as
+    ``2 atanh(xi)`` (one call, the same to rounding)."""
+    a = sc[12:18]
+    ff, gv = fp[FP_FF], fp[FP_GV]
+    for k in range(6):
+        rs, rv = pre[12 + k], pre[18 + k]
+        xi = (x[k] - pre[k]) / rs
+        if not -1.0 < xi < 1.0:
+            return EXIT
+        gs = fp[FP_GS + k]
+        xv = (x[6 + k] - ff * pre[6 + k] + gs * (2.0 * math.atanh(xi))) / rv
+        if not -1.0 < xv < 1.0:
+            return EXIT
+        eps_v = 2.0 * math.atanh(xv)
+        one = 1.0 - xv * xv
+        a[k] = 2.0 * eps_v / (one * rv)
+        g[k] = gv * (4.0 * (1.0 + xv * eps_v) / (one * one * rv * rv))
     if not abs(x[4]) <= limit:
         return PITCH
-    wrench_of(x, a, -fp[FP_GV], w)
-    for k in range(6):
-        g[k] = fp[FP_GV] * dv[k]
+    wrench_of(x, a, -gv, w)
     return OK
 
 
@@ -114,7 +162,7 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
     """One engine step's law (see the module): the object's state into ``x`` (12), then each
     agent's actuators (``ctrl``, ``biasprm[:, 2]``; ``levers`` (N, 3) their ``rho_i``), then
     the disturbances into ``xfrc`` (rows ``dist_bodies``). ``grasp``: each agent reads the
-    object through its own grasp (else all read the free body). ``sc`` scratch of 64."""
+    object through its own grasp (else all read the free body). ``sc`` scratch of 96."""
     r = xmat[obj]
     if _euler(r, eta_obj, x[3:6]) < 1e-6:
         info[1] = x[4]
@@ -126,9 +174,10 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
         x[k] = qpos[k]
         x[6 + k] = qvel[k]
     n = offsets.shape[0]
-    w, g, st, ra = sc[30:36], sc[36:42], sc[42:54], sc[54:63]
+    w, g, st, ra, pre = sc[30:36], sc[36:42], sc[42:54], sc[54:63], sc[64:88]
+    _prepare(t, fp, pre)
     if not grasp:
-        code = _net(t, x, fp, limit, w, g, sc)
+        code = _net(x, fp, pre, limit, w, g, sc)
         if code != OK:
             info[0] = -1.0
             info[1] = x[4]
@@ -162,7 +211,7 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
             st[7] = vy - (ez * rx - ex * rz)
             st[8] = vz - (ex * ry - ey * rx)
             _rates(st[3:6], ex, ey, ez, st[9:12])
-            code = _net(t, st, fp, limit, w, g, sc)
+            code = _net(st, fp, pre, limit, w, g, sc)
             if code != OK:
                 info[0] = i
                 info[1] = st[4]

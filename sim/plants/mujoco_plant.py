@@ -76,7 +76,7 @@ class EngineSettings:
     :data:`sim.model.robots.WELD_TIMECONST`); a ``timestep`` above ``weld_timeconst / 2`` is
     refused (:func:`sim.model.robots.check_weld`)."""
 
-    timestep: float = 0.0005
+    timestep: float = 0.00025
     integrator: str = "implicitfast"
     record_rate: float = 100.0
     max_steps: int = 2_000_000
@@ -87,8 +87,8 @@ class EngineSettings:
     weld_dampratio: float = WELD_DAMPRATIO
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.timestep) and 1e-5 <= self.timestep <= 0.01):
-            raise ParameterError("timestep", f"must be in [1e-5, 0.01] s, got {self.timestep}")
+        if not (math.isfinite(self.timestep) and 1e-6 <= self.timestep <= 0.01):
+            raise ParameterError("timestep", f"must be in [1e-6, 0.01] s, got {self.timestep}")
         if self.integrator not in ("implicitfast", "Euler"):
             raise ParameterError("integrator", "must be implicitfast or Euler")
         if not (math.isfinite(self.record_rate) and 0.0 < self.record_rate <= 1.0 / self.timestep):

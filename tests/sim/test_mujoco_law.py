@@ -119,7 +119,7 @@ C_CALLS_PER_INTERVAL = 25.0
 def _count(law: str) -> tuple[int, int, int]:
     system = paper_rod_system()
     x = paper_initial_state()
-    plant = MujocoPlant(system, "paper", x[:6], EngineSettings(law=law))
+    plant = MujocoPlant(system, "paper", x[:6], EngineSettings(timestep=0.0005, law=law))
     ctrl = PPCController(system.grasps, system.load_shares, l0=0.5,
                          options=ControllerOptions(feedforward=True))
     funnel = ctrl.start(0.0, plant.object_state(), Segment(
@@ -157,7 +157,8 @@ def test_the_compiled_loop_keeps_the_engine_time_and_the_step_cap() -> None:
     x = paper_initial_state()
     out = {}
     for law in ("compiled", "reference"):
-        plant = MujocoPlant(system, "paper", x[:6], EngineSettings(law=law, max_steps=130))
+        plant = MujocoPlant(system, "paper", x[:6], EngineSettings(timestep=0.0005, law=law,
+                                                                 max_steps=130))
         ctrl = PPCController(system.grasps, system.load_shares, l0=0.5,
                              options=ControllerOptions(feedforward=True))
         funnel = ctrl.start(0.0, plant.object_state(), Segment(
