@@ -12,8 +12,8 @@ the same process. Goal: >= 10x real time with the paper's robots.
 the first transition with feedforward, the paper's robots, compiled and reference laws) per
 engine step against a bare ``mujoco.mj_step`` Python loop on the same model from the same start
 (no law: the robots hang in their welds) for the same number of steps, in the same process,
-repeats interleaved, medians (warm: the machine code is loaded before); the ratio is bare /
-loop (goal >= 0.8). A bare loop of the C ``mj_step`` called from machine code is reported
+repeats interleaved, medians of CPU time (warm: the machine code is loaded before); the ratio
+is bare / loop (goal >= 0.8). A bare loop of the C ``mj_step`` called from machine code is reported
 beside it. Writes ``bench/results/sim_robots.json``. Kept apart from ``bench/sim.py`` so that
 the two benches can change independently; ``mujoco_rows`` is the function to call from there.
 """
@@ -108,6 +108,12 @@ def mujoco_rows(repeats: int = 3) -> list[dict[str, object]]:
     return rows
 
 
+def _clock() -> float:
+    """The process's CPU time (s): the loop-ratio figures are taken in CPU time, which a
+    loaded machine's preemption does not inflate (wall time is what the rows report)."""
+    return time.process_time()
+
+
 LOOP_SECONDS = 3.0
 """Simulated seconds of the loop-ratio case (of a 5 s, 0.4 m move in x from the paper's
 start, feedforward; the case of tests/sim/test_mujoco_law.py's count)."""
@@ -125,9 +131,9 @@ def _loop(law: str, dt: float) -> tuple[float, int, MujocoPlant]:
     funnel = ctrl.start(0.0, plant.object_state(), segment)
     log = StepLog()
     every = max(1, round(0.01 / dt))
-    t0 = time.perf_counter()
+    t0 = _clock()
     done = plant.step(ctrl, funnel, LOOP_SECONDS, every, log)
-    wall = time.perf_counter() - t0
+    wall = _clock() - t0
     assert done, log.stopped
     return wall, log.steps, plant
 
@@ -149,15 +155,15 @@ def loop_ratio(repeats: int = 5, dt: float | None = None) -> dict[str, object]:
         m = plant.model
         d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
-        t0 = time.perf_counter()
+        t0 = _clock()
         for _ in range(steps):
             mujoco.mj_step(m, d)
-        per["bare_mj_step"].append((time.perf_counter() - t0) / steps)
+        per["bare_mj_step"].append((_clock() - t0) / steps)
         d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
-        t0 = time.perf_counter()
+        t0 = _clock()
         law.bare_steps(m._address, d._address, steps)
-        per["bare_c_mj_step"].append((time.perf_counter() - t0) / steps)
+        per["bare_c_mj_step"].append((_clock() - t0) / steps)
     med = {k: statistics.median(v) * 1e6 for k, v in per.items()}
     return {"timestep": dt, "steps": steps, "repeats": repeats, "us_per_step": med,
             "ratio_compiled": med["bare_mj_step"] / med["compiled"],

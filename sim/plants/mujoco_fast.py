@@ -178,7 +178,9 @@ class CompiledLaw:
         self.r_off = np.array(plant._r_off, dtype=np.float64).reshape(n, 9)
         self.offsets = np.array(plant._offsets, dtype=np.float64).reshape(n, 3)
         self.shares = np.array(plant._shares, dtype=np.float64)
-        self.dist = np.ascontiguousarray(np.array(plant._dist, dtype=np.float64).reshape(3, -1))
+        dist = np.array(plant._dist, dtype=np.float64).reshape(3, -1)
+        self.dist = np.zeros((7, dist.shape[1]))  # + the phases' sin, cos and the step's
+        self.dist[:3] = dist
         self.dist_bodies = np.array(plant._dist_bodies, dtype=np.int64)
         self.x = np.zeros(12)
         self.levers = np.zeros((n, 3))

@@ -45,7 +45,6 @@ from sim.plants.core_model import (
     FP_VINF,
     IntArray,
     desired,
-    wrench_of,
 )
 
 __all__ = ["EXIT", "OK", "PITCH", "SINGULAR_EE", "SINGULAR_OBJECT", "interval", "joint_terms",
@@ -79,10 +78,13 @@ def _euler(r: FloatArray, ref: FloatArray, eta: FloatArray) -> float:
 
 
 @njit(cache=True)
-def _rates(eta: FloatArray, wx: float, wy: float, wz: float, out: FloatArray) -> None:
-    """ZYX angle rates of the world angular velocity ``w`` at ``eta`` into ``out`` (3)."""
+def _rates(eta: FloatArray, wx: float, wy: float, wz: float, out: FloatArray,
+           cs: FloatArray) -> None:
+    """ZYX angle rates of the world angular velocity ``w`` at ``eta`` into ``out`` (3);
+    ``cs`` (4) gets ``cos theta, sin theta, cos psi, sin psi`` (for :func:`_net`)."""
     ct, st = math.cos(eta[1]), math.sin(eta[1])
     cp, sp = math.cos(eta[2]), math.sin(eta[2])
+    cs[0], cs[1], cs[2], cs[3] = ct, st, cp, sp
     out[0] = (cp * wx + sp * wy) / ct
     out[1] = -sp * wx + cp * wy
     out[2] = (cp * wx + sp * wy) * st / ct + wz
@@ -109,12 +111,13 @@ def _prepare(t: float, fp: FloatArray, pre: FloatArray) -> None:
 
 @njit(cache=True)
 def _net(x: FloatArray, fp: FloatArray, pre: FloatArray, limit: float, w: FloatArray,
-         g: FloatArray, sc: FloatArray) -> int:
+         g: FloatArray, sc: FloatArray, cs: FloatArray) -> int:
     """The net wrench ``w`` (6) of the law at ``x`` (the funnel's numbers at this step in
     ``pre``, :func:`_prepare`) and its velocity gains ``g_v d a_k / d e_v,k`` (6) into ``g``:
     :data:`OK`, :data:`EXIT` outside the funnel, :data:`PITCH` past the pitch guard (checked
     after the funnel, as the reference does). ``log1p(xi) - log1p(-xi)`` is computed as
-    ``2 atanh(xi)`` (one call, the same to rounding)."""
+    ``2 atanh(xi)`` (one call, the same to rounding); ``cs`` the trigonometry of ``x``'s
+    angles (:func:`_rates`), for ``J_O^{-T}`` (:func:`sim.plants.core_model.wrench_of`'s)."""
     a = sc[12:18]
     ff, gv = fp[FP_FF], fp[FP_GV]
     for k in range(6):
@@ -132,7 +135,13 @@ def _net(x: FloatArray, fp: FloatArray, pre: FloatArray, limit: float, w: FloatA
         g[k] = gv * (4.0 * (1.0 + xv * eps_v) / (one * one * rv * rv))
     if not abs(x[4]) <= limit:
         return PITCH
-    wrench_of(x, a, -gv, w)
+    ct, st, cp, sp = cs[0], cs[1], cs[2], cs[3]
+    a3, a4, a5 = a[3], a[4], a[5]
+    m = -gv
+    w[0], w[1], w[2] = m * a[0], m * a[1], m * a[2]
+    w[3] = m * (cp / ct * a3 - sp * a4 + cp * st / ct * a5)
+    w[4] = m * (sp / ct * a3 + cp * a4 + sp * st / ct * a5)
+    w[5] = m * a5
     return OK
 
 
@@ -162,14 +171,18 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
     """One engine step's law (see the module): the object's state into ``x`` (12), then each
     agent's actuators (``ctrl``, ``biasprm[:, 2]``; ``levers`` (N, 3) their ``rho_i``), then
     the disturbances into ``xfrc`` (rows ``dist_bodies``). ``grasp``: each agent reads the
-    object through its own grasp (else all read the free body). ``sc`` scratch of 96."""
+    object through its own grasp (else all read the free body). ``sc`` scratch of 96.
+    ``dist`` (7, 6 (N + 1)): amplitude, frequency, phase, then ``sin`` and ``cos`` of
+    ``frequency t + phase`` at this step (kept by :func:`interval`), then ``cos`` and ``sin`` of
+    ``frequency dt``."""
+    cs_o, cs_a = sc[88:92], sc[92:96]
     r = xmat[obj]
     if _euler(r, eta_obj, x[3:6]) < 1e-6:
         info[1] = x[4]
         return SINGULAR_OBJECT
     wx, wy, wz = qvel[3], qvel[4], qvel[5]  # the free joint's angular velocity: body frame
     _rates(x[3:6], r[0] * wx + r[1] * wy + r[2] * wz, r[3] * wx + r[4] * wy + r[5] * wz,
-           r[6] * wx + r[7] * wy + r[8] * wz, x[9:12])
+           r[6] * wx + r[7] * wy + r[8] * wz, x[9:12], cs_o)
     for k in range(3):
         x[k] = qpos[k]
         x[6 + k] = qvel[k]
@@ -177,7 +190,7 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
     w, g, st, ra, pre = sc[30:36], sc[36:42], sc[42:54], sc[54:63], sc[64:88]
     _prepare(t, fp, pre)
     if not grasp:
-        code = _net(x, fp, pre, limit, w, g, sc)
+        code = _net(x, fp, pre, limit, w, g, sc, cs_o)
         if code != OK:
             info[0] = -1.0
             info[1] = x[4]
@@ -210,8 +223,8 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
             st[6] = vx - (ey * rz - ez * ry)
             st[7] = vy - (ez * rx - ex * rz)
             st[8] = vz - (ex * ry - ey * rx)
-            _rates(st[3:6], ex, ey, ez, st[9:12])
-            code = _net(st, fp, pre, limit, w, g, sc)
+            _rates(st[3:6], ex, ey, ez, st[9:12], cs_a)
+            code = _net(st, fp, pre, limit, w, g, sc, cs_a)
             if code != OK:
                 info[0] = i
                 info[1] = st[4]
@@ -221,7 +234,7 @@ def law(t: float, grasp: bool, fp: FloatArray, limit: float, obj: int, xmat: Flo
         row = int(dist_bodies[k])
         for j in range(6):
             c = 6 * k + j
-            xfrc[row, j] = dist[0, c] * math.sin(dist[1, c] * t + dist[2, c])
+            xfrc[row, j] = dist[0, c] * dist[3, c]
     return OK
 
 
@@ -359,6 +372,10 @@ def interval(mp: int, dp: int, n: int, t: float, dt: float, record: bool, redund
     out[1] = 0.0
     n_rob, m = dofs.shape
     jp, jr = jacp.ctypes.data, jacr.ctypes.data
+    for c in range(dist.shape[1]):  # the disturbances' phases, exact at the interval's start
+        arg = dist[1, c] * t + dist[2, c]
+        dist[3, c], dist[4, c] = math.sin(arg), math.cos(arg)
+        dist[5, c], dist[6, c] = math.cos(dist[1, c] * dt), math.sin(dist[1, c] * dt)
     spos = site_xpos.ctypes.data
     for k in range(n):
         mj_step1(mp, dp)
@@ -392,5 +409,9 @@ def interval(mp: int, dp: int, n: int, t: float, dt: float, record: bool, redund
                     out[4 + a] = x[a]
         mj_step2(mp, dp)
         t += dt
+        for c in range(dist.shape[1]):  # advanced by a rotation: no sin per step
+            sn, cn = dist[3, c], dist[4, c]
+            dist[3, c] = sn * dist[5, c] + cn * dist[6, c]
+            dist[4, c] = cn * dist[5, c] - sn * dist[6, c]
         out[0] = k + 1.0
     return OK
