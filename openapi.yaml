@@ -3498,8 +3498,18 @@ components:
           minimum: 1.0e-05
           title: Timestep
           description: 'With plant ''mujoco'': the engine''s fixed step (s); the funnel is checked at
-            every step.'
-          default: 0.0005
+            every step. At most weld_timeconst / 2 (MuJoCo''s stability bound).'
+          default: 0.00025
+        weld_timeconst:
+          type: number
+          maximum: 1.0
+          exclusiveMinimum: 0.0
+          title: Weld Timeconst
+          description: 'With plant ''mujoco'': each grasp weld''s time constant (s, MuJoCo''s solref[0];
+            damping ratio 1): how stiffly the end effectors hold the object, a physical setting that does
+            not change with the timestep. A timestep above weld_timeconst / 2 is refused (MuJoCo would
+            clamp the time constant to 2 timesteps, a model that changes with the step).'
+          default: 0.001
       additionalProperties: false
       type: object
       title: SimulationSettingsIn

@@ -43,3 +43,24 @@ def test_a_mujoco_simulation_job_returns_joints_verdicts_and_pictures(tmp_path: 
             assert got.status_code == 200 and got.headers["content-type"] == "image/gif"
             assert got.content.startswith(b"GIF89a")
             assert any(p.endswith("/scene_0.png") for p in links)
+
+
+def test_the_welds_time_constant_is_a_wire_setting_checked_against_the_timestep() -> None:
+    """settings.weld_timeconst is the physical weld (the domain's default); a timestep above
+    half of it is refused at the wire, naming both (MuJoCo would clamp the weld to two steps)."""
+    import pytest
+    from pydantic import ValidationError
+
+    from app.models.simulations import SimulationSettingsIn
+    from sim.model.robots import WELD_TIMECONST
+    from sim.plants.mujoco_plant import EngineSettings
+
+    default = SimulationSettingsIn()
+    assert default.weld_timeconst == WELD_TIMECONST == EngineSettings().weld_timeconst
+    assert default.timestep == EngineSettings().timestep
+    with pytest.raises(ValidationError, match=r"timestep 0.001 s .*weld_timeconst 0.001 s"):
+        SimulationSettingsIn(plant="mujoco", timestep=0.001)
+    SimulationSettingsIn(plant="mujoco", timestep=0.001, weld_timeconst=0.002)
+    SimulationSettingsIn(plant="lumped", timestep=0.001)  # the engine's settings are unused
+    with pytest.raises(ValidationError, match="weld_timeconst"):
+        SimulationSettingsIn(plant="mujoco", weld_timeconst=0.0)
