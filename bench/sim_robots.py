@@ -3,7 +3,7 @@
 Run: ``python bench/sim_robots.py`` (``--repeats N``). Each row is the median over the
 repeats of one :func:`sim.run.robots.execute_robots` call (no pictures) on the paper's first
 transitions (1 -> 2 -> 3 -> 2, 15 s, from the paper's start, with feedforward: with the
-paper's gains the engine leaves the funnel at 0.28 s, docs/robots.md): simulated time over
+paper's gains the engine leaves the funnel early, docs/robots.md): simulated time over
 wall time, and engine steps per wall second; the ``ref`` rows step the pure-Python
 per-step law (``EngineSettings.law = "reference"``), the others the compiled one (the
 default). The lumped rows are :func:`sim.run.execute.execute` on the same run, the baseline in
@@ -57,12 +57,12 @@ def _short_run(ws: Workspace) -> TimedRun:
 
 CASES = [("lumped, paper gains", None, False, 0.0, ""),
          ("lumped, feedforward", None, True, 0.0, ""),
-         ("mujoco paper, ff, 0.5 ms, ref", "paper", True, 0.0005, "reference"),
+         ("mujoco paper, ff, 0.25 ms, ref", "paper", True, 0.00025, "reference"),
+         ("mujoco paper, ff, 0.25 ms", "paper", True, 0.00025, "compiled"),
          ("mujoco paper, ff, 0.5 ms", "paper", True, 0.0005, "compiled"),
-         ("mujoco paper, ff, 1 ms", "paper", True, 0.001, "compiled"),
-         ("mujoco paper, 0.5 ms", "paper", False, 0.0005, "compiled"),
-         ("mujoco arm6, ff, 1 ms, ref", "arm6", True, 0.001, "reference"),
-         ("mujoco arm6, ff, 1 ms", "arm6", True, 0.001, "compiled")]
+         ("mujoco paper, 0.25 ms", "paper", False, 0.00025, "compiled"),
+         ("mujoco arm6, ff, 0.25 ms, ref", "arm6", True, 0.00025, "reference"),
+         ("mujoco arm6, ff, 0.25 ms", "arm6", True, 0.00025, "compiled")]
 """(name, robots (None: the lumped plant), feedforward, engine timestep, the per-step law:
 ``"compiled"`` (the default) or ``"reference"`` (the pure-Python loop, the baseline))."""
 
@@ -85,7 +85,7 @@ def mujoco_rows(repeats: int = 3) -> list[dict[str, object]]:
     rows = []
     if any(case[4] == "compiled" for case in CASES):  # compile (or load the cache) first
         execute_robots(run, ws, initial_state=paper_initial_state(),
-                       engine=EngineSettings(timestep=0.01, record_rate=10.0))
+                       engine=EngineSettings(timestep=0.0005, record_rate=10.0))
     for name, robots, ff, dt, law in CASES:
         walls, last = [], None
         options = ControllerOptions(feedforward=ff)

@@ -94,7 +94,7 @@ def load_engine() -> str:
     :class:`~sim.errors.SimulationError` when the package ships no such library."""
     global _ENGINE_LIB
     if _ENGINE_LIB is None:
-        import llvmlite.binding as llvm
+        import importlib
 
         from sim.model.robots import engine
 
@@ -106,6 +106,7 @@ def load_engine() -> str:
         if not found:
             raise SimulationError(f"no libmujoco beside the mujoco package in {here}: use "
                                   "the reference law (settings law 'reference')")
+        llvm = importlib.import_module("llvmlite.binding")  # numba's own dependency
         llvm.load_library_permanently(str(found[0]))
         _ENGINE_LIB = str(found[0])
     return _ENGINE_LIB

@@ -27,6 +27,7 @@ the cached machine code holds no address). ``mjModel*`` and ``mjData*`` are the 
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit, types
@@ -54,11 +55,11 @@ OK, EXIT, SINGULAR_OBJECT, SINGULAR_EE, PITCH = 0, 1, 2, 3, 4
 TWO_PI = 2.0 * math.pi
 
 _PTR = types.uintp
-mj_step1 = types.ExternalFunction("mj_step1", types.void(_PTR, _PTR))
-mj_step2 = types.ExternalFunction("mj_step2", types.void(_PTR, _PTR))
-mj_step = types.ExternalFunction("mj_step", types.void(_PTR, _PTR))
-mj_jac = types.ExternalFunction("mj_jac", types.void(_PTR, _PTR, _PTR, _PTR, _PTR,
-                                                     types.intc))
+mj_step1: Any = types.ExternalFunction("mj_step1", types.void(_PTR, _PTR))
+mj_step2: Any = types.ExternalFunction("mj_step2", types.void(_PTR, _PTR))
+mj_step: Any = types.ExternalFunction("mj_step", types.void(_PTR, _PTR))
+mj_jac: Any = types.ExternalFunction("mj_jac", types.void(_PTR, _PTR, _PTR, _PTR, _PTR,
+                                                          types.intc))
 """MuJoCo's C functions (``mjModel*``, ``mjData*`` as addresses): resolved by name in the
 process's loaded libraries (:func:`sim.plants.mujoco_fast.load_engine`)."""
 
@@ -253,7 +254,7 @@ def _pinv(j: FloatArray, out: FloatArray) -> float:
                 if s[c] > cut:
                     acc += vt[c, a] * u[b, c] / s[c]
             out[a, b] = acc
-    return s[k - 1]
+    return float(s[k - 1])
 
 
 @njit(cache=True)
