@@ -4,7 +4,8 @@ Run: ``python bench/sim_robots.py`` (``--repeats N``). Each row is the median ov
 repeats of one :func:`sim.run.robots.execute_robots` call (no pictures) on the paper's first
 transitions (1 -> 2 -> 3 -> 2, 15 s, from the paper's start, with feedforward: with the
 paper's gains the engine leaves the funnel early, docs/robots.md): simulated time over
-wall time, and engine steps per wall second; the ``ref`` rows step the pure-Python
+wall time (and over CPU time, which a loaded machine's preemption does not inflate), and
+engine steps per wall second; the ``ref`` rows step the pure-Python
 per-step law (``EngineSettings.law = "reference"``), the others the compiled one (the
 default). The lumped rows are :func:`sim.run.execute.execute` on the same run, the baseline in
 the same process. Goal: >= 10x real time with the paper's robots.
@@ -87,22 +88,24 @@ def mujoco_rows(repeats: int = 3) -> list[dict[str, object]]:
         execute_robots(run, ws, initial_state=paper_initial_state(),
                        engine=EngineSettings(timestep=0.0005, record_rate=10.0))
     for name, robots, ff, dt, law in CASES:
-        walls, last = [], None
+        walls, cpus, last = [], [], None
         options = ControllerOptions(feedforward=ff)
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             if robots is None:
                 last = execute(run, ws, initial_state=paper_initial_state(), options=options)
             else:
                 last = execute_robots(run, ws, robots=robots, initial_state=paper_initial_state(),
                                       options=options, engine=EngineSettings(timestep=dt, law=law))
             walls.append(time.perf_counter() - t0)
+            cpus.append(time.process_time() - c0)
         assert last is not None
         simulated = float(last.summary["simulated_time"])
-        med = statistics.median(walls)
+        med, cpu = statistics.median(walls), statistics.median(cpus)
         steps = int(last.summary["solver"]["steps"])
         rows.append({"case": name, "simulated_s": simulated, "median_wall_s": med,
-                     "x_real_time": simulated / med, "steps": steps,
+                     "x_real_time": simulated / med, "median_cpu_s": cpu,
+                     "x_real_time_cpu": simulated / cpu, "steps": steps,
                      "steps_per_wall_s": steps / med, "ok": bool(last.ok),
                      "stopped_at": None if last.failure is None else last.failure.time})
     return rows
@@ -187,11 +190,12 @@ def main() -> None:
           f"mj_step {us['bare_c_mj_step']:.2f} us; ratio bare/compiled "
           f"{loop['ratio_compiled']:.3f} (goal >= 0.8)")
     rows = mujoco_rows(args.repeats)
-    print(f"{'case':<30} {'sim s':>7} {'median wall s':>14} {'x real time':>12} {'steps':>7}"
-          f" {'steps/s':>9} {'stopped at':>11}")
+    print(f"{'case':<30} {'sim s':>7} {'median wall s':>14} {'x real time':>12} "
+          f"{'x (CPU)':>8} {'steps':>7} {'steps/s':>9} {'stopped at':>11}")
     for r in rows:
         print(f"{r['case']:<30} {r['simulated_s']:>7.3f} {r['median_wall_s']:>14.3f} "
-              f"{r['x_real_time']:>12.3f} {r['steps']:>7} {r['steps_per_wall_s']:>9.0f} "
+              f"{r['x_real_time']:>12.3f} {r['x_real_time_cpu']:>8.2f} {r['steps']:>7} "
+              f"{r['steps_per_wall_s']:>9.0f} "
               f"{r['stopped_at'] if r['stopped_at'] is not None else '-':>11}")
     out = Path(__file__).resolve().parent / "results" / "sim_robots.json"
     out.write_text(json.dumps({"bench": "sim_robots", "repeats": args.repeats,
