@@ -15,8 +15,11 @@ engine step against a bare ``mujoco.mj_step`` Python loop on the same model from
 (no law: the robots hang in their welds) for the same number of steps, in the same process,
 repeats interleaved, medians of CPU time (warm: the machine code is loaded before); the ratio
 is bare / loop (goal >= 0.8). A bare loop of the C ``mj_step`` called from machine code is reported
-beside it. Writes ``bench/results/sim_robots.json``. Kept apart from ``bench/sim.py`` so that
-the two benches can change independently; ``mujoco_rows`` is the function to call from there.
+beside it, and so is the loop's cost without its records and a bare loop of ``mj_step1`` +
+``mj_step2`` (the loop's split of the step): the records, the law and the split are where the
+loop's cost over ``mj_step`` goes. Writes ``bench/results/sim_robots.json``. Kept apart from
+``bench/sim.py`` so that the two benches can change independently; ``mujoco_rows`` is the
+function to call from there.
 """
 
 from __future__ import annotations
@@ -122,9 +125,10 @@ LOOP_SECONDS = 3.0
 start, feedforward; the case of tests/sim/test_mujoco_law.py's count)."""
 
 
-def _loop(law: str, dt: float) -> tuple[float, int, MujocoPlant]:
-    """Wall s of :meth:`MujocoPlant.step` over :data:`LOOP_SECONDS` (the first transition of
-    the paper's run, feedforward), its engine steps and the plant."""
+def _loop(law: str, dt: float, record: bool = True) -> tuple[float, int, MujocoPlant]:
+    """CPU s of :meth:`MujocoPlant.step` over :data:`LOOP_SECONDS` (the first transition of
+    the paper's run, feedforward), its engine steps and the plant; without ``record``, one
+    record only (the cost of the records is the difference)."""
     system = paper_rod_system()
     x = paper_initial_state()
     plant = MujocoPlant(system, "paper", x[:6], EngineSettings(timestep=dt, law=law))
@@ -133,7 +137,7 @@ def _loop(law: str, dt: float) -> tuple[float, int, MujocoPlant]:
     segment = Segment((1.6, 2.0, 0.44), (2.0, 2.0, 0.44), 0.0, 5.0)
     funnel = ctrl.start(0.0, plant.object_state(), segment)
     log = StepLog()
-    every = max(1, round(0.01 / dt))
+    every = max(1, round(0.01 / dt)) if record else 10**9
     t0 = _clock()
     done = plant.step(ctrl, funnel, LOOP_SECONDS, every, log)
     wall = _clock() - t0
@@ -149,12 +153,15 @@ def loop_ratio(repeats: int = 5, dt: float | None = None) -> dict[str, object]:
     law = mujoco_fast._law()  # the compiled module, for the bare C loop
     _loop("compiled", dt)  # load the machine code
     per: dict[str, list[float]] = {"compiled": [], "reference": [], "bare_mj_step": [],
-                                   "bare_c_mj_step": []}
+                                   "bare_c_mj_step": [], "compiled_no_record": [],
+                                   "bare_c_mj_step1_mj_step2": []}
     steps = 0
     for _ in range(repeats):
         for name in ("compiled", "reference"):
             wall, steps, plant = _loop(name, dt)
             per[name].append(wall / steps)
+        cpu, _, _ = _loop("compiled", dt, record=False)
+        per["compiled_no_record"].append(cpu / steps)
         m = plant.model
         d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
@@ -165,8 +172,13 @@ def loop_ratio(repeats: int = 5, dt: float | None = None) -> dict[str, object]:
         d = mujoco.MjData(m)
         mujoco.mj_forward(m, d)
         t0 = _clock()
-        law.bare_steps(m._address, d._address, steps)
+        law.bare_steps(m._address, d._address, steps, False)
         per["bare_c_mj_step"].append((_clock() - t0) / steps)
+        d = mujoco.MjData(m)
+        mujoco.mj_forward(m, d)
+        t0 = _clock()
+        law.bare_steps(m._address, d._address, steps, True)
+        per["bare_c_mj_step1_mj_step2"].append((_clock() - t0) / steps)
     med = {k: statistics.median(v) * 1e6 for k, v in per.items()}
     return {"timestep": dt, "steps": steps, "repeats": repeats, "us_per_step": med,
             "ratio_compiled": med["bare_mj_step"] / med["compiled"],
@@ -187,7 +199,9 @@ def main() -> None:
     print(f"loop per engine step at {loop['timestep']} s ({loop['steps']} steps, medians of "
           f"{args.loop_repeats}): compiled {us['compiled']:.2f} us, reference "
           f"{us['reference']:.2f} us, bare mj_step {us['bare_mj_step']:.2f} us, bare C "
-          f"mj_step {us['bare_c_mj_step']:.2f} us; ratio bare/compiled "
+          f"mj_step {us['bare_c_mj_step']:.2f} us, bare C mj_step1+mj_step2 "
+          f"{us['bare_c_mj_step1_mj_step2']:.2f} us, compiled without records "
+          f"{us['compiled_no_record']:.2f} us; ratio bare/compiled "
           f"{loop['ratio_compiled']:.3f} (goal >= 0.8)")
     rows = mujoco_rows(args.repeats)
     print(f"{'case':<30} {'sim s':>7} {'median wall s':>14} {'x real time':>12} "

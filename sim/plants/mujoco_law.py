@@ -341,10 +341,15 @@ def segments(geoms: IntArray, gtype: IntArray, gsize: FloatArray, gxpos: FloatAr
 
 
 @njit(cache=True)
-def bare_steps(mp: int, dp: int, n: int) -> None:
-    """``n`` calls of MuJoCo's ``mj_step`` from machine code (a baseline of the benchmark)."""
+def bare_steps(mp: int, dp: int, n: int, split: bool) -> None:
+    """``n`` calls of MuJoCo's ``mj_step`` from machine code, or with ``split`` of ``mj_step1``
+    then ``mj_step2`` as the loop makes them (baselines of ``bench/sim_robots.py``)."""
     for _ in range(n):
-        mj_step(mp, dp)
+        if split:
+            mj_step1(mp, dp)
+            mj_step2(mp, dp)
+        else:
+            mj_step(mp, dp)
 
 
 @njit(cache=True)
