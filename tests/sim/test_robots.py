@@ -251,8 +251,10 @@ def test_the_simulation_job_runs_the_mujoco_plant_with_pictures() -> None:
 def test_the_paper_robots_hold_the_funnels_on_a_transition_with_feedforward() -> None:
     """The paper's first transition (pi_1 -> pi_2, 5 s) from the paper's start, by the
     paper's robots with feedforward (not in the paper): every task-space and joint-space
-    verdict holds; without feedforward the same transition leaves the funnel (a genuine
-    failure, docs/robots.md)."""
+    verdict holds (as in the converged runs of docs/robots.md); without feedforward, at this
+    0.5 ms step, the same transition leaves the funnel early (a failure case for the
+    result's shape: with the paper's gains the exit is not converged in the step, so its time
+    is no finding)."""
     from sim.control.options import ControllerOptions
 
     ws = paper_workspace()
