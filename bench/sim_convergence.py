@@ -6,7 +6,7 @@ feedforward, with feedforward and the free-body feedback, and ``arm6`` with feed
 paper's run 1-2-3-4-5-12-13-14-11-12-5 then the cycle 12-5 from the paper's start, cut at
 ``--horizon`` simulated seconds, 60 s by default: the whole run) it runs
 :func:`sim.run.robots.execute_robots` (compiled loop, no pictures) at ``dt = 0.5 ms`` and
-halves ``dt`` until two successive results agree, with the physics unchanged (the welds'
+halves ``dt`` until successive results agree (below), with the physics unchanged (the welds'
 time constant is a setting of the scene, 1 ms, :data:`sim.model.robots.WELD_TIMECONST`, not a
 multiple of ``dt``). Two results agree when
 
@@ -20,8 +20,11 @@ multiple of ``dt``). Two results agree when
   is a property of how close to the boundary the last step lands, not of the closed loop (both
   runs' peaks up to their failures are reported beside it).
 
-A case stops at its first agreement (``converged at dt``: the coarser of the two agreeing
-steps, whose result is the finding), at ``--min-dt`` (1 us, the engine's smallest step) or
+A case is *converged at dt* when ``dt`` agrees with ``dt / 2`` and ``dt / 2`` with ``dt / 4``
+(``--confirm 1``: one more halving than the issue's two successive results, because a chaotic
+case can agree once by chance: the paper's gains agree at 0.125 / 0.0625 ms on one build of the
+loop, then leave the funnel seconds later at 31 us); the finding is ``dt``'s result. A case
+stops there, at ``--min-dt`` (1 us, the engine's smallest step) or
 when the next halving would exceed ``--budget`` wall seconds for the case (its cost doubles
 with each halving): then it is reported *not converged* with the finest step reached.
 Writes ``bench/results/sim_convergence.json`` (every run, each pair's changes, package
@@ -157,8 +160,10 @@ def _peaks_before(row: dict[str, Any], cut: float) -> list[float]:
     return [float(v) for v in row["_force"][keep].max(axis=0)]
 
 
-def study(name: str, horizon: float, budget: float, min_dt: float) -> dict[str, Any]:
-    """Halve ``dt`` from :data:`START_DT` until two successive runs agree (see the module)."""
+def study(name: str, horizon: float, budget: float, min_dt: float,
+          confirm: int = 1) -> dict[str, Any]:
+    """Halve ``dt`` from :data:`START_DT` until ``1 + confirm`` successive pairs of runs agree
+    (see the module)."""
     runs: list[dict[str, Any]] = []
     pairs: list[dict[str, Any]] = []
     dt, spent = START_DT, 0.0
@@ -171,14 +176,14 @@ def study(name: str, horizon: float, budget: float, min_dt: float) -> dict[str, 
               flush=True)
         if len(runs) >= 2:
             pairs.append(compare(runs[-2], runs[-1], horizon))
-            if pairs[-1]["agree"]:
+            if len(pairs) > confirm and all(q["agree"] for q in pairs[-1 - confirm:]):
                 verdict = "converged"
                 break
         nxt = dt / 2.0
         if nxt < min_dt * (1 - 1e-9) or spent + 2.2 * row["wall_s"] > budget:
             break
         dt = nxt
-    converged_at = runs[-2]["timestep"] if verdict == "converged" else None
+    converged_at = runs[-2 - confirm]["timestep"] if verdict == "converged" else None
     return {"case": name, "verdict": verdict, "converged_at": converged_at,
             "finest": runs[-1]["timestep"], "runs": runs, "pairs": pairs, "wall_s": spent}
 
@@ -204,6 +209,8 @@ def main() -> None:
     ap.add_argument("--horizon", type=float, default=60.0)
     ap.add_argument("--budget", type=float, default=400.0, help="wall s per case")
     ap.add_argument("--min-dt", type=float, default=MIN_DT)
+    ap.add_argument("--confirm", type=int, default=1,
+                    help="extra successive agreeing pairs required (0: the issue's two results)")
     ap.add_argument("--cases", nargs="+", default=list(CASES), choices=list(CASES))
     ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "results"
                     / "sim_convergence.json")
@@ -216,9 +223,10 @@ def main() -> None:
     execute_robots(warm, ws, initial_state=paper_initial_state())  # compile or load first
     studies = []
     for name in args.cases:
-        studies.append(study(name, args.horizon, args.budget, args.min_dt))
+        studies.append(study(name, args.horizon, args.budget, args.min_dt, args.confirm))
         args.out.write_text(json.dumps({
             "bench": "sim_convergence", "horizon_s": args.horizon, "budget_s": args.budget,
+            "confirm": args.confirm,
             "weld_timeconst_s": WELD_TIMECONST, "start_dt_s": START_DT,
             "failure_tol_of_horizon": FAILURE_TOL, "peak_tol": PEAK_TOL,
             "versions": _versions(),
