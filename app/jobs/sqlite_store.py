@@ -10,7 +10,9 @@ Storage (``<data_dir>/jobs.sqlite``)::
          worker TEXT, lease_until REAL,   -- "host:pid" of the claimant; heartbeat lease
          cancel_requested_at REAL,
          idempotency_key TEXT UNIQUE, body_hash TEXT,
-         created_at, updated_at, started_at, finished_at, expires_at REAL)
+         created_at, updated_at, started_at, finished_at, expires_at REAL,
+         client TEXT)                     -- who submitted it (app.core.clients), for the
+                                          -- per-client share of the workers
     results(job_id TEXT PRIMARY KEY → jobs ON DELETE CASCADE, result TEXT)          -- JSON
     artifacts(job_id → jobs ON DELETE CASCADE, name TEXT, data BLOB, PRIMARY KEY(job_id, name))
     outcomes(job_id TEXT PRIMARY KEY → jobs ON DELETE CASCADE, outcome TEXT)  -- the result's
@@ -39,6 +41,7 @@ from typing import Any, TypeVar
 
 from app.jobs.base import (
     BackendUnavailable,
+    Download,
     IdempotencyConflict,
     Job,
     JobBackend,
@@ -48,6 +51,7 @@ from app.jobs.base import (
     body_hash,
     no_result,
 )
+from app.jobs.sqlite_blobs import open_blob
 from app.jobs.store_health import (
     FULL_RETRY_S,
     OTHER_RETRY_S,
@@ -87,7 +91,8 @@ CREATE TABLE IF NOT EXISTS jobs (
     updated_at REAL NOT NULL,
     started_at REAL,
     finished_at REAL,
-    expires_at REAL
+    expires_at REAL,
+    client TEXT
 );
 CREATE INDEX IF NOT EXISTS jobs_by_status ON jobs (status, created_at);
 CREATE INDEX IF NOT EXISTS jobs_by_created ON jobs (created_at);
@@ -197,6 +202,12 @@ class SqliteStore(JobBackend):
             db.execute("PRAGMA foreign_keys=ON")
             if not self._schema:
                 db.executescript(SCHEMA)
+                columns = {r[1] for r in db.execute("PRAGMA table_info(jobs)")}
+                if "client" not in columns:  # a store made before the column existed
+                    with contextlib.suppress(sqlite3.OperationalError):  # another did it
+                        db.execute("ALTER TABLE jobs ADD COLUMN client TEXT")
+                db.execute("CREATE INDEX IF NOT EXISTS jobs_by_client "
+                           "ON jobs (status, client, created_at)")  # per-client shares
                 self._schema = True
             self._local.db = db
         return db
@@ -274,7 +285,7 @@ class SqliteStore(JobBackend):
     @guarded
     def submit(
         self, kind: str, inputs: dict[str, Any], *, idempotency_key: str | None = None,
-        fingerprint: Any = None, time_limit_s: float | None = None,
+        fingerprint: Any = None, time_limit_s: float | None = None, client: str | None = None,
     ) -> tuple[Job, bool]:
         digest = body_hash(kind, inputs if fingerprint is None else fingerprint)
         self._writable()
@@ -294,10 +305,10 @@ class SqliteStore(JobBackend):
                 raise QueueFull(self.queue_bound, retry_after=5)
             db.execute(
                 "INSERT INTO jobs (id, kind, inputs, status, max_attempts, time_limit_s, "
-                "idempotency_key, body_hash, created_at, updated_at) "
-                "VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?)",
+                "idempotency_key, body_hash, created_at, updated_at, client) "
+                "VALUES (?, ?, ?, 'queued', ?, ?, ?, ?, ?, ?, ?)",
                 (job_id, kind, json.dumps(inputs, allow_nan=False), self.max_attempts,
-                 time_limit_s or self.time_limit_s, idempotency_key, digest, now, now),
+                 time_limit_s or self.time_limit_s, idempotency_key, digest, now, now, client),
             )
             return self._get(db, job_id), True
 
@@ -387,6 +398,23 @@ class SqliteStore(JobBackend):
         if row is None:
             raise JobNotFound(f"job {job_id} has no artifact {name!r}")
         return bytes(row["data"])
+
+    @guarded
+    def download(self, job_id: str, name: str | None = None) -> Download:
+        """The result or artifact as an incremental BLOB read on a connection of its own
+        (:func:`app.jobs.sqlite_blobs.open_blob`)."""
+        db = self._conn()
+        job = self._get(db, job_id)
+        if name is None:
+            row = db.execute("SELECT rowid FROM results WHERE job_id = ?", (job_id,)).fetchone()
+            if job.status != "succeeded" or row is None:
+                raise JobStateError(job, no_result(job))
+            return open_blob(self.path, "results", "result", row[0])
+        row = db.execute("SELECT rowid FROM artifacts WHERE job_id = ? AND name = ?",
+                         (job_id, name)).fetchone()
+        if row is None:
+            raise JobNotFound(f"job {job_id} has no artifact {name!r}")
+        return open_blob(self.path, "artifacts", "data", row[0])
 
     @guarded
     def versions(self, job_ids: builtins.list[str]) -> dict[str, Any]:
