@@ -217,12 +217,13 @@ def test_an_unexpected_error_is_plain_words_and_4(monkeypatch: pytest.MonkeyPatc
 
 def test_simulate_says_what_was_simulated_of_a_stopped_run(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    # the paper's robots without feedforward leave the velocity funnel within a second
+    # the paper's robots without feedforward leave the velocity funnel within a second (one
+    # run, numerics fast: that exit is not converged in the step, docs/robots.md)
     body = {"workspace": {"cells": [4, 4], "l_hat": "1.5", "l0": "0.5"},
             "run": {"prefix": [{"region": 1, "time": 0}], "cycle": [{"region": 2, "time": 5}],
                     "period": 10},
             "initial": {"position": [1.6, 2.0, 0.44]}, "formula": "F[0,5] true",
-            "settings": {**QUICK, "plant": "mujoco", "robots": "paper"}}
+            "settings": {**QUICK, "plant": "mujoco", "robots": "paper", "numerics": "fast"}}
     assert _run(tmp_path, "simulate", body) == EXIT_VIOLATED
     report = json.loads(capsys.readouterr().out)
     assert report["planned_time"] == 5.0

@@ -208,8 +208,11 @@ def test_hostile_names_and_a_stopped_run(server: str, open_page: Any) -> None:
     page.wait_for_selector("#message:not(.info)")
     assert "settings.robots" in page.inner_text("#message")
     assert page.evaluate("window.__pwned") is None
-    # the paper's robots without feedforward: they leave the velocity funnel at once
+    # the paper's robots without feedforward: they leave the velocity funnel at once (one
+    # run: with the paper's gains the exit is not converged in the step, docs/robots.md, so
+    # the checked run would be undetermined; this test is about how a stopped run is shown)
     page.select_option("#sim-robots", "paper")
+    page.select_option("#sim-numerics", "fast")
     page.uncheck("#sim-plots")
     _simulate(p)
     assert page.get_attribute("#outcome", "data-state") == "violated"

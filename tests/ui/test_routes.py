@@ -107,7 +107,9 @@ def test_the_page_settings_are_the_wire_settings_with_their_defaults() -> None:
     assert len(entries) >= 18
     defaults = SimulationRequest.model_validate({"run": {
         "prefix": [{"region": 1, "time": 0}], "cycle": [{"region": 1, "time": 1}],
-        "period": 1}, "workspace": {"cells": [1, 1], "l_hat": "1", "l0": "1"}}).model_dump()
+        "period": 1}, "workspace": {"cells": [1, 1], "l_hat": "1", "l0": "1"},
+        # an optional group's fields have their defaults inside the group
+        "settings": {"limits": {}}}).model_dump()
     for path, shown in entries:
         value: object = defaults
         for key in path.split("."):

@@ -21,8 +21,11 @@ export const SETTINGS = [
   { id: "sim-robots", path: "settings.robots", label: "robots", kind: "select", options: ["paper", "arm6"], def: "paper",
     hint: "paper: the paper's mobile manipulators (platform x, y, yaw and two joints); arm6: a 6-joint arm on a holonomic base",
     only: MUJOCO, why: "with plant mujoco" },
-  { id: "sim-timestep", path: "settings.timestep", label: "timestep (s)", kind: "number", def: 0.0005, min: 1e-5, max: 0.01, step: "any",
-    hint: "MuJoCo's fixed step, 1e-5 to 0.01 s; the funnel is checked at every step",
+  { id: "sim-timestep", path: "settings.timestep", label: "timestep (s)", kind: "number", def: 0.00025, min: 1e-5, max: 0.01, step: "any",
+    hint: "MuJoCo's fixed step, at most half the weld's time constant; the funnel is checked at every step; 0.25 ms is where the paper's robots with feedforward converge",
+    only: MUJOCO, why: "with plant mujoco" },
+  { id: "sim-weld_timeconst", path: "settings.weld_timeconst", label: "weld time constant (s)", kind: "number", def: 0.001, min: 1e-6, step: "any",
+    hint: "the grasp welds' stiffness as a physical time constant, the same at every step (not a multiple of it)",
     only: MUJOCO, why: "with plant mujoco" },
   { id: "sim-feedforward", path: "settings.options.feedforward", label: "feedforward", kind: "bool", def: false,
     hint: "not in the paper: the desired velocity fed forward; the MuJoCo robots need it to stay in the velocity funnel" },
@@ -278,7 +281,7 @@ export function runSettings(body) {
 export function settingsLine(body) {
   const s = body.settings || {};
   const plant = s.plant || "lumped";
-  const parts = [plant === "mujoco" ? `MuJoCo, robots ${s.robots || "paper"}, dt = ${s.timestep || 0.0005} s` : "lumped plant"];
+  const parts = [plant === "mujoco" ? `MuJoCo, robots ${s.robots || "paper"}, dt = ${s.timestep || 0.00025} s` : "lumped plant"];
   parts.push((s.options && s.options.feedforward) ? "feedforward on" : "no feedforward");
   const g = s.gains || {};
   const changed = ENTRIES.filter((e) => e.path.startsWith("settings.gains.") && g[e.path.split(".").pop()] !== undefined);
