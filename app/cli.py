@@ -56,6 +56,7 @@ EPILOG = f"""examples:
   python -m app serve --host 0.0.0.0 --port 9000
   python -m app openapi > openapi.yaml      # regenerate the committed OpenAPI document
   python -m app worker --processes 2        # job workers (MITL_QUEUE_BACKEND, MITL_DATA_DIR)
+  python -m app warm                        # build the compiled caches (MITL_SIM_CACHE_DIR)
   python -m app plan paper                  # plan the paper's example, print JSON
   python -m app plan request.json           # a body as for POST /v1/plans
   python -m app simulate paper --out sim/   # plan and simulate the paper's example here
@@ -126,6 +127,13 @@ def _parser() -> argparse.ArgumentParser:
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     d.add_argument("--out", default="demo-output", help="folder for the plots and the result")
+    wm = sub.add_parser(
+        "warm", help="build (or load) every compiled cache: the simulation core, the MuJoCo "
+        "law, the grammar's parser, where this install reads them (MITL_SIM_CACHE_DIR, else "
+        "NUMBA_CACHE_DIR, else the user cache folder); exit 1 if one cannot be built",
+        epilog="The Docker image runs it at build time, so a container compiles nothing.")
+    wm.add_argument("--check", action="store_true",
+                    help="exit 1 if anything had to be built (the caches were not complete)")
     o = sub.add_parser("openapi", help="print the OpenAPI document of the service as YAML")
     o.add_argument("--json", action="store_true", help="print JSON instead of YAML")
     return ap
@@ -293,6 +301,26 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return EXIT_OK if result["outcome"]["verdict"] == "satisfied" else EXIT_VIOLATED
 
 
+def _cmd_warm(args: argparse.Namespace) -> int:
+    """``warm``: :func:`sim.run.caches.build`, one line per cache; exit 1 on a failure (or,
+    with ``--check``, if anything had to be built)."""
+    import time
+
+    from sim.run.caches import build
+
+    tic = time.perf_counter()
+    try:
+        done = build(lambda built: print(built, flush=True))
+    except Exception as exc:
+        print(f"error: a compiled cache could not be built: {type(exc).__name__}: {exc}",
+              file=sys.stderr)
+        return 1
+    built = [b.name for b in done if b.built]
+    print(f"{len(done)} caches ready in {time.perf_counter() - tic:.1f} s; "
+          f"built: {', '.join(built) or 'none (all loaded)'}")
+    return 1 if args.check and built else 0
+
+
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
@@ -325,6 +353,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         settings = get_settings()
         run_workers(settings, max(1, args.processes or settings.job_workers))
         return 0
+    if args.command == "warm":
+        return _cmd_warm(args)
     if args.command == "openapi":
         from app.openapi_doc import openapi_json, openapi_yaml
 

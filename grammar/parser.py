@@ -336,6 +336,14 @@ def build_parser(folders: list[Path] | None = None) -> Lark:
     )
 
 
+def parser_cache_file() -> str | None:
+    """The file :func:`build_parser` keeps its tables in (by default), or None (no folder is
+    writable: each process builds them)."""
+    text = resources.files("grammar").joinpath("mitl.lark").read_text(encoding="utf-8")
+    found = cache_file(text, _cache_folders())
+    return found if isinstance(found, str) else None
+
+
 @cache
 def _parser() -> Lark:
     return build_parser()

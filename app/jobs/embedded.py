@@ -45,6 +45,11 @@ class SqliteJobs(LeasedStore):
         """Whether the workers this server started have preloaded (``/readyz``)."""
         return self._supervisor is None or self._supervisor.ready
 
+    @property
+    def workers_warming(self) -> str | None:
+        """What the workers do while not ready, when it is worth saying (``/readyz``)."""
+        return None if self._supervisor is None else self._supervisor.warming
+
     def close(self) -> None:
         if self._supervisor is not None:
             self._supervisor.stop()

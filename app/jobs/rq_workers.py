@@ -8,6 +8,7 @@ job, which runs :func:`app.jobs.rq_backend.perform`.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import time
 from typing import TYPE_CHECKING, Any
@@ -135,10 +136,11 @@ def run_workers(redis_url: str, queue: str, n: int, *, preload: bool = True) -> 
     from rq import Worker
     from rq.serializers import JSONSerializer
 
+    from app.jobs.runners import log_report
     from app.jobs.runners import preload as preload_runners
 
     if preload:
-        preload_runners()
+        preload_runners(log_report(logging.getLogger("app.jobs"), "RQ worker"))
 
     conn = Redis.from_url(redis_url)
     if n <= 1:

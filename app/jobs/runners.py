@@ -21,13 +21,15 @@ Kinds:
 from __future__ import annotations
 
 import base64
+import logging
 import time
 from collections.abc import Callable
 from typing import Any
 
 from app.jobs.runner_types import Artifacts, JobFailed, Progress, Runner
 
-__all__ = ["RUNNERS", "Artifacts", "JobFailed", "Progress", "Runner", "preload", "run_job"]
+__all__ = ["COMPILING", "RUNNERS", "Artifacts", "JobFailed", "Progress", "Report", "Runner",
+           "log_report", "preload", "run_job"]
 
 RUNNERS: dict[str, Runner] = {}
 
@@ -87,11 +89,21 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     return {"slept": seconds, "echo": inputs.get("echo")}, artifacts
 
 
-def preload() -> None:
+COMPILING = "compiling the simulation core (once per install)"
+"""What a worker is doing while numba builds the compiled core into an empty cache."""
+
+Report = Callable[[str, float, int], None]
+"""``report(phase, seconds, functions)`` of :func:`preload`: ``("compiling", 0, 0)`` when numba
+starts compiling, ``("compiled", seconds, functions)`` when the core is built."""
+
+
+def preload(report: Report | None = None) -> None:
     """Import what the runners need (numpy, scipy, the planner, the simulation), load the
     simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once)
     and run one tiny simulation: a worker calls this when it starts, so no job pays for the
-    set-up."""
+    set-up. ``report`` hears when numba has to compile (the cache holds no machine code for
+    this source, numba, Python and CPU: a fresh install, an upgrade), and when that is done
+    (:data:`Report`; counted with :class:`sim.run.caches.Compilations`)."""
     import contextlib
     import importlib
 
@@ -99,12 +111,42 @@ def preload() -> None:
                  "sim.figures.plots"):
         importlib.import_module(name)
     from app.jobs.simulation import warm_up
+    from sim.run.caches import compilations
 
-    with contextlib.suppress(Exception):  # without it the first job loads the core
-        from sim.run.core import warm_up as warm_up_core
+    watch = compilations()
+    before = watch.count
+    began: list[float] = []
 
-        warm_up_core()
-    warm_up()
+    def started() -> None:
+        if not began:
+            began.append(time.monotonic())
+            if report is not None:
+                report("compiling", 0.0, 0)
+
+    watch.on_start = started
+    try:
+        with contextlib.suppress(Exception):  # without it the first job loads the core
+            from sim.run.core import warm_up as warm_up_core
+
+            warm_up_core()
+        warm_up()
+    finally:
+        watch.on_start = None
+    if began and report is not None:
+        report("compiled", time.monotonic() - began[0], watch.count - before)
+
+
+def log_report(log: logging.Logger, who: str) -> Report:
+    """A :data:`Report` that logs (the ``worker`` command's RQ workers)."""
+
+    def report(phase: str, seconds: float, functions: int) -> None:
+        if phase == "compiling":
+            log.warning("%s: %s", who, COMPILING)
+        else:
+            log.warning("%s: compiled the simulation core in %.0f s (%d functions); later "
+                        "starts load it from the cache", who, seconds, functions)
+
+    return report
 
 
 @runner("simulation")

@@ -77,14 +77,31 @@ class _Patient:
             return value
 
 
-def worker_main(path: str, options: dict[str, Any], warmed: Any = None) -> None:
+def _shared_report(phase: Any) -> Callable[[str, float, int], None] | None:
+    """The :data:`app.jobs.runners.Report` of a worker: its phase into the shared ``phase``
+    (``[compiling since, compiled at, functions]``, wall-clock times; 0: not yet)."""
+    if phase is None:
+        return None
+
+    def report(what: str, seconds: float, functions: int) -> None:
+        if what == "compiling":
+            phase[0] = time.time()
+        else:
+            phase[2] = functions
+            phase[1] = time.time()
+
+    return report
+
+
+def worker_main(path: str, options: dict[str, Any], warmed: Any = None,
+                phase: Any = None) -> None:
     """Entry point of a worker process: claim jobs and run them until the parent goes away."""
     from app.jobs.runners import Cancelled, failure_reason, preload, run_job
 
     parent = int(options.get("parent") or os.getppid())
     die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
     if options.get("preload"):
-        preload()
+        preload(_shared_report(phase))
     cap_mb = int(options.get("memory_mb") or 0)
     if cap_mb:
         cap_growth(cap_mb)
@@ -208,6 +225,8 @@ class Supervisor:
         self._idle_rss = [0] * n  # a worker's resident size when last seen idle (bytes)
         self._lock = threading.Lock()
         self._warmed: list[Any] = [None] * n
+        self._phase: list[Any] = [None] * n  # each worker's [compiling since, done at, count]
+        self._told = [0] * n  # how much of a worker's phase the log has said (0, 1, 2)
         self._ready = False
 
     @property
@@ -221,6 +240,36 @@ class Supervisor:
         return self._ready
 
     @property
+    def warming(self) -> str | None:
+        """What a worker that has not preloaded yet is doing, if it is more than importing:
+        ``"compiling the simulation core (once per install): 34 s so far"`` (``/readyz``)."""
+        from app.jobs.runners import COMPILING
+
+        since = [p[0] for p, e in zip(self._phase, self._warmed, strict=True)
+                 if p is not None and p[0] and not p[1] and not (e is not None and e.is_set())]
+        if not since:
+            return None
+        return f"{COMPILING}: {max(0.0, time.time() - min(since)):.0f} s so far"
+
+    def _tell(self) -> None:
+        """Log a worker's compiling when it starts and when it ends (with the time taken)."""
+        from app.jobs.runners import COMPILING
+
+        for slot, phase in enumerate(self._phase):
+            proc = self._procs[slot]
+            if phase is None or proc is None:
+                continue
+            if self._told[slot] == 0 and phase[0]:
+                self._told[slot] = 1
+                log.warning("job worker %d (pid %s): %s; /readyz answers 503 until it is done",
+                            slot, proc.pid, COMPILING)
+            if self._told[slot] == 1 and phase[1]:
+                self._told[slot] = 2
+                log.warning("job worker %d (pid %s): compiled the simulation core in %.0f s "
+                            "(%d functions); later starts load it from the cache", slot,
+                            proc.pid, phase[1] - phase[0], int(phase[2]))
+
+    @property
     def pids(self) -> list[int]:
         """The worker processes' ids."""
         return [p.pid for p in self._procs if p is not None and p.pid is not None]
@@ -228,8 +277,10 @@ class Supervisor:
     def _spawn(self, slot: int) -> None:
         options = {**self._options, "parent": os.getpid()}
         warmed = self._warmed[slot] = self._ctx.Event()  # set by the worker once preloaded
+        phase = self._phase[slot] = self._ctx.Array("d", 3, lock=False)
+        self._told[slot] = 0
         proc = self._ctx.Process(target=worker_main,
-                                 args=(str(self.store.path), options, warmed),
+                                 args=(str(self.store.path), options, warmed, phase),
                                  name=f"mitl-job-worker-{slot}", daemon=True)
         proc.start()
         self._procs[slot] = proc
@@ -319,6 +370,7 @@ class Supervisor:
         with self._lock:
             if self._stop.is_set():
                 return
+            self._tell()
             for slot, proc in enumerate(self._procs):
                 if proc is not None and not proc.is_alive():
                     self._replace(slot, proc)

@@ -53,8 +53,9 @@ def readyz(request: Request) -> Health:
         raise ProblemError(503, "warming-up", "the planning workers are warming up",
                            headers={"Retry-After": "1"})
     if not getattr(backend, "workers_ready", True):
-        raise ProblemError(503, "warming-up", "the job workers are warming up",
-                           headers={"Retry-After": "1"})
+        doing = getattr(backend, "workers_warming", None)  # "compiling the simulation core..."
+        raise ProblemError(503, "warming-up", "the job workers are warming up"
+                           + (f": {doing}" if doing else ""), headers={"Retry-After": "1"})
     return Health(status="ready", version=__version__)
 
 
