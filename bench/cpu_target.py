@@ -7,8 +7,10 @@ imports, then :func:`sim.run.core.warm_up`, which compiles the core). Then, ``--
 one fresh process per target, alternating (so a change in the machine's load falls on both),
 runs each case of ``bench/sim.py`` once to load the core and ``--repeats`` times timed; the
 figures are the medians over all the timed runs of a target, and ``generic_over_host`` is
-the median of each round's ratio (a ratio of two processes run back to back). Every timed
-run is checked to compile nothing. Prints a table and writes ``bench/results/cpu_target.json``
+the median of each round's ratio (a ratio of two processes run back to back), of the CPU
+time of the simulations (``process_time``: less sensitive than the wall time to other
+processes sharing the cores) and of their wall time. Every timed run is checked to compile
+nothing. Prints a table and writes ``bench/results/cpu_target.json``
 with the load average and the versions of numba, llvmlite and numpy. All figures are warm
 (the core loaded from its cache) except the ``build`` rows.
 """
@@ -42,15 +44,16 @@ from sim.run.core import warm_up
 watch = compilations()
 build = warm_up()
 built = watch.count
-out = {{"build_s": build, "compiled_at_build": built, "walls": {{}}}}
+out = {{"build_s": build, "compiled_at_build": built, "walls": {{}}, "cpus": {{}}}}
 for name, kw in cases("fastest").items():
     if name not in {cases!r}:
         continue
     timed(kw, "compiled", 1)
     before = watch.count
-    walls, _, res = timed(kw, "compiled", {repeats})
+    walls, cpus, res = timed(kw, "compiled", {repeats})
     assert res.ok and watch.count == before, (name, watch.count - before)
     out["walls"][name] = walls
+    out["cpus"][name] = cpus
 from numba.core.registry import cpu_target
 out["cpu"] = list(cpu_target.target_context.codegen().magic_tuple())[1]
 print(json.dumps(out))
@@ -81,7 +84,9 @@ def main() -> None:
     cases = tuple(args.case or CASES)
     targets = ("host", "generic")
     walls: dict[str, dict[str, list[float]]] = {t: {c: [] for c in cases} for t in targets}
+    cpus: dict[str, dict[str, list[float]]] = {t: {c: [] for c in cases} for t in targets}
     ratios: dict[str, list[float]] = {c: [] for c in cases}
+    wall_ratios: dict[str, list[float]] = {c: [] for c in cases}
     rows: list[dict[str, Any]] = []
     cpu: dict[str, str] = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -101,18 +106,26 @@ def main() -> None:
                 assert got[t]["compiled_at_build"] == 0, (t, got[t])
                 for c in cases:
                     walls[t][c].extend(got[t]["walls"][c])
+                    cpus[t][c].extend(got[t]["cpus"][c])
             for c in cases:
-                ratios[c].append(statistics.median(got["generic"]["walls"][c])
-                                 / statistics.median(got["host"]["walls"][c]))
-            print(f"round {r + 1}: " + ", ".join(f"{c} {ratios[c][-1]:.3f}" for c in cases))
-    print(f"{'case':<14} {'host s':>8} {'generic s':>10} {'generic/host':>13}")
+                ratios[c].append(statistics.median(got["generic"]["cpus"][c])
+                                 / statistics.median(got["host"]["cpus"][c]))
+                wall_ratios[c].append(statistics.median(got["generic"]["walls"][c])
+                                      / statistics.median(got["host"]["walls"][c]))
+            print(f"round {r + 1} (generic/host, cpu): "
+                  + ", ".join(f"{c} {ratios[c][-1]:.3f}" for c in cases))
+    print(f"{'case':<14} {'host cpu s':>10} {'generic cpu s':>14} {'generic/host':>13} "
+          f"{'(wall)':>7}")
     for c in cases:
-        host, gen = statistics.median(walls["host"][c]), statistics.median(walls["generic"][c])
-        ratio = statistics.median(ratios[c])
-        rows.append({"case": c, "host_median_wall_s": host, "generic_median_wall_s": gen,
-                     "runs_per_target": len(walls["host"][c]), "round_ratios": ratios[c],
-                     "generic_over_host": ratio})
-        print(f"{c:<14} {host:>8.3f} {gen:>10.3f} {ratio:>13.3f}")
+        host, gen = statistics.median(cpus["host"][c]), statistics.median(cpus["generic"][c])
+        ratio, wall = statistics.median(ratios[c]), statistics.median(wall_ratios[c])
+        rows.append({"case": c, "host_median_cpu_s": host, "generic_median_cpu_s": gen,
+                     "host_median_wall_s": statistics.median(walls["host"][c]),
+                     "generic_median_wall_s": statistics.median(walls["generic"][c]),
+                     "runs_per_target": len(walls["host"][c]), "round_cpu_ratios": ratios[c],
+                     "round_wall_ratios": wall_ratios[c], "generic_over_host": ratio,
+                     "generic_over_host_wall": wall})
+        print(f"{c:<14} {host:>10.3f} {gen:>14.3f} {ratio:>13.3f} {wall:>7.3f}")
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
     out = ROOT / "bench" / "results" / args.output
     out.write_text(json.dumps({

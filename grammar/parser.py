@@ -309,17 +309,18 @@ def cache_file(text: str, folders: list[Path]) -> str | bool:
     The name carries a digest of the grammar, of lark's version and of Python's, and lark
     checks its own digest of them on loading: a cache from another grammar or version is
     never used (it is rebuilt), and a torn or unreadable one is rebuilt too. The first
-    folder that holds the file, or that can be created and written, is used.
+    folder that holds the file, or that can be created and written, is used; one that cannot
+    even be looked into (another user's) is passed over.
     """
     key = hashlib.sha256(
         f"{text}\0{lark.__version__}\0{sys.version_info[:2]}".encode()).hexdigest()[:20]
     name = f"mitl-{key}.lark-cache"
     for folder in folders:
-        if (folder / name).is_file():
-            return str(folder / name)
         try:
+            if (folder / name).is_file():
+                return str(folder / name)
             folder.mkdir(mode=0o700, parents=True, exist_ok=True)
-        except OSError:
+        except OSError:  # one this user may not enter or create (another user's): the next
             continue
         if os.access(folder, os.W_OK):
             return str(folder / name)

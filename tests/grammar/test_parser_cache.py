@@ -69,3 +69,20 @@ def test_no_writable_folder_means_no_cache(tmp_path: Path) -> None:
     blocked.write_text("")
     assert cache_file("start: X", [blocked / "sub"]) is False
     assert cache_file("start: X", [blocked / "sub", tmp_path]) != False  # noqa: E712
+
+
+def test_a_folder_this_user_may_not_look_into_is_passed_over(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    # Another user's ``__pycache__`` (mode 0700): looking for the file in it raises
+    # PermissionError (simulated: root may look anywhere); the next folder serves.
+    theirs, mine = tmp_path / "theirs", tmp_path / "mine"
+    is_file = Path.is_file
+
+    def guarded(self: Path) -> bool:
+        if self.parent == theirs:
+            raise PermissionError(13, "Permission denied", str(self))
+        return is_file(self)
+
+    monkeypatch.setattr(Path, "is_file", guarded)
+    found = cache_file("start: X", [theirs, mine])
+    assert isinstance(found, str) and Path(found).parent == mine
