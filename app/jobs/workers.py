@@ -227,6 +227,7 @@ class Supervisor:
         self._warmed: list[Any] = [None] * n
         self._phase: list[Any] = [None] * n  # each worker's [compiling since, done at, count]
         self._told = [0] * n  # how much of a worker's phase the log has said (0, 1, 2)
+        self._told_lock = threading.Lock()
         self._ready = False
 
     @property
@@ -235,8 +236,11 @@ class Supervisor:
         true, stays true (a worker replaced later preloads before it claims a job).
         ``/readyz`` answers 503 until then."""
         if not self._ready:
-            self._ready = not self._options["preload"] or all(
+            ready = not self._options["preload"] or all(
                 e is not None and e.is_set() for e in self._warmed)
+            if ready:
+                self._tell()  # the log says a compile ended before /readyz says ready
+            self._ready = ready
         return self._ready
 
     @property
@@ -255,14 +259,17 @@ class Supervisor:
         """Log a worker's compiling when it starts and when it ends (with the time taken)."""
         from app.jobs.runners import COMPILING
 
-        for slot, phase in enumerate(self._phase):
-            proc = self._procs[slot]
-            if phase is None or proc is None:
-                continue
+        with self._told_lock:
+            for slot, phase in enumerate(self._phase):
+                self._tell_one(slot, phase, COMPILING)
+
+    def _tell_one(self, slot: int, phase: Any, compiling: str) -> None:
+        proc = self._procs[slot]
+        if phase is not None and proc is not None:
             if self._told[slot] == 0 and phase[0]:
                 self._told[slot] = 1
                 log.warning("job worker %d (pid %s): %s; /readyz answers 503 until it is done",
-                            slot, proc.pid, COMPILING)
+                            slot, proc.pid, compiling)
             if self._told[slot] == 1 and phase[1]:
                 self._told[slot] = 2
                 log.warning("job worker %d (pid %s): compiled the simulation core in %.0f s "

@@ -14,11 +14,13 @@ then runs jobs of both plants and compiles nothing.
 
 from __future__ import annotations
 
+import functools
 import json
 import os
 import shutil
 import subprocess
 import sys
+import sysconfig
 import tempfile
 import threading
 import time
@@ -75,6 +77,19 @@ def test_readiness_and_log_say_while_a_worker_compiles(caplog: pytest.LogCapture
         "later starts load it from the cache"]
 
 
+def test_ready_comes_after_the_log_says_the_compile_ended(
+        caplog: pytest.LogCaptureFixture) -> None:
+    sup = _supervisor()  # between two ticks of the monitor: nothing said yet
+    now = time.time()
+    sup._phase[0][:] = [now - 30.0, now - 1.0, 5]
+    assert not sup.ready
+    sup._warmed[0].set()
+    with caplog.at_level("WARNING", logger="app.jobs"):
+        assert sup.ready
+    said = [r.getMessage() for r in caplog.records]
+    assert len(said) == 2 and "compiled the simulation core in 29 s (5 functions)" in said[1]
+
+
 def test_the_readiness_problem_carries_the_phase() -> None:
     backend = SimpleNamespace(check=lambda: None, workers_ready=False,
                               workers_warming=f"{COMPILING}: 12 s so far")
@@ -117,12 +132,32 @@ def test_warm_exits_non_zero_when_a_cache_cannot_be_built(
 
 # ---- the real thing: one compile of each cache, reused ------------------------------------
 
-def _as_user() -> list[str]:
-    """The prefix running a command as uid 10001 (when the tests run as root), else none."""
+PROBE = ("import subprocess, sys; "
+         "subprocess.run([sys.executable, '-c', 'import numba, fastapi, mujoco'], check=True)")
+
+
+@functools.cache
+def _as_user() -> tuple[list[str], dict[str, str]] | None:
+    """How to run Python as uid 10001 (when the tests run as root and ``setpriv`` exists):
+    the command and the environment it needs, or None. This interpreter first; if uid 10001
+    may not run it (or the processes it starts: a venv whose base Python is under /root), the
+    system's Python of the same version with this environment's packages on its path."""
     setpriv = shutil.which("setpriv")
-    if os.geteuid() == 0 and setpriv:
-        return [setpriv, "--reuid", str(UID), "--regid", str(UID), "--clear-groups"]
-    return []
+    if os.geteuid() != 0 or not setpriv:
+        return None
+    user = [setpriv, "--reuid", str(UID), "--regid", str(UID), "--clear-groups"]
+    path = {"PYTHONPATH": os.pathsep.join([str(ROOT), sysconfig.get_paths()["purelib"]])}
+    same = shutil.which(f"python{sys.version_info.major}.{sys.version_info.minor}",
+                        path="/usr/local/bin:/usr/bin")
+    for exe, env in ((sys.executable, {}), (same, path)):
+        if exe and subprocess.run([*user, exe, "-c", PROBE], cwd="/", env={**os.environ, **env},
+                                  capture_output=True, check=False).returncode == 0:
+            return [*user, exe], env
+    return None
+
+
+def _python() -> tuple[list[str], dict[str, str]]:
+    return _as_user() or ([sys.executable], {})
 
 
 @pytest.fixture
@@ -142,13 +177,12 @@ def _env(base: Path) -> dict[str, str]:
     cache = base / "xdg" / "mitl-planner"
     return {"XDG_CACHE_HOME": str(base / "xdg"), "MITL_SIM_CACHE_DIR": str(cache),
             "NUMBA_CACHE_DIR": str(cache), "HOME": str(base), "MITL_DATA_DIR": str(base / "data"),
-            "PYTHONDONTWRITEBYTECODE": "1"}
+            "PYTHONDONTWRITEBYTECODE": "1", **_python()[1]}
 
 
 def _run(args: list[str], env: dict[str, str], timeout: float) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([*_as_user(), sys.executable, *args], cwd=ROOT, text=True,
-                          capture_output=True, env={**os.environ, **env}, timeout=timeout,
-                          check=False)
+    return subprocess.run([*_python()[0], *args], cwd=ROOT, text=True, capture_output=True,
+                          env={**os.environ, **env}, timeout=timeout, check=False)
 
 
 def _readyz(port: int) -> tuple[int, dict[str, Any]]:
@@ -185,7 +219,7 @@ for plant in ("lumped", "mujoco"):
                          "options": {"feedforward": True}}}
     request = SimulationRequest.model_validate(body).model_dump()
     result, _ = simulate({"request": request, "limits": limits}, lambda fraction: None)
-    assert result["execution"]["settings"]["plant"] == plant, result["execution"]["settings"]
+    assert ("robots" in result["execution"]) == (plant == "mujoco"), list(result["execution"])
 print(json.dumps({"compiled": watch.count}))
 """
 """A worker's start and one small job of each plant, in a fresh process; prints how many
@@ -202,7 +236,7 @@ def test_a_cold_start_says_it_compiles_and_the_warm_step_leaves_nothing_to_compi
     log_file = base / "server.log"
     with log_file.open("wb") as out:
         proc = subprocess.Popen(
-            [*_as_user(), sys.executable, "-m", "app", "serve", "--port", str(port)], cwd=ROOT,
+            [*_python()[0], "-m", "app", "serve", "--port", str(port)], cwd=ROOT,
             stdout=out, stderr=subprocess.STDOUT,
             env={**os.environ, **env, "MITL_JOB_WORKERS": "1", "MITL_JOB_PRELOAD": "1",
                  "MITL_PLANNING_WARM_UP": "0"})
