@@ -126,9 +126,12 @@ def preload(report: Report | None = None) -> None:
     watch.on_start = started
     try:
         with contextlib.suppress(Exception):  # without it the first job loads the core
+            from sim.run.caches import exclusive
+            from sim.run.core import cache_dir
             from sim.run.core import warm_up as warm_up_core
 
-            warm_up_core()
+            with exclusive(cache_dir()):  # one worker compiles, the others then load
+                warm_up_core()
         warm_up()
     finally:
         watch.on_start = None

@@ -25,13 +25,15 @@ cache built on one machine serves them all, at some cost in speed (``docs/operat
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from fractions import Fraction
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Built", "Compilations", "build", "compilations", "warm_mujoco", "warm_parser"]
+__all__ = ["Built", "Compilations", "build", "compilations", "exclusive", "warm_mujoco",
+           "warm_parser"]
 
 
 class Compilations:
@@ -82,6 +84,25 @@ def compilations() -> Compilations:
         event.register("numba:compile", _Listener())  # type: ignore[no-untyped-call]
         _WATCH = watch
     return _WATCH
+
+
+@contextmanager
+def exclusive(directory: Path) -> Iterator[None]:
+    """Hold the build lock of a cache directory (``flock`` of its ``.lock``) while building
+    into it: of several processes starting on an empty cache (the server's job workers), one
+    compiles and the others wait, then load what it built, instead of each compiling the same
+    code at once on cores they share. The kernel releases the lock of a process that dies."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no lock, each process builds
+        yield
+        return
+    with open(directory / ".lock", "ab") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
 
 
 @dataclass(frozen=True)
@@ -137,7 +158,8 @@ def warm_parser() -> None:
 def _numba(name: str, path: Callable[[], Path], run: Callable[[], object]) -> Built:
     watch = compilations()
     before, tic = watch.count, time.perf_counter()
-    run()
+    with exclusive(path()):
+        run()
     n = watch.count - before
     return Built(name, str(path()), time.perf_counter() - tic, n > 0, n)
 
