@@ -90,6 +90,21 @@ def test_ready_comes_after_the_log_says_the_compile_ended(
     assert len(said) == 2 and "compiled the simulation core in 29 s (5 functions)" in said[1]
 
 
+def test_an_rq_worker_logs_the_same_lines(caplog: pytest.LogCaptureFixture) -> None:
+    import logging
+
+    from app.jobs.runners import log_report
+
+    report = log_report(logging.getLogger("app.jobs"), "RQ worker")
+    with caplog.at_level("WARNING", logger="app.jobs"):
+        report("compiling", 0.0, 0)
+        report("compiled", 58.6, 67)
+    assert [r.getMessage() for r in caplog.records] == [
+        f"RQ worker: {COMPILING}",
+        "RQ worker: compiled the simulation core in 59 s (67 functions); later starts load it "
+        "from the cache"]
+
+
 def test_the_readiness_problem_carries_the_phase() -> None:
     backend = SimpleNamespace(check=lambda: None, workers_ready=False,
                               workers_warming=f"{COMPILING}: 12 s so far")
