@@ -20,13 +20,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
-from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
@@ -126,13 +124,13 @@ def main() -> None:
                      "round_wall_ratios": wall_ratios[c], "generic_over_host": ratio,
                      "generic_over_host_wall": wall})
         print(f"{c:<14} {host:>10.3f} {gen:>14.3f} {ratio:>13.3f} {wall:>7.3f}")
+    from bench.record import environment
+
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
     out = ROOT / "bench" / "results" / args.output
     out.write_text(json.dumps({
-        "benchmark": "cpu_target", "python": platform.python_version(),
-        "machine": platform.machine(), "cpus": os.cpu_count(), "load_average": load,
-        "versions": {p: version(p) for p in ("numba", "llvmlite", "numpy")},
-        "cpu_names": cpu, "rounds": args.rounds, "repeats": args.repeats, "rows": rows,
+        "benchmark": "cpu_target", **environment(), "load_average": load, "cpu_names": cpu,
+        "rounds": args.rounds, "repeats": args.repeats, "rows": rows,
     }, indent=2) + "\n")
     print(f"load average {load}; wrote {out}")
 

@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import re
 import socket
 import subprocess
@@ -25,7 +24,6 @@ import tempfile
 import time
 import urllib.error
 import urllib.request
-from importlib.metadata import version
 from pathlib import Path
 from typing import Any
 
@@ -117,13 +115,13 @@ def main() -> None:
         rows.append({"case": "python -m app warm --check, all built",
                      "wall_s": time.perf_counter() - t0, "output": out.stdout.splitlines()})
         print(f"warm --check: {time.perf_counter() - t0:.1f} s\n{out.stdout}")
+    sys.path.insert(0, str(ROOT))
+    from bench.record import environment
+
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
     path = ROOT / "bench" / "results" / args.output
-    path.write_text(json.dumps({
-        "benchmark": "first_start", "python": platform.python_version(),
-        "machine": platform.machine(), "cpus": os.cpu_count(), "load_average": load,
-        "versions": {p: version(p) for p in ("numba", "llvmlite", "numpy", "uvicorn")},
-        "rows": rows}, indent=2) + "\n")
+    path.write_text(json.dumps({"benchmark": "first_start", **environment(),
+                                "load_average": load, "rows": rows}, indent=2) + "\n")
     print(f"load average {load}; wrote {path}")
 
 
