@@ -50,6 +50,11 @@ class SqliteJobs(LeasedStore):
         """What the workers do while not ready, when it is worth saying (``/readyz``)."""
         return None if self._supervisor is None else self._supervisor.warming
 
+    @property
+    def workers_problem(self) -> str | None:
+        """Why the workers this server started cannot run simulations (``/readyz``)."""
+        return None if self._supervisor is None else self._supervisor.problem
+
     def close(self) -> None:
         if self._supervisor is not None:
             self._supervisor.stop()

@@ -13,7 +13,8 @@ Kinds:
 * ``test``: sleep ``seconds`` in ``steps`` steps reporting progress, then fail with
   ``fail`` as the reason when given, else return ``{"slept": seconds, "echo": echo}`` and,
   with ``plots``, a tiny ``test.png`` and ``test.svg``; ``allocate_mb`` first takes (and holds
-  while it sleeps) that much memory, to test the memory cap. Only accepted when the setting
+  while it sleeps) that much resident memory, to test the memory cap, and ``reserve_mb`` that
+  much address space it never writes (which the cap does not count). Only accepted when the setting
   ``enable_test_jobs`` is on (``MITL_ENABLE_TEST_JOBS=1``): it exists for the test suite
   and ``bench/jobs.py`` and has no use in production.
 """
@@ -22,6 +23,7 @@ from __future__ import annotations
 
 import base64
 import logging
+import mmap
 import time
 from collections.abc import Callable
 from typing import Any
@@ -77,7 +79,12 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     seconds = float(inputs.get("seconds", 0.0))
     steps = max(1, int(inputs.get("steps", 10)))
     progress(0.0)
-    held = [bytearray(1 << 20) for _ in range(int(inputs.get("allocate_mb") or 0))]
+    held = []
+    for _ in range(int(inputs.get("allocate_mb") or 0)):
+        block = bytearray(1 << 20)
+        block[::4096] = b"\1" * 256  # a byte per page: resident (calloc's zero pages are not)
+        held.append(block)
+    reserved = mmap.mmap(-1, int(inputs.get("reserve_mb") or 0) << 20 or 1)  # never written
     for k in range(1, steps + 1):
         if seconds > 0:
             time.sleep(seconds / steps)
@@ -86,6 +93,7 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
         raise JobFailed(str(inputs["fail"]))
     artifacts: Artifacts = {"test.png": _PNG, "test.svg": _SVG} if inputs.get("plots") else {}
     held.clear()
+    reserved.close()
     return {"slept": seconds, "echo": inputs.get("echo")}, artifacts
 
 
@@ -97,14 +105,19 @@ Report = Callable[[str, float, int], None]
 starts compiling, ``("compiled", seconds, functions)`` when the core is built."""
 
 
-def preload(report: Report | None = None) -> None:
+def preload(report: Report | None = None) -> str | None:
     """Import what the runners need (numpy, scipy, the planner, the simulation), load the
-    simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once)
-    and run one tiny simulation: a worker calls this when it starts, so no job pays for the
-    set-up. ``report`` hears when numba has to compile (the cache holds no machine code for
-    this source, numba, Python and CPU: a fresh install, an upgrade), and when that is done
-    (:data:`Report`; counted with :class:`sim.run.caches.Compilations`)."""
-    import contextlib
+    simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once;
+    an unreadable cache is discarded and built again) and run one tiny simulation: a worker
+    calls this when it starts, so no job pays for the set-up. ``report`` hears when numba has
+    to compile (the cache holds no machine code for this source, numba, Python and CPU: a
+    fresh install, an upgrade), and when that is done (:data:`Report`; counted with
+    :class:`sim.run.caches.Compilations`); of several workers, one compiles while the others
+    wait for it (:func:`sim.run.caches.exclusive`).
+
+    Returns why the compiled core cannot be loaded nor built (the workers report it to
+    ``/readyz``), or ``None`` when it runs.
+    """
     import importlib
 
     for name in ("app.jobs.simulation", "app.services.convert", "sim.run.execute",
@@ -124,19 +137,24 @@ def preload(report: Report | None = None) -> None:
                 report("compiling", 0.0, 0)
 
     watch.on_start = started
+    problem = None
     try:
-        with contextlib.suppress(Exception):  # without it the first job loads the core
+        try:
             from sim.run.caches import exclusive
             from sim.run.core import cache_dir
             from sim.run.core import warm_up as warm_up_core
 
             with exclusive(cache_dir()):  # one worker compiles, the others then load
                 warm_up_core()
+        except Exception as exc:  # every simulation would fail the same way: say so
+            problem = f"the simulation's compiled core cannot be loaded or built: {exc}"
+            logging.getLogger("app.jobs").error("%s", problem)
         warm_up()
     finally:
         watch.on_start = None
     if began and report is not None:
         report("compiled", time.monotonic() - began[0], watch.count - before)
+    return problem
 
 
 def log_report(log: logging.Logger, who: str) -> Report:

@@ -49,7 +49,7 @@ def _supervisor() -> Supervisor:
     sup = Supervisor(store, 1)
     sup._procs[0] = SimpleNamespace(pid=4242)  # type: ignore[assignment]
     sup._warmed[0] = threading.Event()
-    sup._phase[0] = [0.0, 0.0, 0.0]
+    sup._phases.shared[0] = [0.0, 0.0, 0.0]
     return sup
 
 
@@ -58,7 +58,7 @@ def test_readiness_and_log_say_while_a_worker_compiles(caplog: pytest.LogCapture
     assert sup.warming is None  # importing, loading: nothing worth saying
     sup._tell()
     assert not caplog.records
-    phase = sup._phase[0]
+    phase = sup._phases.shared[0]
     phase[0] = time.time() - 34.2
     assert sup.warming == f"{COMPILING}: 34 s so far"
     with caplog.at_level("WARNING", logger="app.jobs"):
@@ -81,7 +81,7 @@ def test_ready_comes_after_the_log_says_the_compile_ended(
         caplog: pytest.LogCaptureFixture) -> None:
     sup = _supervisor()  # between two ticks of the monitor: nothing said yet
     now = time.time()
-    sup._phase[0][:] = [now - 30.0, now - 1.0, 5]
+    sup._phases.shared[0][:] = [now - 30.0, now - 1.0, 5]
     assert not sup.ready
     sup._warmed[0].set()
     with caplog.at_level("WARNING", logger="app.jobs"):
