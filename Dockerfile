@@ -30,8 +30,8 @@ RUN /opt/venv/bin/pip install --no-deps --no-build-isolation .
 # user the container runs as. NUMBA_CPU_NAME=generic: machine code for any CPU of the
 # architecture, so the cache built on the build machine serves every machine the image runs
 # on (numba keys its cache by CPU model: built for the build machine's own, it would be
-# compiled again at the first start on any other). Measured cost: a few percent of CPU time,
-# within the noise of a shared machine (docs/operations.md, "The first start").
+# compiled again at the first start on any other). Measured cost: none above the noise of a
+# shared machine, about 15 % (docs/operations.md, "The first start").
 FROM python:3.11-slim AS runtime
 ENV PATH=/opt/venv/bin:$PATH \
     PYTHONDONTWRITEBYTECODE=1 \
