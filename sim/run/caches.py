@@ -19,7 +19,7 @@ the job workers use it to say that they are compiling while they are.
 The numba caches are specific to the CPU they were built for (numba keys each entry by the
 target CPU's name and features): a cache built on another CPU is not used, the functions are
 compiled again. ``NUMBA_CPU_NAME=generic`` builds code for any CPU of the architecture, so a
-cache built on one machine serves them all, at some cost in speed (``docs/operations.md``).
+cache built on one machine serves them all (its cost in speed, measured: ``docs/operations.md``).
 """
 
 from __future__ import annotations
