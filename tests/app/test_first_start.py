@@ -45,7 +45,7 @@ UID = 10001
 
 
 def _supervisor() -> Supervisor:
-    store: Any = SimpleNamespace(lease_s=10.0, retention_s=60.0, path="unused")
+    store: Any = SimpleNamespace(lease_s=10.0, retention_s=60.0, per_client=0, path="unused")
     sup = Supervisor(store, 1)
     sup._procs[0] = SimpleNamespace(pid=4242)  # type: ignore[assignment]
     sup._warmed[0] = threading.Event()
