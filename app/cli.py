@@ -60,6 +60,7 @@ EPILOG = f"""examples:
   python -m app serve --host 0.0.0.0 --port 9000
   python -m app openapi > openapi.yaml      # regenerate the committed OpenAPI document
   python -m app worker --processes 2        # job workers (MITL_QUEUE_BACKEND, MITL_DATA_DIR)
+  python -m app warm                        # build the compiled caches (MITL_SIM_CACHE_DIR)
   python -m app plan paper                  # plan the paper's example, print JSON
   python -m app plan request.json           # a body as for POST /v1/plans
   python -m app simulate paper --out sim/   # plan and simulate the paper's example here
@@ -134,6 +135,13 @@ def _parser() -> argparse.ArgumentParser:
     d.add_argument("--robots", action="store_true",
                    help="the paper's printed run (50 s) executed by the paper's robots in MuJoCo "
                    "(feedforward on, which they need), with their pictures")
+    wm = sub.add_parser(
+        "warm", help="build (or load) every compiled cache: the simulation core, the MuJoCo "
+        "law, the grammar's parser, where this install reads them (MITL_SIM_CACHE_DIR, else "
+        "NUMBA_CACHE_DIR, else the user cache folder); exit 1 if one cannot be built",
+        epilog="The Docker image runs it at build time, so a container compiles nothing.")
+    wm.add_argument("--check", action="store_true",
+                    help="exit 1 if anything had to be built (the caches were not complete)")
     o = sub.add_parser("openapi", help="print the OpenAPI document of the service as YAML")
     o.add_argument("--json", action="store_true", help="print JSON instead of YAML")
     return ap
@@ -334,6 +342,26 @@ def _numerics_report(check: object) -> object:
             "refined": refined.get("label"), "moved": check.get("moved", [])}
 
 
+def _cmd_warm(args: argparse.Namespace) -> int:
+    """``warm``: :func:`sim.run.caches.build`, one line per cache; exit 1 on a failure (or,
+    with ``--check``, if anything had to be built)."""
+    import time
+
+    from sim.run.caches import build
+
+    tic = time.perf_counter()
+    try:
+        done = build(lambda built: print(built, flush=True))
+    except Exception as exc:
+        print(f"error: a compiled cache could not be built: {type(exc).__name__}: {exc}",
+              file=sys.stderr)
+        return 1
+    built = [b.name for b in done if b.built]
+    print(f"{len(done)} caches ready in {time.perf_counter() - tic:.1f} s; "
+          f"built: {', '.join(built) or 'none (all loaded)'}")
+    return 1 if args.check and built else 0
+
+
 def plain_errors(exc: Any, prefix: str = "") -> str:
     """A pydantic ``ValidationError`` in plain words: one line per error, ``where: what``
     (the API's problem ``errors`` say the same), without pydantic's input echo and links;
@@ -400,6 +428,8 @@ def _dispatch(args: argparse.Namespace) -> int:
         settings = get_settings()
         run_workers(settings, max(1, args.processes or settings.job_workers))
         return 0
+    if args.command == "warm":
+        return _cmd_warm(args)
     if args.command == "openapi":
         from app.openapi_doc import openapi_json, openapi_yaml
 

@@ -46,6 +46,11 @@ class SqliteJobs(LeasedStore):
         return self._supervisor is None or self._supervisor.ready
 
     @property
+    def workers_warming(self) -> str | None:
+        """What the workers do while not ready, when it is worth saying (``/readyz``)."""
+        return None if self._supervisor is None else self._supervisor.warming
+
+    @property
     def workers_problem(self) -> str | None:
         """Why the workers this server started cannot run simulations (``/readyz``)."""
         return None if self._supervisor is None else self._supervisor.problem

@@ -22,6 +22,7 @@ Kinds:
 from __future__ import annotations
 
 import base64
+import logging
 import mmap
 import time
 from collections.abc import Callable
@@ -29,7 +30,8 @@ from typing import Any
 
 from app.jobs.runner_types import Artifacts, JobFailed, Progress, Runner
 
-__all__ = ["RUNNERS", "Artifacts", "JobFailed", "Progress", "Runner", "preload", "run_job"]
+__all__ = ["COMPILING", "RUNNERS", "Artifacts", "JobFailed", "Progress", "Report", "Runner",
+           "log_report", "preload", "run_job"]
 
 RUNNERS: dict[str, Runner] = {}
 
@@ -95,33 +97,77 @@ def _test(inputs: dict[str, Any], progress: Progress) -> tuple[Any, Artifacts]:
     return {"slept": seconds, "echo": inputs.get("echo")}, artifacts
 
 
-def preload() -> str | None:
+COMPILING = "compiling the simulation core (once per install)"
+"""What a worker is doing while numba builds the compiled core into an empty cache."""
+
+Report = Callable[[str, float, int], None]
+"""``report(phase, seconds, functions)`` of :func:`preload`: ``("compiling", 0, 0)`` when numba
+starts compiling, ``("compiled", seconds, functions)`` when the core is built."""
+
+
+def preload(report: Report | None = None) -> str | None:
     """Import what the runners need (numpy, scipy, the planner, the simulation), load the
     simulation's compiled core (:func:`sim.run.core.warm_up`: from its disk cache, or built once;
     an unreadable cache is discarded and built again) and run one tiny simulation: a worker
-    calls this when it starts, so no job pays for the set-up.
+    calls this when it starts, so no job pays for the set-up. ``report`` hears when numba has
+    to compile (the cache holds no machine code for this source, numba, Python and CPU: a
+    fresh install, an upgrade), and when that is done (:data:`Report`; counted with
+    :class:`sim.run.caches.Compilations`); of several workers, one compiles while the others
+    wait for it (:func:`sim.run.caches.exclusive`).
 
     Returns why the compiled core cannot be loaded nor built (the workers report it to
     ``/readyz``), or ``None`` when it runs.
     """
     import importlib
-    import logging
 
     for name in ("app.jobs.simulation", "app.services.convert", "sim.run.execute",
                  "sim.figures.plots"):
         importlib.import_module(name)
     from app.jobs.simulation import warm_up
+    from sim.run.caches import compilations
 
+    watch = compilations()
+    before = watch.count
+    began: list[float] = []
+
+    def started() -> None:
+        if not began:
+            began.append(time.monotonic())
+            if report is not None:
+                report("compiling", 0.0, 0)
+
+    watch.on_start = started
     problem = None
     try:
-        from sim.run.core import warm_up as warm_up_core
+        try:
+            from sim.run.caches import exclusive
+            from sim.run.core import cache_dir
+            from sim.run.core import warm_up as warm_up_core
 
-        warm_up_core()
-    except Exception as exc:  # every simulation would fail the same way: say so
-        problem = f"the simulation's compiled core cannot be loaded or built: {exc}"
-        logging.getLogger("app.jobs").error("%s", problem)
-    warm_up()
+            with exclusive(cache_dir()):  # one worker compiles, the others then load
+                warm_up_core()
+        except Exception as exc:  # every simulation would fail the same way: say so
+            problem = f"the simulation's compiled core cannot be loaded or built: {exc}"
+            logging.getLogger("app.jobs").error("%s", problem)
+        warm_up()
+    finally:
+        watch.on_start = None
+    if began and report is not None:
+        report("compiled", time.monotonic() - began[0], watch.count - before)
     return problem
+
+
+def log_report(log: logging.Logger, who: str) -> Report:
+    """A :data:`Report` that logs (the ``worker`` command's RQ workers)."""
+
+    def report(phase: str, seconds: float, functions: int) -> None:
+        if phase == "compiling":
+            log.warning("%s: %s", who, COMPILING)
+        else:
+            log.warning("%s: compiled the simulation core in %.0f s (%d functions); later "
+                        "starts load it from the cache", who, seconds, functions)
+
+    return report
 
 
 @runner("simulation")

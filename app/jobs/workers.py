@@ -30,6 +30,7 @@ from typing import Any, TypeVar
 from app.core.children import die_with_parent
 from app.jobs.base import BackendUnavailable
 from app.jobs.memory import GRACE_S, RssWatch, memory_reason, rss_bytes
+from app.jobs.phases import Phases, shared_report
 from app.jobs.sqlite_leases import LeasedStore, worker_id
 from app.jobs.store_health import Backoff, is_store_error
 
@@ -78,17 +79,18 @@ class _Patient:
 
 
 def worker_main(path: str, options: dict[str, Any], warmed: Any = None,
-                problem: Any = None) -> None:
+                problem: Any = None, phase: Any = None) -> None:
     """Entry point of a worker process: claim jobs and run them until the parent goes away.
 
     ``problem`` (a shared byte array) receives why the simulation cannot run in this worker
-    (its compiled core neither loads nor builds), for ``/readyz``."""
+    (its compiled core neither loads nor builds), for ``/readyz``; ``phase`` (shared doubles)
+    whether and since when it compiles the core (:func:`app.jobs.phases.shared_report`)."""
     from app.jobs.runners import Cancelled, failure_reason, preload, run_job
 
     parent = int(options.get("parent") or os.getppid())
     die_with_parent(parent)  # SIGTERM ends it, Ctrl-C is the supervisor's, dies with it
     if options.get("preload"):
-        why = preload()
+        why = preload(shared_report(phase))
         if why and problem is not None:
             problem.value = why.encode("utf-8", "replace")[: len(problem) - 1]
     cap_mb = int(options.get("memory_mb") or 0)
@@ -226,6 +228,7 @@ class Supervisor:
         self._over_since: dict[int, float] = {}  # slot -> when its busy worker passed the cap
         self._lock = threading.Lock()
         self._warmed: list[Any] = [None] * n
+        self._phases = Phases(n)  # whether, since when, each worker compiles the core
         self._problems: list[Any] = [None] * n
         self._ready = False
 
@@ -235,9 +238,22 @@ class Supervisor:
         true, stays true (a worker replaced later preloads before it claims a job).
         ``/readyz`` answers 503 until then."""
         if not self._ready:
-            self._ready = not self._options["preload"] or all(
+            ready = not self._options["preload"] or all(
                 e is not None and e.is_set() for e in self._warmed)
+            if ready:
+                self._tell()  # the log says a compile ended before /readyz says ready
+            self._ready = ready
         return self._ready
+
+    @property
+    def warming(self) -> str | None:
+        """What a worker that has not preloaded yet is doing, if it is more than importing:
+        ``"compiling the simulation core (once per install): 34 s so far"`` (``/readyz``)."""
+        return self._phases.warming(self._warmed)
+
+    def _tell(self) -> None:
+        """Log a worker's compiling when it starts and when it ends (with the time taken)."""
+        self._phases.tell(self._procs)
 
     @property
     def problem(self) -> str | None:
@@ -257,8 +273,9 @@ class Supervisor:
         options = {**self._options, "parent": os.getpid()}
         warmed = self._warmed[slot] = self._ctx.Event()  # set by the worker once preloaded
         problem = self._problems[slot] = self._ctx.Array("c", 1000)  # its preload's problem
+        phase = self._phases.new(self._ctx, slot)
         proc = self._ctx.Process(target=worker_main,
-                                 args=(str(self.store.path), options, warmed, problem),
+                                 args=(str(self.store.path), options, warmed, problem, phase),
                                  name=f"mitl-job-worker-{slot}", daemon=True)
         proc.start()
         self._procs[slot] = proc
@@ -346,6 +363,7 @@ class Supervisor:
         with self._lock:
             if self._stop.is_set():
                 return
+            self._tell()
             for slot, proc in enumerate(self._procs):
                 if proc is not None and not proc.is_alive():
                     self._replace(slot, proc)
