@@ -1,4 +1,5 @@
-"""The whole test suite: ruff (lint), mypy (strict on the core packages), pytest.
+"""The whole test suite: ruff (lint), mypy (strict on the core packages), the compiled caches
+(``python -m app warm``), pytest.
 
 Run as ``python -m tests``; extra arguments go to pytest. Exits non-zero on the
 first failing step, and prints what each step took.
@@ -14,6 +15,9 @@ import time
 STEPS: list[tuple[str, list[str]]] = [
     ("ruff", [sys.executable, "-m", "ruff", "check", "."]),
     ("mypy", [sys.executable, "-m", "mypy", "grammar", "planner", "sim", "app", "bench"]),
+    # The compiled caches once, before the servers of the tests start their workers (each would
+    # otherwise wait on the build lock while one compiles: a minute on a fresh install).
+    ("warm", [sys.executable, "-m", "app", "warm"]),
     ("pytest", [sys.executable, "-m", "pytest", "-n", os.environ.get("TEST_WORKERS", "2")]),
 ]
 
