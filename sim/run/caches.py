@@ -143,7 +143,7 @@ def warm_mujoco() -> None:
     for robots, feedback in (("paper", "grasp"), ("paper", "object"), ("arm6", "grasp")):
         execute_robots(run, ws, robots=robots, initial_state=paper_initial_state(),
                        options=ControllerOptions(feedforward=True), sample_rate=50,
-                       engine=EngineSettings(timestep=0.001, feedback=feedback))
+                       engine=EngineSettings(feedback=feedback))
 
 
 def warm_parser() -> None:
