@@ -152,7 +152,7 @@ def test_job(url: str) -> str:
 def test_plots_and_pictures_do_not_serve_each_others_files(url: str, test_job: str) -> None:
     assert request(url, "GET", f"/v1/jobs/{test_job}/plots/test.png").status == 200
     assert request(url, "GET", f"/v1/jobs/{test_job}/pictures/test.png").status == 422
-    assert request(url, "GET", f"/v1/jobs/{test_job}/plots/scene_0.png").status == 422
+    assert request(url, "GET", f"/v1/jobs/{test_job}/plots/scene_00.png").status == 422
     assert request(url, "GET", f"/v1/jobs/{test_job}/plots/animation.svg").status == 422
 
 

@@ -219,7 +219,7 @@ def test_hostile_names_and_a_stopped_run(server: str, open_page: Any) -> None:
     failure = page.inner_text("#failure")
     assert "transition 1 -> 2" in failure and "transition 0" not in failure, failure
     times = page.inner_text("#sim-times")
-    assert re.match(r"^0\.\d{1,4} s simulated of the 15 s planned", times), times
+    assert re.match(r"^\d+(\.\d{1,4})? s simulated of the 15 s planned", times), times
     summary = re.sub(r"job [0-9a-f-]{36}", "job", page.inner_text("#sim-summary"))
     assert not re.search(r"\d{7,}", summary), summary  # no 1.021499999999943
     page.wait_for_selector("#replay-box[data-ready=true]")

@@ -62,8 +62,8 @@ def _a_plot(name: str) -> str:
 def _a_picture(name: str) -> str:
     # /pictures serves the pictures of the robots only, never a plot
     if name not in PictureName.__members__:
-        raise ValueError(f"{name!r} is not a picture of the robots (scene_0 ... scene_11, "
-                         "animation)")
+        raise ValueError(f"{name!r} is not a picture of the robots (scene_00 ... scene_11, "
+                         "top, grasps, animation)")
     return name
 
 
