@@ -55,7 +55,7 @@ from planner.search.objectives import (
 )
 from planner.search.product import ProductBudget, ProductGraph, explore
 from planner.search.run import TimedRun, Visit
-from planner.search.weighted import weighted_search
+from planner.search.weighted import Split, free_split_exhaustive, weighted_search
 from planner.search.wts import WTS
 
 __all__ = ["Objective", "PlanOptions", "PlanResult", "PlanStatistics", "plan"]
@@ -72,11 +72,17 @@ class PlanOptions:
     first (the reference it is tested against; same objective, slower). The weighted
     objective has its own goal-directed search (:mod:`planner.search.weighted`), with the
     same reference.
+
+    ``split`` (weighted objective only): ``"free"`` (default) minimises over every accepting
+    lasso of the product with the cycle entered at any of its states, the minimum over
+    runs; ``"accepting"`` starts the cycle at a product state entered by an accepting edge,
+    as P_MAS_TG and LOMAP do (kept for comparison; its value depends on the automaton).
     """
 
     objective: Literal["auto", "completion", "weighted"] = "auto"
     search: Literal["goal", "exhaustive"] = "goal"
     alpha: Fraction = Fraction(1)
+    split: Split = "free"
     max_states: int = 2_000_000
     max_seconds: float = 60.0
     max_components: int = 1_000
@@ -178,9 +184,14 @@ def _goal(wts: WTS, network: Network, formula: Formula, budget: ProductBudget) -
 
 
 def _weighted(wts: WTS, network: Network, formula: Formula, alpha: Fraction,
-              budget: ProductBudget) -> tuple[_Found | None, int, int]:
-    """The goal-directed weighted search: the lasso (or None), nodes stored, edges."""
-    found, search = weighted_search(wts, network, formula, alpha, budget)
+              budget: ProductBudget, split: Split,
+              exhaustive: bool = False) -> tuple[_Found | None, int, int]:
+    """The weighted search (goal-directed, or the free split's exhaustive reference): the
+    lasso (or None), nodes stored, edges."""
+    if exhaustive:
+        found, search = free_split_exhaustive(wts, network, formula, alpha, budget)
+    else:
+        found, search = weighted_search(wts, network, formula, alpha, budget, split)
     nodes, edges = len(search.key), search.edges
     if found is None:
         return None, nodes, edges
@@ -265,11 +276,15 @@ def _plan(wts: WTS, formula: Formula, options: PlanOptions | None) -> PlanResult
     if kind == "completion" and options.search == "goal":
         found, nodes, edges = _goal(wts, network, formula, budget)
         exhausted = False
-    elif kind == "weighted" and options.search == "goal":
-        found, nodes, edges = _weighted(wts, network, formula, Fraction(options.alpha), budget)
-        exhausted = False
+    elif kind == "weighted" and (options.search == "goal" or options.split == "free"):
+        exhaustive = options.search == "exhaustive"
+        found, nodes, edges = _weighted(wts, network, formula, Fraction(options.alpha), budget,
+                                        options.split, exhaustive)
+        exhausted = exhaustive
+    weighted_done = kind == "weighted" and options.split == "free"
     fallback = options.objective == "auto" and Completion(network).can_stay_open()
-    if found is None and (options.search == "exhaustive" or (kind == "completion" and fallback)):
+    if found is None and not weighted_done and (
+            options.search == "exhaustive" or (kind == "completion" and fallback)):
         remaining = options.max_seconds - (time.monotonic() - started)
         g = explore(wts, network, ProductBudget(options.max_states, max(remaining, 0.001)))
         nodes, edges, exhausted = nodes + g.num_nodes, edges + g.num_edges, True
