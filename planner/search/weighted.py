@@ -701,35 +701,37 @@ def free_split_exhaustive(
 
 
 def _plain_cycle(s: FreeSplitSearch, a: int) -> tuple[int, list[int]] | None:
-    """The shortest cycle from ``a`` back to it meeting every acceptance set: Dijkstra over
-    (node, sets met)."""
+    """The shortest cycle from ``a`` by the closing rule of :meth:`FreeSplitSearch.cycle`
+    (back at ``a`` having met every acceptance set, or back in ``a``'s region with a region
+    cycle that :meth:`~FreeSplitSearch.repeats` accepts), by a plain Dijkstra over (node,
+    sets met): no bound, no recurrent sets."""
     start = (a, 0)
+    home = s.key[a][0]
     g: dict[tuple[int, int], int] = {start: 0}
     parent: dict[tuple[int, int], tuple[int, int]] = {}
-    heap: list[tuple[int, int, int]] = [(0, a, 0)]
-    best: tuple[int, tuple[int, int]] | None = None
+    heap: list[tuple[int, int, int, int]] = [(0, 0, a, 0)]
+    closes: dict[tuple[int, int, int], tuple[int, int]] = {}
     while heap:
-        d, v, acc = heapq.heappop(heap)
-        if best is not None and d >= best[0]:
-            break
+        d, closing, v, acc = heapq.heappop(heap)
+        if closing:
+            path = [v]
+            at = closes[(v, acc, d)]
+            while at != start:
+                path.append(at[0])
+                at = parent[at]
+            path.reverse()
+            if (v == a and acc == s.all_sets) or s.repeats(a, path):
+                return d, path
+            continue
         if d > g[(v, acc)]:
             continue
         for w, c, met in s.successors(v):
             nd, acc2 = d + c, acc | met
-            if w == a:
-                if acc2 == s.all_sets and (best is None or nd < best[0]):
-                    best = (nd, (v, acc))
-                continue
+            if s.key[w][0] == home and (w, acc2, nd) not in closes:
+                closes[(w, acc2, nd)] = (v, acc)
+                heapq.heappush(heap, (nd, 1, w, acc2))
             old = g.get((w, acc2))
             if old is None or nd < old:
                 g[(w, acc2)], parent[(w, acc2)] = nd, (v, acc)
-                heapq.heappush(heap, (nd, w, acc2))
-    if best is None:
-        return None
-    path = [a]
-    at = best[1]
-    while at != start:
-        path.append(at[0])
-        at = parent[at]
-    path.reverse()
-    return best[0], path
+                heapq.heappush(heap, (nd, 0, w, acc2))
+    return None

@@ -1,5 +1,10 @@
 """The goal-directed weighted search (prefix + alpha x cycle) against the exhaustive reference.
 
+Both splits: ``"free"`` (the minimum over runs; its exhaustive reference explores the whole
+generalised product, ``weighted.free_split_exhaustive``; the independent check is the brute
+force of ``test_lasso_optimum.py``) and, on every fourth instance, ``"accepting"`` (the LTL
+planners' convention, against ``lasso.best_alpha_lasso``).
+
 * On 1,000 random instances (fixed seeds: grids up to 4x3, durations with decimals, stay
   loops, recurrences, responses, untils under G, a one-off eventuality, literal
   invariants; alpha from 0 to 10) both searches agree on feasibility, on the objective and
@@ -21,6 +26,7 @@ import pytest
 
 from grammar import parse
 from planner.search.planning import PlanOptions, plan
+from planner.search.weighted import Split
 from planner.search.workspace import Workspace
 from planner.search.wts import WTS, build_wts
 
@@ -66,9 +72,11 @@ def test_weighted_search_equals_the_exhaustive_reference(seed: int) -> None:
         wts, text = _instance(rng)
         f = parse(text)
         alpha = rng.choice(ALPHAS)
-        goal = plan(wts, f, PlanOptions(objective="weighted", alpha=alpha))
-        ref = plan(wts, f, PlanOptions(objective="weighted", alpha=alpha, search="exhaustive"))
-        where = (seed, k, text, str(alpha))
+        split: Split = "accepting" if k % 4 == 0 else "free"
+        goal = plan(wts, f, PlanOptions(objective="weighted", alpha=alpha, split=split))
+        ref = plan(wts, f, PlanOptions(objective="weighted", alpha=alpha, search="exhaustive",
+                                       split=split))
+        where = (seed, k, text, str(alpha), split)
         assert goal.status == ref.status, where
         if ref.status == "infeasible":
             counts["infeasible"] += 1
@@ -95,8 +103,11 @@ def test_the_weighted_search_stays_within_its_committed_node_counts() -> None:
     for n in (20, 40, 200):
         result = plan(grid(n, True), parse(W1), PlanOptions(alpha=Fraction(10)))
         assert result.objective is not None
-        assert (result.objective.prefix_cost, result.objective.cycle_cost) == (
-            3 * (n - 1), 4 * (n - 1))
+        # the perimeter cycle passes the start: with the split free, the prefix is empty
+        assert (result.objective.prefix_cost, result.objective.cycle_cost) == (0, 4 * (n - 1))
+        old = plan(grid(n, True), parse(W1), PlanOptions(alpha=Fraction(10), split="accepting"))
+        assert old.objective is not None
+        assert (old.objective.prefix_cost, old.objective.cycle_cost) == (3 * (n - 1), 4 * (n - 1))
         got[f"W1 N={n}"] = result.statistics.product_states
     w4 = plan(w4_grid(10), parse("G (q -> F[0,40] r) & G F q & G !o"))
     assert w4.status == "feasible" and w4.objective is not None
