@@ -130,8 +130,12 @@ def test_w1_recurrence_costs(n: int) -> None:
                   PlanOptions(alpha=Fraction(10)))
     assert result.status == "feasible" and result.objective is not None
     assert result.objective.kind == "weighted"
-    assert (result.objective.prefix_cost, result.objective.cycle_cost) == (3 * (n - 1),
-                                                                          4 * (n - 1))
+    # the perimeter (the least cycle through a, b and c) passes the start: no prefix
+    assert (result.objective.prefix_cost, result.objective.cycle_cost) == (0, 4 * (n - 1))
+    old = plan(_grid(n, True), parse("G F a & G F b & G F c & G !o"),
+               PlanOptions(alpha=Fraction(10), split="accepting"))
+    assert old.objective is not None
+    assert (old.objective.prefix_cost, old.objective.cycle_cost) == (3 * (n - 1), 4 * (n - 1))
 
 
 @pytest.mark.parametrize("n", [5, 6])
@@ -162,8 +166,13 @@ def test_huge_durations_stay_exact() -> None:
     ws = Workspace(cells=(2, 1), l_hat=1, l0=1, labels={2: {"a"}})
     result = plan(build_wts(ws, "1e19"), parse("F a"), PlanOptions(objective="weighted"))
     assert result.status == "feasible" and result.objective is not None and result.run
-    assert result.objective.prefix_cost == 10**19
-    assert result.run.prefix[-1].time == 10**19
+    # prefix [1], cycle [2, 1]: the cycle meets a (the accepting-state split: prefix to 2)
+    assert (result.objective.prefix_cost, result.objective.cycle_cost) == (0, 2 * 10**19)
+    assert result.run.cycle[-1].time == 2 * 10**19
+    old = plan(build_wts(ws, "1e19"), parse("F a"),
+               PlanOptions(objective="weighted", split="accepting"))
+    assert old.objective is not None and old.objective.prefix_cost == 10**19
+    assert old.run is not None and old.run.prefix[-1].time == 10**19
 
 
 def test_negative_alpha_is_refused() -> None:
