@@ -18,14 +18,15 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
+from typing import Protocol
 
 from planner.automata.network import NetState
 from planner.search.product import ProductGraph
 
-__all__ = ["Lasso", "best_alpha_lasso", "best_completion_lasso", "live_nodes", "scc_ids"]
+__all__ = ["EdgeLists", "Lasso", "best_alpha_lasso", "best_completion_lasso", "live_nodes", "scc_ids"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -43,7 +44,21 @@ class Lasso:
     completion: Fraction | None = None
 
 
-def scc_ids(g: ProductGraph) -> tuple[list[int], list[bool]]:
+class EdgeLists(Protocol):
+    """A graph given by its edge lists: ``succ[v]`` holds ``(w, cost, tag)``."""
+
+    @property
+    def num_nodes(self) -> int:
+        """How many nodes."""
+        ...
+
+    @property
+    def succ(self) -> Sequence[Sequence[tuple[int, int, int]]]:
+        """The edges out of each node."""
+        ...
+
+
+def scc_ids(g: EdgeLists) -> tuple[list[int], list[bool]]:
     """Tarjan's strongly connected components, iteratively.
 
     Returns the component id of each node and, per component, whether it holds
@@ -66,7 +81,7 @@ def scc_ids(g: ProductGraph) -> tuple[list[int], list[bool]]:
         counter += 1
         stack.append(root)
         on_stack[root] = True
-        work: list[tuple[int, Iterator[tuple[int, int, bool]]]] = [(root, iter(succ[root]))]
+        work: list[tuple[int, Iterator[tuple[int, int, int]]]] = [(root, iter(succ[root]))]
         while work:
             v, edges = work[-1]
             for w, _, _ in edges:

@@ -44,6 +44,7 @@ from planner.automata.network import Budget, Network, translate
 from planner.errors import BudgetExceededError, PlannerError
 from planner.logic.semantics import holds
 from planner.search.bounds import recurrent_tour
+from planner.search.free_split import Split, free_split_exhaustive, weighted_search
 from planner.search.goal import SearchResult, completion_search
 from planner.search.lasso import Lasso, best_alpha_lasso, best_completion_lasso
 from planner.search.objectives import (
@@ -55,7 +56,6 @@ from planner.search.objectives import (
 )
 from planner.search.product import ProductBudget, ProductGraph, explore
 from planner.search.run import TimedRun, Visit
-from planner.search.weighted import Split, free_split_exhaustive, weighted_search
 from planner.search.wts import WTS
 
 __all__ = ["Objective", "PlanOptions", "PlanResult", "PlanStatistics", "plan"]

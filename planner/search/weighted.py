@@ -35,7 +35,6 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from fractions import Fraction
-from typing import Literal
 
 import numpy as np
 
@@ -43,7 +42,6 @@ from grammar.ast import Formula
 from planner.automata.network import NetState, Network
 from planner.errors import BudgetExceededError
 from planner.search.bounds import Tours, recurrent_tour, tours
-from planner.search.lasso import scc_ids
 from planner.search.distances import Distances, after_move, as_row, keep_mask, least_cycle, seeded
 from planner.search.objectives import (
     holds_on,
@@ -54,12 +52,7 @@ from planner.search.objectives import (
 from planner.search.product import Moves, ProductBudget
 from planner.search.wts import WTS
 
-__all__ = ["FreeSplitSearch", "Split", "WeightedResult", "WeightedSearch",
-           "free_split_exhaustive", "weighted_search"]
-
-Split = Literal["free", "accepting"]
-"""Where a weighted lasso's cycle may start: anywhere (``"free"``, the minimum over runs) or
-at a node entered by an accepting edge (``"accepting"``, the LTL planners' convention)."""
+__all__ = ["WeightedResult", "WeightedSearch"]
 
 Key = tuple[int, int, int]
 """(region, network state number, level)."""
@@ -88,7 +81,7 @@ class WeightedSearch:
     key: list[Key] = field(default_factory=list)
     states: list[NetState] = field(default_factory=list)
     index: dict[Key, int] = field(default_factory=dict)
-    succ: list[list[tuple[int, int, bool]] | None] = field(default_factory=list)
+    succ: list[list[tuple[int, int, int]] | None] = field(default_factory=list)
     edges: int = 0
     popped: int = 0
     cycle_searches: int = 0
@@ -179,8 +172,8 @@ class WeightedSearch:
             base |= 1 << k
         return base, base == self.all_sets
 
-    def successors(self, v: int) -> list[tuple[int, int, bool]]:
-        """``(node, ticks, accepting)`` out of ``v`` (computed once)."""
+    def successors(self, v: int) -> list[tuple[int, int, int]]:
+        """``(node, ticks, accepting)`` out of ``v`` (computed once; ``accepting`` a bool)."""
         out = self.succ[v]
         if out is None:
             region, qn, level = self.key[v]
@@ -405,333 +398,3 @@ class WeightedSearch:
             out.append(parent[out[-1]])
         out.reverse()
         return out
-
-
-def weighted_search(
-    wts: WTS, network: Network, formula: Formula, alpha: Fraction, budget: ProductBudget,
-    split: Split = "free",
-) -> tuple[WeightedResult | None, WeightedSearch]:
-    """Run the goal-directed weighted search; the result and the search (its statistics).
-
-    ``split="free"`` (the minimum over runs, :class:`FreeSplitSearch`) or ``"accepting"``
-    (the cycle starts at a node entered by an accepting edge, :class:`WeightedSearch`: the
-    convention of the LTL planners P_MAS_TG and LOMAP)."""
-    kind = FreeSplitSearch if split == "free" else WeightedSearch
-    search = kind(wts, network, formula, Fraction(alpha), budget)
-    return search.run(), search
-
-
-@dataclass
-class _Graph:
-    """A small explicit graph for :func:`~planner.search.lasso.scc_ids`."""
-
-    num_nodes: int
-    succ: list[list[tuple[int, int, int]]]
-
-
-class FreeSplitSearch(WeightedSearch):
-    """The weighted objective as the minimum over runs: ``prefix + α · cycle`` over every
-    accepting lasso of the product, the cycle entered at any of its nodes (``docs/search.md``,
-    "The weighted objective with a free split").
-
-    The product is not degeneralised: a node is ``(region, state)`` (level 0 throughout) and
-    an edge carries the acceptance sets it meets (a bit mask). Every node is a candidate
-    entry ``v``: its objective is ``dist(v) + α · cyc(v)``, ``cyc(v)`` the shortest cycle
-    from ``v`` back to ``v`` whose edges meet every acceptance set (repeated, it is an
-    accepting run of the generalised Büchi product). The first A* is the one of
-    :class:`WeightedSearch` without the acceptance term (every node may be an entry); a
-    popped node schedules its cycle search in the same heap, keyed by the lower bound
-    ``q·dist(v) + p·P(r_v)``, so that cycle searches run cheapest-bound first and stop with
-    the first A* once every key left is above the best objective."""
-
-    def _node(self, region: int, q: NetState, level: int) -> int:
-        return super()._node(region, q, 0)
-
-    def successors(self, v: int) -> list[tuple[int, int, int]]:  # type: ignore[override]
-        """``(node, ticks, acceptance sets met)`` out of ``v`` (computed once)."""
-        out = self.succ[v]
-        if out is None:
-            region, qn, _ = self.key[v]
-            q = self.states[qn]
-            out = []
-            for target, duration, ticks, letter in self.moves[region]:
-                for q2, sets in self.network.step(q, letter, duration):
-                    met = 0
-                    for k in sets:
-                        met |= 1 << k
-                    out.append((self._node(target, q2, 0), ticks, met))
-            self.edges += len(out)
-            self.succ[v] = out
-        return out
-
-    def sources(self) -> list[int]:
-        """The initial nodes (the sets met by the first letter do not count: a cycle never
-        returns through the initial step)."""
-        [q0] = self.network.initial()
-        out: list[int] = []
-        for r0 in self.wts.initial:
-            for q, _sets in self.network.step(q0, self.wts.labels(r0), Fraction(0)):
-                v = self._node(r0, q, 0)
-                if v not in out:
-                    out.append(v)
-        return out
-
-    def _f(self, g: int, v: int) -> float:
-        return self.q * g + max(self.p * self.floor, self.q * self.head_bound[self.key[v][0]])
-
-    def _period_bound(self, region: int) -> float:
-        """``P(r)``: a lower bound (ticks) on every accepting cycle through ``region``."""
-        out = self._periods.get(region)
-        if out is None:
-            out = self._periods[region] = float(self._period_row[region])
-        return out
-
-    def repeats(self, a: int, path: list[int]) -> bool:
-        """Whether the region cycle of ``path`` (product nodes after ``a``, the last one in
-        ``a``'s region), repeated forever from ``a``'s state, is accepted: the product of the
-        network with that one cycle (nodes: a position in the cycle and a product node there)
-        is explored from ``a`` and has a strongly connected component whose inner edges meet
-        every acceptance set (the generalised Büchi emptiness check; exact)."""
-        regions = [self.key[x][0] for x in path]
-        m = len(regions)
-        index: dict[tuple[int, int], int] = {(0, a): 0}
-        nodes: list[tuple[int, int]] = [(0, a)]
-        succ: list[list[tuple[int, int, int]]] = []
-        i = 0
-        while i < len(nodes):
-            pos, v = nodes[i]
-            want = regions[pos]
-            out: list[tuple[int, int, int]] = []
-            for w, _c, met in self.successors(v):
-                if self.key[w][0] != want:
-                    continue
-                k = ((pos + 1) % m, w)
-                j = index.get(k)
-                if j is None:
-                    j = index[k] = len(nodes)
-                    nodes.append(k)
-                out.append((j, 0, met))
-            succ.append(out)
-            i += 1
-            if i % 256 == 0:
-                self._check()
-        comp, cyclic = scc_ids(_Graph(len(nodes), succ))
-        met_in: dict[int, int] = {}
-        for u, out in enumerate(succ):
-            for j, _c, met in out:
-                if comp[j] == comp[u]:
-                    met_in[comp[u]] = met_in.get(comp[u], 0) | met
-        return any(cyclic[c] and met_in.get(c, 0) == self.all_sets for c in met_in)
-
-    def cycle(self, a: int, limit: int | None) -> tuple[int, list[int]] | None:
-        """The shortest cycle from ``a`` found within ``limit`` (cost, nodes after ``a``,
-        the last one in ``a``'s region): an A* over (node, acceptance sets met, recurrent
-        sets met since ``a``), bounded by the least time back home through every recurrent
-        set still unmet (consistent: see :meth:`WeightedSearch.cycle`). A return to ``a``
-        itself having met every acceptance set closes at once (repeated, it is an accepting
-        run); any other return to ``a``'s region having met every recurrent set is a
-        candidate, checked cheapest first by :meth:`repeats` (the region cycle repeated from
-        ``a``'s state may be accepted although the first pass does not end in ``a``: a
-        task met once in the cycle, ``F b``, leaves the state after the first pass)."""
-        self.cycle_searches += 1
-        home = self.key[a][0]
-        full, all_sets = self.full, self.all_sets
-        start = (a, 0, 0)
-        h0 = self._cycle_h(home, 0, home)
-        if h0 == math.inf or (limit is not None and h0 > limit):
-            return None
-        g: dict[tuple[int, int, int], int] = {start: 0}
-        parent: dict[tuple[int, int, int], tuple[int, int, int]] = {}
-        # (f, -cost, cost, node, sets met, recurrent met, closing: 0 no, 1 at a, 2 check)
-        heap: list[tuple[float, int, int, int, int, int, int]] = [(h0, 0, 0, a, 0, 0, 0)]
-        closed: set[tuple[int, int, int]] = set()
-        tried: set[tuple[int, ...]] = set()
-        closes: dict[tuple[int, int, int, int], tuple[int, int, int]] = {}
-        while heap:
-            f, _neg, d, v, acc, m, closing = heapq.heappop(heap)
-            if limit is not None and f > limit:
-                break
-            node = (v, acc, m)
-            if closing:
-                path = [v]
-                at = closes[(v, acc, m, d)]
-                while at != start:
-                    path.append(at[0])
-                    at = parent[at]
-                path.reverse()
-                if closing == 1:
-                    return d, path
-                regions = tuple(self.key[x][0] for x in path)
-                if regions in tried:
-                    continue
-                tried.add(regions)
-                if self.repeats(a, path):
-                    return d, path
-                continue
-            if node in closed or d > g[node]:
-                continue
-            closed.add(node)
-            self.popped += 1
-            if self.popped % 256 == 0:
-                self._check()
-            for w, c, met in self.successors(v):
-                nd = d + c
-                if limit is not None and nd > limit:
-                    continue
-                acc2 = acc | met
-                rw = self.key[w][0]
-                m2 = m | self._bits(rw)
-                if rw == home and m2 == full:
-                    kind = 1 if w == a and acc2 == all_sets else 2
-                    ck = (w, acc2, m2, nd)
-                    if ck not in closes:
-                        closes[ck] = node
-                        heapq.heappush(heap, (nd, -nd, nd, w, acc2, m2, kind))
-                nxt = (w, acc2, m2)
-                old = g.get(nxt)
-                if old is None or nd < old:
-                    h = self._cycle_h(rw, m2, home)
-                    if h == math.inf:
-                        continue
-                    g[nxt], parent[nxt] = nd, node
-                    heapq.heappush(heap, (nd + h, -nd, nd, w, acc2, m2, 0))
-        return None
-
-    def run(self) -> WeightedResult | None:
-        """The optimal lasso with a free split, or ``None`` when there is none."""
-        p, q = self.p, self.q
-        g: dict[int, int] = {}
-        parent: dict[int, int] = {}
-        # (key, kind, -dist, node): kind 0 expands a node, kind 1 searches its cycle
-        heap: list[tuple[float, int, int, int]] = []
-        for v in self.sources():
-            g[v] = 0
-            f0 = self._f(0, v)
-            if f0 != math.inf:
-                heapq.heappush(heap, (f0, 0, 0, v))
-        closed: set[int] = set()
-        best: tuple[int, int, int, tuple[int, ...]] | None = None  # scaled total, dist, cyc
-        found: WeightedResult | None = None
-        while heap:
-            f, kind, neg, v = heapq.heappop(heap)
-            if best is not None and f > best[0]:
-                break
-            d = -neg
-            if kind == 1:
-                if best is not None and q * d > best[0]:
-                    continue
-                limit = None if best is None or p == 0 else (best[0] - q * d) // p
-                cyc = self.cycle(v, limit)
-                if cyc is None:
-                    continue
-                total = q * d + p * cyc[0]
-                if best is None or (total, d, cyc[0]) <= best[:3]:
-                    prefix = self._path(v, parent)
-                    seq = tuple(self.key[x][0] for x in prefix + cyc[1])
-                    if best is None or (total, d, cyc[0], seq) < best:
-                        best = (total, d, cyc[0], seq)
-                        found = WeightedResult(
-                            tuple(self.key[x][0] for x in prefix),
-                            tuple(self.key[x][0] for x in cyc[1]), d, cyc[0])
-                continue
-            if v in closed or d > g[v]:
-                continue
-            closed.add(v)
-            self.popped += 1
-            if self.popped % 256 == 0:
-                self._check()
-            bound = q * d + p * self._period_bound(self.key[v][0])
-            if bound != math.inf and (best is None or bound <= best[0]):
-                heapq.heappush(heap, (bound, 1, neg, v))
-            for w, c, _met in self.successors(v):
-                nd = d + c
-                old = g.get(w)
-                if old is None or nd < old:
-                    fw = self._f(nd, w)
-                    if fw != math.inf:
-                        g[w], parent[w] = nd, v
-                        heapq.heappush(heap, (fw, 0, -nd, w))
-        return found
-
-
-def free_split_exhaustive(
-    wts: WTS, network: Network, formula: Formula, alpha: Fraction, budget: ProductBudget,
-) -> tuple[WeightedResult | None, WeightedSearch]:
-    """The reference of :class:`FreeSplitSearch`: explore every reachable node of the
-    (not degeneralised) product, take exact distances by Dijkstra, and for every node, in
-    order of distance, its shortest cycle meeting every acceptance set by a plain Dijkstra
-    over (node, sets met); minimise ``(dist + α · cyc, dist, cyc, regions)``. No bound is
-    used but the trivial ``α · cyc ≥ 0``."""
-    s = FreeSplitSearch(wts, network, formula, Fraction(alpha), budget)
-    p, q = s.p, s.q
-    dist: dict[int, int] = {}
-    parent: dict[int, int] = {}
-    heap: list[tuple[int, int]] = [(0, v) for v in s.sources()]
-    for _, v in heap:
-        dist[v] = 0
-    heapq.heapify(heap)
-    order: list[int] = []
-    while heap:
-        d, v = heapq.heappop(heap)
-        if d > dist[v]:
-            continue
-        order.append(v)
-        s._check()
-        for w, c, _ in s.successors(v):
-            if w not in dist or d + c < dist[w]:
-                dist[w], parent[w] = d + c, v
-                heapq.heappush(heap, (d + c, w))
-    best: tuple[int, int, int, tuple[int, ...]] | None = None
-    found: WeightedResult | None = None
-    for a in order:
-        d = dist[a]
-        if best is not None and q * d > best[0]:
-            break
-        cyc = _plain_cycle(s, a)
-        if cyc is None:
-            continue
-        total = q * d + p * cyc[0]
-        prefix = s._path(a, parent)
-        seq = tuple(s.key[x][0] for x in prefix + cyc[1])
-        if best is None or (total, d, cyc[0], seq) < best:
-            best = (total, d, cyc[0], seq)
-            found = WeightedResult(tuple(s.key[x][0] for x in prefix),
-                                   tuple(s.key[x][0] for x in cyc[1]), d, cyc[0])
-    return found, s
-
-
-def _plain_cycle(s: FreeSplitSearch, a: int) -> tuple[int, list[int]] | None:
-    """The shortest cycle from ``a`` by the closing rule of :meth:`FreeSplitSearch.cycle`
-    (back at ``a`` having met every acceptance set, or back in ``a``'s region with a region
-    cycle that :meth:`~FreeSplitSearch.repeats` accepts), by a plain Dijkstra over (node,
-    sets met): no bound, no recurrent sets."""
-    start = (a, 0)
-    home = s.key[a][0]
-    g: dict[tuple[int, int], int] = {start: 0}
-    parent: dict[tuple[int, int], tuple[int, int]] = {}
-    heap: list[tuple[int, int, int, int]] = [(0, 0, a, 0)]
-    closes: dict[tuple[int, int, int], tuple[int, int]] = {}
-    while heap:
-        d, closing, v, acc = heapq.heappop(heap)
-        if closing:
-            path = [v]
-            at = closes[(v, acc, d)]
-            while at != start:
-                path.append(at[0])
-                at = parent[at]
-            path.reverse()
-            if (v == a and acc == s.all_sets) or s.repeats(a, path):
-                return d, path
-            continue
-        if d > g[(v, acc)]:
-            continue
-        for w, c, met in s.successors(v):
-            nd, acc2 = d + c, acc | met
-            if s.key[w][0] == home and (w, acc2, nd) not in closes:
-                closes[(w, acc2, nd)] = (v, acc)
-                heapq.heappush(heap, (nd, 1, w, acc2))
-            old = g.get((w, acc2))
-            if old is None or nd < old:
-                g[(w, acc2)], parent[(w, acc2)] = nd, (v, acc)
-                heapq.heappush(heap, (nd, 0, w, acc2))
-    return None

@@ -33,6 +33,7 @@ of an accepted lasso, on 1,000+ seeded instances (grids of 2 to 4 regions, stay 
 
 from __future__ import annotations
 
+import itertools
 import random
 from collections.abc import Iterator
 from fractions import Fraction
@@ -54,11 +55,14 @@ def _edges(wts: WTS) -> dict[int, list[tuple[int, Fraction]]]:
     return {r: [(t, Fraction(d)) for t, d in wts.successors(r)] for r in wts.regions}
 
 
-def _word(wts: WTS, prefix: list[int], cycle: list[int], edges: dict[int, list[tuple[int, Fraction]]]
+Edges = dict[int, list[tuple[int, Fraction]]]
+
+
+def _word(wts: WTS, prefix: list[int], cycle: list[int], edges: Edges
           ) -> tuple[LassoWord, Fraction, Fraction]:
     dur = {(a, b): d for a in edges for b, d in edges[a]}
     times = [Fraction(0)]
-    for a, b in zip(prefix, prefix[1:], strict=False):
+    for a, b in itertools.pairwise(prefix):
         times.append(times[-1] + dur[(a, b)])
     pre_t = times[-1]
     prev = prefix[-1]
@@ -84,7 +88,7 @@ def _paths(edges: dict[int, list[tuple[int, Fraction]]], start: int, limit: Frac
         for b, d in edges[path[-1]]:
             nt = t + d
             if limit is None or nt <= limit:
-                stack.append((path + [b], nt))
+                stack.append(([*path, b], nt))
 
 
 def _cycles(edges: dict[int, list[tuple[int, Fraction]]], home: int, limit: Fraction | None,

@@ -25,8 +25,8 @@ from pathlib import Path
 import pytest
 
 from grammar import parse
+from planner.search.free_split import Split
 from planner.search.planning import PlanOptions, plan
-from planner.search.weighted import Split
 from planner.search.workspace import Workspace
 from planner.search.wts import WTS, build_wts
 
