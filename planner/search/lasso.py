@@ -26,7 +26,8 @@ from typing import Protocol
 from planner.automata.network import NetState
 from planner.search.product import ProductGraph
 
-__all__ = ["EdgeLists", "Lasso", "best_alpha_lasso", "best_completion_lasso", "live_nodes", "scc_ids"]
+__all__ = ["EdgeLists", "Lasso", "best_alpha_lasso", "best_completion_lasso", "live_nodes",
+           "scc_ids"]
 
 
 @dataclass(frozen=True, slots=True)
