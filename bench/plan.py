@@ -3,7 +3,9 @@
 * W1, untimed recurrence on an N x N grid (4-connected, unit moves, start at
   (0,0), a at (N-1,0), b at (N-1,N-1), c at (0,N-1), obstacle o on column N//2
   for rows 1..N-2): ``G F a & G F b & G F c & G !o``, objective prefix + 10 x
-  cycle. Expected costs: prefix 3(N-1), cycle 4(N-1).
+  cycle. Expected costs with the free split (the default): prefix 0, cycle 4(N-1) (the
+  perimeter passes the start); with ``split="accepting"`` (the baseline's objective, timed
+  beside it): prefix 3(N-1), cycle 4(N-1).
 * W2, nested deadlines on the same grid without the obstacle:
   ``F[0,T] (a & F[0,T] (b & F[0,T] c))`` with T = 4N (feasible) and T = N/2
   (infeasible).
@@ -214,7 +216,8 @@ def run_w1(
     sizes: list[int], repeats: int, budget: float, with_baseline: bool, baseline_max: int = 120,
 ) -> list[dict[str, Any]]:
     rows = []
-    print("W1: G F a & G F b & G F c & G !o, alpha = 10")
+    print("W1: G F a & G F b & G F c & G !o, alpha = 10 (free split; the baseline's objective "
+          "is the accepting split, timed too in the JSON)")
     print(f"{'N':>4} {'prefix':>7} {'cycle':>6} {'states':>8} {'build+plan s':>12} "
           f"{'B/region':>9} {'baseline s':>11} {'ratio':>7}")
     for n in sizes:
@@ -228,10 +231,19 @@ def run_w1(
             print(f"{n:>4} over budget: {exc}")
             continue
         o = result.objective
-        assert (o.prefix_cost, o.cycle_cost) == (3 * (n - 1), 4 * (n - 1)), o
+        # the free split (default): the perimeter passes the start, no prefix
+        assert (o.prefix_cost, o.cycle_cost) == (0, 4 * (n - 1)), o
+        acc_times, acc = built_and_planned(
+            lambda n=n: grid(n, True), parse(W1),
+            PlanOptions(alpha=Fraction(10), max_seconds=budget, split="accepting"), repeats)
+        ao = acc.objective
+        assert (ao.prefix_cost, ao.cycle_cost) == (3 * (n - 1), 4 * (n - 1)), ao
         row: dict[str, Any] = {
             "N": n, "prefix": float(o.prefix_cost), "cycle": float(o.cycle_cost),
             "product_states": result.statistics.product_states, **times,
+            "accepting_split": {"prefix": float(ao.prefix_cost), "cycle": float(ao.cycle_cost),
+                                "product_states": acc.statistics.product_states,
+                                "total_s": acc_times["total_s"]},
         }
         base_txt, ratio_txt = "-", "-"
         if with_baseline and n <= baseline_max:
@@ -239,8 +251,10 @@ def run_w1(
             if bsec is None:
                 row["baseline_s"], base_txt = None, f"> {budget:g}"
             else:
-                assert bres is not None and (bres[0], bres[1]) == (o.prefix_cost, o.cycle_cost)
+                # the baseline's objective is the accepting split's
+                assert bres is not None and (bres[0], bres[1]) == (ao.prefix_cost, ao.cycle_cost)
                 row["baseline_s"], row["ratio"] = bsec, bsec / sec
+                row["ratio_accepting_split"] = bsec / acc_times["total_s"]
                 base_txt, ratio_txt = f"{bsec:.3f}", f"{bsec / sec:.1f}x"
         rows.append(row)
         print(f"{n:>4} {row['prefix']:>7.0f} {row['cycle']:>6.0f} {row['product_states']:>8} "

@@ -1,12 +1,24 @@
 """Start-up benchmark: whole-process ``python -m app plan`` beside an empty interpreter.
 
-Times, as whole processes (fork, interpreter start, imports, parse, plan, print, exit):
+**Cold** figures: whole processes (fork, interpreter start, imports, parse, plan, print, exit),
+each a fresh interpreter:
 
 * ``python -c pass`` and ``python -c 'import numpy'``: the floor of any Python tool;
+* ``python -c 'import scipy.sparse.csgraph'`` and ``python -c 'import numba'``: what a cold
+  process pays before its first C Dijkstra (SciPy's) or before it can load a compiled one
+  from numba's cache (the alternative the issue names); numba's import alone is no cheaper;
 * ``python -c 'import planner'`` and ``python -m app parse p``: the package and the parser;
 * ``python -m app plan body.json`` of the workloads of ``bench/plan.py`` as request bodies:
   W1 (``G F a & G F b & G F c & G !o``, objective prefix + 10 x cycle) and W2
-  (``F[0,T] (a & F[0,T] (b & F[0,T] c))``, T = 4N, feasible) on N x N grids, N = 10, 20, 40.
+  (``F[0,T] (a & F[0,T] (b & F[0,T] c))``, T = 4N, feasible) on N x N grids, N = 10, 20, 40,
+  and W2 at N = 240 (57,600 regions: past ``distances.C_FROM``, so it loads SciPy).
+
+**Warm** figures: the same bodies through ``app.cli.main(["plan", path])`` again in one
+process that has already planned each once (imports paid, caches filled): what a long-lived
+process (the service, a notebook) pays per plan.
+
+The peers P_MAS_TG and PyTWTL are not installable here (no distribution on the package index
+this machine reaches), so they are not rows; the floors above are the baselines.
 
 Every command runs ``--repeats`` times, the commands interleaved (one round runs each once), so
 that a change of the machine's load hits all of them alike; figures are medians. The bodies
@@ -77,6 +89,35 @@ def _once(cmd: list[str]) -> float:
     return took
 
 
+_WARM = """
+import contextlib, io, json, statistics, sys, time
+from app.cli import main
+bodies, repeats = json.loads(sys.argv[1]), int(sys.argv[2])
+out = {}
+for name, path in bodies.items():
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["plan", path]) == 0
+    runs = []
+    for _ in range(repeats):
+        started = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()):
+            main(["plan", path])
+        runs.append(time.perf_counter() - started)
+    out[name] = runs
+print(json.dumps(out))
+"""
+
+
+def _warm(bodies: dict[str, Path], repeats: int) -> dict[str, list[float]]:
+    """Per body: ``repeats`` timings of ``app.cli.main(["plan", body])`` in one process, after
+    one untimed plan of the same body (warm)."""
+    done = subprocess.run([sys.executable, "-c", _WARM,
+                           json.dumps({k: str(v) for k, v in bodies.items()}), str(repeats)],
+                          cwd=ROOT, capture_output=True, text=True, check=True,
+                          env={**os.environ, "PYTHONWARNINGS": "ignore"})
+    return {f"{k} (warm)": v for k, v in json.loads(done.stdout.splitlines()[-1]).items()}
+
+
 def _post(url: str, body: dict[str, Any]) -> float:
     data = json.dumps(body).encode()
     req = urllib.request.Request(url, data=data, headers={"Content-Type": "application/json"})
@@ -135,37 +176,55 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--sizes", default="10,20,40")
+    ap.add_argument("--large", default="240", help="W2 sizes past distances.C_FROM")
     ap.add_argument("--servers", type=int, default=3, help="fresh servers timed (0: none)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "startup.json"))
     args = ap.parse_args(argv)
     py = sys.executable
     sizes = [int(s) for s in args.sizes.split(",")]
+    large = [int(s) for s in args.large.split(",") if s]
     with tempfile.TemporaryDirectory() as tmp:
         commands: dict[str, list[str]] = {
             "python -c pass": [py, "-c", "pass"],
             "python -c 'import numpy'": [py, "-c", "import numpy"],
+            "python -c 'import scipy.sparse.csgraph'": [py, "-c", "import scipy.sparse.csgraph"],
+            "python -c 'import numba'": [py, "-c", "import numba"],
             "python -c 'import planner'": [py, "-c", "import planner"],
             "python -m app parse p": [py, "-m", "app", "parse", "p"],
         }
-        for workload in ("W1", "W2"):
-            for n in sizes:
-                path = Path(tmp) / f"{workload}-{n}.json"
-                path.write_text(json.dumps(body(workload, n)))
-                commands[f"plan {workload} N={n}"] = [py, "-m", "app", "plan", str(path)]
+        bodies: dict[str, Path] = {}
+        for workload, n in [*(("W1", n) for n in sizes), *(("W2", n) for n in sizes),
+                            *(("W2", n) for n in large)]:
+            path = Path(tmp) / f"{workload}-{n}.json"
+            path.write_text(json.dumps(body(workload, n)))
+            bodies[f"plan {workload} N={n}"] = path
+            commands[f"plan {workload} N={n}"] = [py, "-m", "app", "plan", str(path)]
         for cmd in commands.values():
             _once(cmd)  # warm the file cache (and the parser's cache) once, untimed
         times: dict[str, list[float]] = {name: [] for name in commands}
         for _ in range(args.repeats):
             for name, cmd in commands.items():
                 times[name].append(_once(cmd))
+        warm = _warm(bodies, args.repeats)
     floor = statistics.median(times["python -c pass"])
+    numpy_floor = statistics.median(times["python -c 'import numpy'"])
     rows = []
-    print(f"{'command':<28} {'median s':>9} {'min s':>7} {'- pass s':>9}")
+    print("cold: whole processes")
+    print(f"{'command':<40} {'median s':>9} {'min s':>7} {'- pass s':>9} {'/ numpy':>8}")
     for name, ts in times.items():
         med = statistics.median(ts)
-        rows.append({"command": name, "median_s": round(med, 4), "min_s": round(min(ts), 4),
-                     "above_python_s": round(med - floor, 4), "runs": [round(t, 4) for t in ts]})
-        print(f"{name:<28} {med:9.3f} {min(ts):7.3f} {med - floor:9.3f}")
+        rows.append({"command": name, "kind": "cold", "median_s": round(med, 4),
+                     "min_s": round(min(ts), 4), "above_python_s": round(med - floor, 4),
+                     "over_import_numpy": round(med / numpy_floor, 3),
+                     "runs": [round(t, 4) for t in ts]})
+        print(f"{name:<40} {med:9.3f} {min(ts):7.3f} {med - floor:9.3f} "
+              f"{med / numpy_floor:8.2f}")
+    print("warm: app.cli.main(['plan', body]) again in a process that planned it once")
+    for name, ts in warm.items():
+        med = statistics.median(ts)
+        rows.append({"command": name, "kind": "warm", "median_s": round(med, 4),
+                     "min_s": round(min(ts), 4), "runs": [round(t, 4) for t in ts]})
+        print(f"{name:<40} {med:9.3f} {min(ts):7.3f}")
     served = server(args.servers) if args.servers else None
     if served:
         print(f"server: ready after {served['ready_s']:.2f} s; first POST /v1/plans "
@@ -178,6 +237,9 @@ def main(argv: list[str] | None = None) -> int:
         "cpus": os.cpu_count(),
         "load_average": list(os.getloadavg()),
         "repeats": args.repeats,
+        "load_average_end": list(os.getloadavg()),
+        "peers": "P_MAS_TG and PyTWTL: not installable here (no distribution found by pip); "
+                 "the baselines are python -c pass and python -c 'import numpy'",
         "results": rows,
         "server": served,
     }

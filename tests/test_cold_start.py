@@ -22,9 +22,14 @@ WEB_STACK = frozenset({"fastapi", "uvicorn", "starlette", "pydantic", "pydantic_
                        "pydantic_settings", "httpx", "anyio", "prometheus_client", "yaml"})
 """Never imported by ``import planner`` nor by the command line's plan, verify and parse."""
 
-HEAVY = frozenset({"scipy", "matplotlib", "sim", "networkx"})
+HEAVY = frozenset({"scipy", "matplotlib", "sim", "networkx", "numba"})
 """Not needed to plan a small workspace, verify or parse either (numpy is: the workspace and
 its WTS are arrays; SciPy's C Dijkstra is loaded from ``distances.C_FROM`` regions on)."""
+
+LARGE_ONLY = frozenset({"scipy"})
+"""What a plan past ``distances.C_FROM`` regions adds to the small plan's modules: SciPy's C
+Dijkstra and nothing else (no numba: its import costs no less than SciPy's,
+``bench/startup.py``; no networkx, matplotlib or the simulator)."""
 
 CLI_APP_MODULES = frozenset({
     "app",  # the package (its __version__ is read on first use only)
@@ -87,6 +92,37 @@ def test_the_command_line_plans_without_the_web_stack() -> None:
     assert not _top(mods) & HEAVY, sorted(_top(mods) & HEAVY)
     app = {m for m in mods if m == "app" or m.startswith("app.")}
     assert app <= CLI_APP_MODULES, f"new app modules on the CLI's path: {app - CLI_APP_MODULES}"
+
+
+_LARGE = """
+import contextlib, io, json, os, sys, tempfile
+sys.path.insert(0, "bench")
+from startup import body
+from app.cli import main
+from planner.search.distances import C_FROM
+folder = tempfile.mkdtemp()
+for name, n in (("small", 10), ("large", 240)):
+    assert (n * n >= C_FROM) == (name == "large")
+    path = os.path.join(folder, name + ".json")
+    with open(path, "w") as fh:
+        json.dump(body("W2", n), fh)
+    with contextlib.redirect_stdout(io.StringIO()):
+        assert main(["plan", path]) == 0
+    print(json.dumps(sorted(sys.modules)))
+"""
+
+
+def test_a_large_plan_adds_scipy_and_nothing_else() -> None:
+    """The command line's plan of W2 at N=10 loads no SciPy; the same process planning W2 at
+    N=240 (57,600 regions) then loads SciPy's packages and no other heavy package."""
+    done = subprocess.run([sys.executable, "-c", _LARGE], cwd=ROOT, capture_output=True,
+                          text=True, check=True)
+    small, both = (set(json.loads(line)) for line in done.stdout.splitlines()[-2:])
+    assert not _top(small) & HEAVY, sorted(_top(small) & HEAVY)
+    added = _top(both - small)
+    assert "scipy" in added
+    assert not added & (HEAVY - LARGE_ONLY), sorted(added & (HEAVY - LARGE_ONLY))
+    assert not added & WEB_STACK
 
 
 def test_the_guard_sees_the_web_stack() -> None:
