@@ -200,6 +200,23 @@ def _weighted(wts: WTS, network: Network, formula: Formula, alpha: Fraction,
                   Fraction(found.cycle_ticks, scale), None), nodes, edges
 
 
+def _fall_back(wts: WTS, network: Network, formula: Formula, options: PlanOptions,
+               started: float, nodes: int, edges: int, warnings: list[str],
+               ) -> tuple[_Found | None, int, int, ObjectiveKind]:
+    """No run completes the task, yet some run may satisfy it forever after: the weighted
+    objective over runs (the free split) on the same network; the lasso, the nodes and edges
+    so far, the objective's kind, and a warning when a plan is found."""
+    budget = ProductBudget(options.max_states,
+                           max(options.max_seconds - (time.monotonic() - started), 0.001))
+    found, more_nodes, more_edges = _weighted(wts, network, formula, Fraction(options.alpha),
+                                              budget, "free", options.search == "exhaustive")
+    if found is None:
+        return None, nodes + more_nodes, edges + more_edges, "completion"
+    warnings.append("no run completes the task in finite time (it keeps an obligation open "
+                    "forever); the plan minimises prefix + alpha x cycle instead")
+    return found, nodes + more_nodes, edges + more_edges, "weighted"
+
+
 def _found_from_search(r: SearchResult, scale: int) -> _Found:
     return _Found(r.prefix, r.cycle, Fraction(r.completion_ticks + r.link_ticks, scale),
                   Fraction(r.period_ticks, scale), Fraction(r.completion_ticks, scale))
@@ -283,6 +300,11 @@ def _plan(wts: WTS, formula: Formula, options: PlanOptions | None) -> PlanResult
         exhausted = exhaustive
     weighted_done = kind == "weighted" and options.split == "free"
     fallback = options.objective == "auto" and Completion(network).can_stay_open()
+    if found is None and kind == "completion" and fallback and options.search == "goal" and (
+            options.split == "free"):
+        found, nodes, edges, kind = _fall_back(wts, network, formula, options, started,
+                                               nodes, edges, warnings)
+        weighted_done = True
     if found is None and not weighted_done and (
             options.search == "exhaustive" or (kind == "completion" and fallback)):
         remaining = options.max_seconds - (time.monotonic() - started)
@@ -292,7 +314,10 @@ def _plan(wts: WTS, formula: Formula, options: PlanOptions | None) -> PlanResult
         if kind == "completion":
             if options.search == "exhaustive":
                 lasso = best_completion_lasso(g, Completion(network))
-            if lasso is None and fallback:
+            if lasso is None and fallback and options.split == "free":
+                found, nodes, edges, kind = _fall_back(wts, network, formula, options, started,
+                                                       nodes, edges, warnings)
+            elif lasso is None and fallback:
                 # No run completes the task, yet some run may satisfy it forever after.
                 lasso = best_alpha_lasso(g, Fraction(options.alpha))
                 if lasso is not None:
