@@ -1,4 +1,7 @@
-"""The goal-directed search for the weighted objective ``prefix + α · cycle``.
+"""The goal-directed search for the weighted objective ``prefix + α · cycle`` with the
+*accepting split* (``PlanOptions(split="accepting")``): the cycle starts at a product node
+entered by an accepting edge, the convention of P_MAS_TG and LOMAP. The default, the minimum
+over runs with the split free, is :mod:`planner.search.free_split`, built on this search.
 
 The reference (:func:`planner.search.lasso.best_alpha_lasso` over the whole explored
 product) takes every accepting product node ``a`` on a cycle (a *head*), its distance
