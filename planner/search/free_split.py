@@ -16,6 +16,7 @@ from fractions import Fraction
 from typing import Literal
 
 from grammar.ast import Formula
+from grammar.facts import propositions
 from planner.automata.network import NetState, Network
 from planner.search.lasso import scc_ids
 from planner.search.product import ProductBudget
@@ -52,8 +53,24 @@ class FreeSplitSearch(WeightedSearch):
     ``q·dist(v) + p·P(r_v)``, so that cycle searches run cheapest-bound first and stop with
     the first A* once every key left is above the best objective."""
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        self._props = propositions(self.formula)
+        self._letter_ids: dict[frozenset[str], int] = {}
+        self._letter_of: dict[int, int] = {}
+
     def _node(self, region: int, q: NetState, level: int) -> int:
         return super()._node(region, q, 0)
+
+    def _letter(self, region: int) -> int:
+        """The bit of ``region``'s letter (its label restricted to the formula's
+        propositions), numbered on first sight."""
+        out = self._letter_of.get(region)
+        if out is None:
+            letter = self.wts.labels(region) & self._props
+            k = self._letter_ids.setdefault(letter, len(self._letter_ids))
+            out = self._letter_of[region] = 1 << k
+        return out
 
     def successors(self, v: int) -> list[tuple[int, int, int]]:
         """``(node, ticks, acceptance sets met)`` out of ``v`` (computed once)."""
@@ -145,25 +162,27 @@ class FreeSplitSearch(WeightedSearch):
         self.cycle_searches += 1
         home = self.key[a][0]
         full, all_sets = self.full, self.all_sets
-        start = (a, 0, 0)
+        start = (a, 0, 0, 0)
         h0 = self._cycle_h(home, 0, home)
         if h0 == math.inf or (limit is not None and h0 > limit):
             return None
-        g: dict[tuple[int, int, int], int] = {start: 0}
-        parent: dict[tuple[int, int, int], tuple[int, int, int]] = {}
-        # (f, -cost, cost, node, sets met, recurrent met, closing: 0 no, 1 at a, 2 check)
-        heap: list[tuple[float, int, int, int, int, int, int]] = [(h0, 0, 0, a, 0, 0, 0)]
-        closed: set[tuple[int, int, int]] = set()
+        g: dict[tuple[int, int, int, int], int] = {start: 0}
+        parent: dict[tuple[int, int, int, int], tuple[int, int, int, int]] = {}
+        # (f, -cost, cost, node, sets met, recurrent met, letters seen,
+        #  closing: 0 no, 1 at a, 2 check)
+        heap: list[tuple[float, int, int, int, int, int, int, int]] = [
+            (h0, 0, 0, a, 0, 0, 0, 0)]
+        closed: set[tuple[int, int, int, int]] = set()
         tried: set[tuple[int, ...]] = set()
-        closes: dict[tuple[int, int, int, int], tuple[int, int, int]] = {}
+        closes: dict[tuple[int, int, int, int, int], tuple[int, int, int, int]] = {}
         while heap:
-            f, _neg, d, v, acc, m, closing = heapq.heappop(heap)
+            f, _neg, d, v, acc, m, seen, closing = heapq.heappop(heap)
             if limit is not None and f > limit:
                 break
-            node = (v, acc, m)
+            node = (v, acc, m, seen)
             if closing:
                 path = [v]
-                at = closes[(v, acc, m, d)]
+                at = closes[(v, acc, m, seen, d)]
                 while at != start:
                     path.append(at[0])
                     at = parent[at]
@@ -190,20 +209,21 @@ class FreeSplitSearch(WeightedSearch):
                 acc2 = acc | met
                 rw = self.key[w][0]
                 m2 = m | self._bits(rw)
+                seen2 = seen | self._letter(rw)
                 if rw == home and m2 == full:
                     kind = 1 if w == a and acc2 == all_sets else 2
-                    ck = (w, acc2, m2, nd)
+                    ck = (w, acc2, m2, seen2, nd)
                     if ck not in closes:
                         closes[ck] = node
-                        heapq.heappush(heap, (nd, -nd, nd, w, acc2, m2, kind))
-                nxt = (w, acc2, m2)
+                        heapq.heappush(heap, (nd, -nd, nd, w, acc2, m2, seen2, kind))
+                nxt = (w, acc2, m2, seen2)
                 old = g.get(nxt)
                 if old is None or nd < old:
                     h = self._cycle_h(rw, m2, home)
                     if h == math.inf:
                         continue
                     g[nxt], parent[nxt] = nd, node
-                    heapq.heappush(heap, (nd + h, -nd, nd, w, acc2, m2, 0))
+                    heapq.heappush(heap, (nd + h, -nd, nd, w, acc2, m2, seen2, 0))
         return None
 
     def run(self) -> WeightedResult | None:
@@ -314,17 +334,17 @@ def _plain_cycle(s: FreeSplitSearch, a: int) -> tuple[int, list[int]] | None:
     (back at ``a`` having met every acceptance set, or back in ``a``'s region with a region
     cycle that :meth:`~FreeSplitSearch.repeats` accepts), by a plain Dijkstra over (node,
     sets met): no bound, no recurrent sets."""
-    start = (a, 0)
+    start = (a, 0, 0)
     home = s.key[a][0]
-    g: dict[tuple[int, int], int] = {start: 0}
-    parent: dict[tuple[int, int], tuple[int, int]] = {}
-    heap: list[tuple[int, int, int, int]] = [(0, 0, a, 0)]
-    closes: dict[tuple[int, int, int], tuple[int, int]] = {}
+    g: dict[tuple[int, int, int], int] = {start: 0}
+    parent: dict[tuple[int, int, int], tuple[int, int, int]] = {}
+    heap: list[tuple[int, int, int, int, int]] = [(0, 0, a, 0, 0)]
+    closes: dict[tuple[int, int, int, int], tuple[int, int, int]] = {}
     while heap:
-        d, closing, v, acc = heapq.heappop(heap)
+        d, closing, v, acc, seen = heapq.heappop(heap)
         if closing:
             path = [v]
-            at = closes[(v, acc, d)]
+            at = closes[(v, acc, seen, d)]
             while at != start:
                 path.append(at[0])
                 at = parent[at]
@@ -332,17 +352,18 @@ def _plain_cycle(s: FreeSplitSearch, a: int) -> tuple[int, list[int]] | None:
             if (v == a and acc == s.all_sets) or s.repeats(a, path):
                 return d, path
             continue
-        if d > g[(v, acc)]:
+        if d > g[(v, acc, seen)]:
             continue
         for w, c, met in s.successors(v):
             nd, acc2 = d + c, acc | met
-            if s.key[w][0] == home and (w, acc2, nd) not in closes:
-                closes[(w, acc2, nd)] = (v, acc)
-                heapq.heappush(heap, (nd, 1, w, acc2))
-            old = g.get((w, acc2))
+            seen2 = seen | s._letter(s.key[w][0])
+            if s.key[w][0] == home and (w, acc2, seen2, nd) not in closes:
+                closes[(w, acc2, seen2, nd)] = (v, acc, seen)
+                heapq.heappush(heap, (nd, 1, w, acc2, seen2))
+            old = g.get((w, acc2, seen2))
             if old is None or nd < old:
-                g[(w, acc2)], parent[(w, acc2)] = nd, (v, acc)
-                heapq.heappush(heap, (nd, 0, w, acc2))
+                g[(w, acc2, seen2)], parent[(w, acc2, seen2)] = nd, (v, acc, seen)
+                heapq.heappush(heap, (nd, 0, w, acc2, seen2))
     return None
 
 

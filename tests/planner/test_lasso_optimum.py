@@ -260,6 +260,22 @@ def test_the_2x1_example_answers_2() -> None:
     assert old.objective is not None and old.objective.value == 3
 
 
+def test_a_cycle_may_need_a_letter_its_first_round_does_not() -> None:
+    """A 1x4 corridor: 1 {}, 2 {q}, 3 {b}, 4 {a, c}; stays 1 s, moves 1.5 s;
+    ``G (q -> F a) & F b``, α = 0. From region 1 the cycle 2 3 4 3 2 1 repeats (it has an
+    a after each q); the walk 1 2 3 2 reaches the same product node (b seen, q pending) with
+    the same acceptance sets met more cheaply, but without the a that later rounds need. The
+    cycle search keeps the letters seen since its start apart (an earlier version pruned the
+    walk through 4 and answered 3/2: prefix [1, 2])."""
+    ws = Workspace(cells=(4, 1), l_hat=1, l0=1,
+                   labels={2: {"q"}, 3: {"b"}, 4: {"a", "c"}})
+    wts = build_wts(ws, "1.5", stay="1")
+    f = parse("G (q -> F a) & F b")
+    got = plan(wts, f, PlanOptions(objective="weighted", alpha=Fraction(0)))
+    assert got.objective is not None and got.objective.value == 0
+    assert brute_force(wts, f, Fraction(0), Fraction(0), True)[0] == 0
+
+
 def _check(seed: int, count: int) -> dict[str, int]:
     rng = random.Random(3000 + seed)
     tally = {"feasible": 0, "infeasible": 0, "judged": 0}
