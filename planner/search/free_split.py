@@ -152,8 +152,10 @@ class FreeSplitSearch(WeightedSearch):
     def cycle(self, a: int, limit: int | None) -> tuple[int, list[int]] | None:
         """The shortest cycle from ``a`` found within ``limit`` (cost, nodes after ``a``,
         the last one in ``a``'s region): an A* over (node, acceptance sets met, recurrent
-        sets met since ``a``), bounded by the least time back home through every recurrent
-        set still unmet (consistent: see :meth:`WeightedSearch.cycle`). A return to ``a``
+        sets met, letters seen since ``a``), bounded by the least time back home through
+        every recurrent set still unmet (consistent: see :meth:`WeightedSearch.cycle`); the
+        letters keep apart walks that later rounds read differently (``docs/search.md``,
+        exactness (iv)). A return to ``a``
         itself having met every acceptance set closes at once (repeated, it is an accepting
         run); any other return to ``a``'s region having met every recurrent set is a
         candidate, checked cheapest first by :meth:`repeats` (the region cycle repeated from
