@@ -11,14 +11,23 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from fractions import Fraction
 from typing import Literal
 
-from grammar.ast import Formula
+import numpy as np
+import numpy.typing as npt
+
+from grammar.ast import Eventually, Formula, Until, children
 from grammar.facts import propositions
+from grammar.normal_forms import nnf
+from grammar.printers import to_ascii
+from planner.automata.components_single import UntilYoungest
 from planner.automata.network import NetState, Network
+from planner.search.distances import as_row, seeded
 from planner.search.lasso import scc_ids
+from planner.search.objectives import is_propositional, keeping
 from planner.search.product import ProductBudget
 from planner.search.weighted import WeightedResult, WeightedSearch
 from planner.search.wts import WTS
@@ -28,6 +37,29 @@ __all__ = ["FreeSplitSearch", "Split", "free_split_exhaustive", "weighted_search
 Split = Literal["free", "accepting"]
 """Where a weighted lasso's cycle may start: anywhere (``"free"``, the minimum over runs) or
 at a node entered by an accepting edge (``"accepting"``, the LTL planners' convention)."""
+
+
+def pending_witnesses(network: Network, formula: Formula, wts: WTS,
+                      mask: npt.NDArray[np.bool_] | None) -> dict[int, list[int]]:
+    """For each unbounded until component of ``network`` (``φ U ψ``, ``F ψ``, anywhere in
+    ``formula``) whose ``ψ`` is propositional: the regions where ``ψ`` holds (within
+    ``mask``). While such a component is pending, every accepting continuation reaches one
+    of them: its acceptance set is met only when it is idle or ``ψ`` holds."""
+    wanted: dict[str, Formula] = {}
+    todo = [nnf(formula)]
+    while todo:
+        g = todo.pop()
+        todo.extend(children(g))
+        if isinstance(g, (Eventually, Until)) and g.interval.hi is None:
+            psi = g.arg if isinstance(g, Eventually) else g.right
+            if is_propositional(psi):
+                wanted[to_ascii(g)] = psi
+    out: dict[int, list[int]] = {}
+    for p, comp in enumerate(network.components):
+        if isinstance(comp, UntilYoungest) and comp.name in wanted:
+            out[p] = sorted(r for r in keeping(wts, [wanted[comp.name]])
+                            if mask is None or mask[r])
+    return out
 
 
 @dataclass
@@ -58,6 +90,62 @@ class FreeSplitSearch(WeightedSearch):
         self._props = propositions(self.formula)
         self._letter_ids: dict[frozenset[str], int] = {}
         self._letter_of: dict[int, int] = {}
+        self._witnesses = pending_witnesses(self.network, self.formula, self.wts, self.mask)
+        self._idle = {p: self.network.components[p].initial() for p in self._witnesses}
+        self._set_rows: dict[object, tuple[Sequence[float], Sequence[float]]] = {}
+        self._gaps: dict[tuple[object, object], float] = {}
+        self._state_bound: dict[tuple[int, tuple[int, ...]], float] = {}
+        self.cut = False
+        """Whether the last cycle search left walks out for its limit."""
+
+    def _rows(self, key: object, ids: list[int]) -> tuple[Sequence[float], Sequence[float]]:
+        """Per region: the least time to a region of ``ids`` and from one (computed once)."""
+        out = self._set_rows.get(key)
+        if out is None:
+            to = as_row(seeded(self.wts, ids, [0] * len(ids), self.mask))
+            frm = as_row(seeded(self.wts, ids, [0] * len(ids), self.mask, from_seeds=True))
+            out = self._set_rows[key] = (to, frm)
+        return out
+
+    def _between(self, a: object, a_ids: list[int], b: object, b_ids: list[int]) -> float:
+        """The least time from a region of set ``a`` to one of set ``b``."""
+        out = self._gaps.get((a, b))
+        if out is None:
+            to_b = self._rows(b, b_ids)[0]
+            out = self._gaps[(a, b)] = min((to_b[x] for x in a_ids), default=math.inf)
+        return out
+
+    def cycle_bound(self, v: int) -> float:
+        """A lower bound (ticks) on every cycle ``c`` from ``v`` with ``c^ω`` accepted from
+        ``v``'s state. ``c`` meets every recurrent set, and, for each until pending in the
+        state (``φ U ψ`` or ``F ψ``, ``ψ`` propositional), a region where ``ψ`` holds: the
+        run after ``v`` is ``c^ω``, and the until's acceptance set is met only when it is
+        idle or ``ψ`` holds. Let ``S`` be the set a closed walk from ``r`` through sets
+        ``S1..Sk`` (distinct) meets first and ``T`` the one it meets last for the first
+        time: it takes at least ``time(r → S) + time(S → T) + time(T → r)`` (``T = S`` when
+        ``k = 1``); the bound is the least of these over ordered pairs, and at least
+        ``P(r)``."""
+        region, qn, _ = self.key[v]
+        parts = self.states[qn].parts
+        pending = tuple(p for p in self._witnesses if parts[p] != self._idle[p])
+        key = (region, pending)
+        out = self._state_bound.get(key)
+        if out is None:
+            out = self._period_bound(region)
+            if pending:
+                contents = dict.fromkeys([*(tuple(sorted(r)) for r in self.recurrent),
+                                          *(tuple(self._witnesses[p]) for p in pending)])
+                sets: list[tuple[object, list[int]]] = [(c, list(c)) for c in contents]
+                rows = [self._rows(k, ids) for k, ids in sets]
+                if len(sets) == 1:
+                    tour = rows[0][0][region] + rows[0][1][region]
+                else:
+                    tour = min(rows[i][0][region] + self._between(*sets[i], *sets[j])
+                               + rows[j][1][region]
+                               for i in range(len(sets)) for j in range(len(sets)) if i != j)
+                out = max(out, tour)
+            self._state_bound[key] = out
+        return out
 
     def _node(self, region: int, q: NetState, level: int) -> int:
         return super()._node(region, q, 0)
@@ -166,7 +254,11 @@ class FreeSplitSearch(WeightedSearch):
         full, all_sets = self.full, self.all_sets
         start = (a, 0, 0, 0)
         h0 = self._cycle_h(home, 0, home)
-        if h0 == math.inf or (limit is not None and h0 > limit):
+        self.cut = False
+        if h0 == math.inf:
+            return None
+        if limit is not None and h0 > limit:
+            self.cut = True
             return None
         g: dict[tuple[int, int, int, int], int] = {start: 0}
         parent: dict[tuple[int, int, int, int], tuple[int, int, int, int]] = {}
@@ -180,6 +272,7 @@ class FreeSplitSearch(WeightedSearch):
         while heap:
             f, _neg, d, v, acc, m, seen, closing = heapq.heappop(heap)
             if limit is not None and f > limit:
+                self.cut = True
                 break
             node = (v, acc, m, seen)
             if closing:
@@ -207,6 +300,7 @@ class FreeSplitSearch(WeightedSearch):
             for w, c, met in self.successors(v):
                 nd = d + c
                 if limit is not None and nd > limit:
+                    self.cut = True
                     continue
                 acc2 = acc | met
                 rw = self.key[w][0]
@@ -241,6 +335,7 @@ class FreeSplitSearch(WeightedSearch):
             if f0 != math.inf:
                 heapq.heappush(heap, (f0, 0, 0, v))
         closed: set[int] = set()
+        tried: dict[int, int] = {}  # cycle limits a node's search failed within
         best: tuple[int, int, int, tuple[int, ...]] | None = None  # scaled total, dist, cyc
         found: WeightedResult | None = None
         while heap:
@@ -251,9 +346,20 @@ class FreeSplitSearch(WeightedSearch):
             if kind == 1:
                 if best is not None and q * d > best[0]:
                     continue
-                limit = None if best is None or p == 0 else (best[0] - q * d) // p
+                if p == 0:
+                    limit = None
+                elif best is not None:
+                    limit = (best[0] - q * d) // p
+                else:  # deepening: no longer than the next key allows, at least twice the last
+                    nxt = heap[0][0] if heap else math.inf
+                    limit = None if nxt == math.inf else max(
+                        int((nxt - q * d) // p), 2 * tried.get(v, 0) + 1)
                 cyc = self.cycle(v, limit)
                 if cyc is None:
+                    if best is None and limit is not None and self.cut:
+                        # every cycle from v is longer than limit: back with that bound
+                        tried[v] = limit
+                        heapq.heappush(heap, (q * d + p * (limit + 1), 1, neg, v))
                     continue
                 total = q * d + p * cyc[0]
                 if best is None or (total, d, cyc[0]) <= best[:3]:
@@ -271,7 +377,7 @@ class FreeSplitSearch(WeightedSearch):
             self.popped += 1
             if self.popped % 256 == 0:
                 self._check()
-            bound = q * d + p * self._period_bound(self.key[v][0])
+            bound = q * d + p * self.cycle_bound(v)
             if bound != math.inf and (best is None or bound <= best[0]):
                 heapq.heappush(heap, (bound, 1, neg, v))
             for w, c, _met in self.successors(v):
