@@ -180,6 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--servers", type=int, default=3, help="fresh servers timed (0: none)")
     ap.add_argument("--out", default=str(ROOT / "bench" / "results" / "startup.json"))
     args = ap.parse_args(argv)
+    load_start = list(os.getloadavg())
     py = sys.executable
     sizes = [int(s) for s in args.sizes.split(",")]
     large = [int(s) for s in args.large.split(",") if s]
@@ -235,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
         "python": platform.python_version(),
         "machine": platform.machine(),
         "cpus": os.cpu_count(),
-        "load_average": list(os.getloadavg()),
+        "load_average": load_start,
         "repeats": args.repeats,
         "load_average_end": list(os.getloadavg()),
         "peers": "P_MAS_TG and PyTWTL: not installable here (no distribution found by pip); "
