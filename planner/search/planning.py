@@ -44,7 +44,8 @@ from planner.automata.network import Budget, Network, translate
 from planner.errors import BudgetExceededError, PlannerError
 from planner.logic.semantics import holds
 from planner.search.bounds import recurrent_tour
-from planner.search.free_split import Split, free_split_exhaustive, weighted_search
+from planner.search.free_reference import free_split_exhaustive
+from planner.search.free_split import Split, weighted_search
 from planner.search.goal import SearchResult, completion_search
 from planner.search.lasso import Lasso, best_alpha_lasso, best_completion_lasso
 from planner.search.objectives import (

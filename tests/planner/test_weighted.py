@@ -1,7 +1,7 @@
 """The goal-directed weighted search (prefix + alpha x cycle) against the exhaustive reference.
 
 Both splits: ``"free"`` (the minimum over runs; its exhaustive reference explores the whole
-generalised product, ``weighted.free_split_exhaustive``; the independent check is the brute
+generalised product, ``free_reference.free_split_exhaustive``; the independent check is the brute
 force of ``test_lasso_optimum.py``) and, on every fourth instance, ``"accepting"`` (the LTL
 planners' convention, against ``lasso.best_alpha_lasso``).
 
