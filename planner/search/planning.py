@@ -44,6 +44,8 @@ from planner.automata.network import Budget, Network, translate
 from planner.errors import BudgetExceededError, PlannerError
 from planner.logic.semantics import holds
 from planner.search.bounds import recurrent_tour
+from planner.search.free_reference import free_split_exhaustive
+from planner.search.free_split import Split, weighted_search
 from planner.search.goal import SearchResult, completion_search
 from planner.search.lasso import Lasso, best_alpha_lasso, best_completion_lasso
 from planner.search.objectives import (
@@ -55,7 +57,6 @@ from planner.search.objectives import (
 )
 from planner.search.product import ProductBudget, ProductGraph, explore
 from planner.search.run import TimedRun, Visit
-from planner.search.weighted import weighted_search
 from planner.search.wts import WTS
 
 __all__ = ["Objective", "PlanOptions", "PlanResult", "PlanStatistics", "plan"]
@@ -72,11 +73,17 @@ class PlanOptions:
     first (the reference it is tested against; same objective, slower). The weighted
     objective has its own goal-directed search (:mod:`planner.search.weighted`), with the
     same reference.
+
+    ``split`` (weighted objective only): ``"free"`` (default) minimises over every accepting
+    lasso of the product with the cycle entered at any of its states, the minimum over
+    runs; ``"accepting"`` starts the cycle at a product state entered by an accepting edge,
+    as P_MAS_TG and LOMAP do (kept for comparison; its value depends on the automaton).
     """
 
     objective: Literal["auto", "completion", "weighted"] = "auto"
     search: Literal["goal", "exhaustive"] = "goal"
     alpha: Fraction = Fraction(1)
+    split: Split = "free"
     max_states: int = 2_000_000
     max_seconds: float = 60.0
     max_components: int = 1_000
@@ -178,15 +185,37 @@ def _goal(wts: WTS, network: Network, formula: Formula, budget: ProductBudget) -
 
 
 def _weighted(wts: WTS, network: Network, formula: Formula, alpha: Fraction,
-              budget: ProductBudget) -> tuple[_Found | None, int, int]:
-    """The goal-directed weighted search: the lasso (or None), nodes stored, edges."""
-    found, search = weighted_search(wts, network, formula, alpha, budget)
+              budget: ProductBudget, split: Split,
+              exhaustive: bool = False) -> tuple[_Found | None, int, int]:
+    """The weighted search (goal-directed, or the free split's exhaustive reference): the
+    lasso (or None), nodes stored, edges."""
+    if exhaustive:
+        found, search = free_split_exhaustive(wts, network, formula, alpha, budget)
+    else:
+        found, search = weighted_search(wts, network, formula, alpha, budget, split)
     nodes, edges = len(search.key), search.edges
     if found is None:
         return None, nodes, edges
     scale = wts.tick_scale
     return _Found(found.prefix, found.cycle, Fraction(found.prefix_ticks, scale),
                   Fraction(found.cycle_ticks, scale), None), nodes, edges
+
+
+def _fall_back(wts: WTS, network: Network, formula: Formula, options: PlanOptions,
+               started: float, nodes: int, edges: int, warnings: list[str],
+               ) -> tuple[_Found | None, int, int, ObjectiveKind]:
+    """No run completes the task, yet some run may satisfy it forever after: the weighted
+    objective over runs (the free split) on the same network; the lasso, the nodes and edges
+    so far, the objective's kind, and a warning when a plan is found."""
+    budget = ProductBudget(options.max_states,
+                           max(options.max_seconds - (time.monotonic() - started), 0.001))
+    found, more_nodes, more_edges = _weighted(wts, network, formula, Fraction(options.alpha),
+                                              budget, "free", options.search == "exhaustive")
+    if found is None:
+        return None, nodes + more_nodes, edges + more_edges, "completion"
+    warnings.append("no run completes the task in finite time (it keeps an obligation open "
+                    "forever); the plan minimises prefix + alpha x cycle instead")
+    return found, nodes + more_nodes, edges + more_edges, "weighted"
 
 
 def _found_from_search(r: SearchResult, scale: int) -> _Found:
@@ -265,11 +294,20 @@ def _plan(wts: WTS, formula: Formula, options: PlanOptions | None) -> PlanResult
     if kind == "completion" and options.search == "goal":
         found, nodes, edges = _goal(wts, network, formula, budget)
         exhausted = False
-    elif kind == "weighted" and options.search == "goal":
-        found, nodes, edges = _weighted(wts, network, formula, Fraction(options.alpha), budget)
-        exhausted = False
+    elif kind == "weighted" and (options.search == "goal" or options.split == "free"):
+        exhaustive = options.search == "exhaustive"
+        found, nodes, edges = _weighted(wts, network, formula, Fraction(options.alpha), budget,
+                                        options.split, exhaustive)
+        exhausted = exhaustive
+    weighted_done = kind == "weighted" and options.split == "free"
     fallback = options.objective == "auto" and Completion(network).can_stay_open()
-    if found is None and (options.search == "exhaustive" or (kind == "completion" and fallback)):
+    if found is None and kind == "completion" and fallback and options.search == "goal" and (
+            options.split == "free"):
+        found, nodes, edges, kind = _fall_back(wts, network, formula, options, started,
+                                               nodes, edges, warnings)
+        weighted_done = True
+    if found is None and not weighted_done and (
+            options.search == "exhaustive" or (kind == "completion" and fallback)):
         remaining = options.max_seconds - (time.monotonic() - started)
         g = explore(wts, network, ProductBudget(options.max_states, max(remaining, 0.001)))
         nodes, edges, exhausted = nodes + g.num_nodes, edges + g.num_edges, True
@@ -277,7 +315,10 @@ def _plan(wts: WTS, formula: Formula, options: PlanOptions | None) -> PlanResult
         if kind == "completion":
             if options.search == "exhaustive":
                 lasso = best_completion_lasso(g, Completion(network))
-            if lasso is None and fallback:
+            if lasso is None and fallback and options.split == "free":
+                found, nodes, edges, kind = _fall_back(wts, network, formula, options, started,
+                                                       nodes, edges, warnings)
+            elif lasso is None and fallback:
                 # No run completes the task, yet some run may satisfy it forever after.
                 lasso = best_alpha_lasso(g, Fraction(options.alpha))
                 if lasso is not None:

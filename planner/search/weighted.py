@@ -1,4 +1,7 @@
-"""The goal-directed search for the weighted objective ``prefix + α · cycle``.
+"""The goal-directed search for the weighted objective ``prefix + α · cycle`` with the
+*accepting split* (``PlanOptions(split="accepting")``): the cycle starts at a product node
+entered by an accepting edge, the convention of P_MAS_TG and LOMAP. The default, the minimum
+over runs with the split free, is :mod:`planner.search.free_split`, built on this search.
 
 The reference (:func:`planner.search.lasso.best_alpha_lasso` over the whole explored
 product) takes every accepting product node ``a`` on a cycle (a *head*), its distance
@@ -52,7 +55,7 @@ from planner.search.objectives import (
 from planner.search.product import Moves, ProductBudget
 from planner.search.wts import WTS
 
-__all__ = ["WeightedResult", "WeightedSearch", "weighted_search"]
+__all__ = ["WeightedResult", "WeightedSearch"]
 
 Key = tuple[int, int, int]
 """(region, network state number, level)."""
@@ -81,7 +84,7 @@ class WeightedSearch:
     key: list[Key] = field(default_factory=list)
     states: list[NetState] = field(default_factory=list)
     index: dict[Key, int] = field(default_factory=dict)
-    succ: list[list[tuple[int, int, bool]] | None] = field(default_factory=list)
+    succ: list[list[tuple[int, int, int]] | None] = field(default_factory=list)
     edges: int = 0
     popped: int = 0
     cycle_searches: int = 0
@@ -110,6 +113,8 @@ class WeightedSearch:
             to = seeded(wts, ids, [0] * len(ids), self.mask)
             frm = seeded(wts, ids, [0] * len(ids), self.mask, from_seeds=True)
             period = np.maximum(period, (to + frm).astype(np.float64))
+        self._period_row = period
+        self._periods: dict[int, float] = {}
         finite = np.flatnonzero(np.isfinite(period))
         finite = finite[finite > 0]
         costs = [self.p * int(v) // self.q for v in period[finite].tolist()]
@@ -170,8 +175,8 @@ class WeightedSearch:
             base |= 1 << k
         return base, base == self.all_sets
 
-    def successors(self, v: int) -> list[tuple[int, int, bool]]:
-        """``(node, ticks, accepting)`` out of ``v`` (computed once)."""
+    def successors(self, v: int) -> list[tuple[int, int, int]]:
+        """``(node, ticks, accepting)`` out of ``v`` (computed once; ``accepting`` a bool)."""
         out = self.succ[v]
         if out is None:
             region, qn, level = self.key[v]
@@ -396,11 +401,3 @@ class WeightedSearch:
             out.append(parent[out[-1]])
         out.reverse()
         return out
-
-
-def weighted_search(
-    wts: WTS, network: Network, formula: Formula, alpha: Fraction, budget: ProductBudget,
-) -> tuple[WeightedResult | None, WeightedSearch]:
-    """Run the goal-directed weighted search; the result and the search (its statistics)."""
-    search = WeightedSearch(wts, network, formula, Fraction(alpha), budget)
-    return search.run(), search
