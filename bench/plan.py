@@ -43,7 +43,6 @@ import argparse
 import gc
 import json
 import os
-import platform
 import random
 import statistics
 import sys
@@ -57,6 +56,7 @@ import networkx as nx
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.record import environment
 from grammar import parse
 from grammar.ast import format_number
 from planner.automata.network import translate
@@ -451,7 +451,7 @@ def main() -> None:
     w3 = [4, 6] if args.quick else [4, 6, 8, 10]
     w4 = [5, 10] if args.quick else [5, 10, 20, 40]
     out: dict[str, Any] = {
-        "benchmark": "plan", "python": platform.python_version(), "repeats": args.repeats,
+        "benchmark": "plan", **environment(), "repeats": args.repeats,
         "load_average_at_start": list(os.getloadavg()),
     }
     if "W1" in args.only:

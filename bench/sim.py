@@ -42,6 +42,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.record import environment
 from planner import TimedRun, Visit, Workspace
 from sim.control.options import ControllerOptions
 from sim.integrator.solver import SolverSettings
@@ -240,7 +241,7 @@ def main() -> None:
     out = Path(__file__).resolve().parent / "results" / args.output
     out.parent.mkdir(exist_ok=True)
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
-    out.write_text(json.dumps({"benchmark": "sim", "python": platform.python_version(),
+    out.write_text(json.dumps({"benchmark": "sim", **environment(),
                                "machine": platform.machine(), "cpus": os.cpu_count(),
                                "load_average": load, "rows": rows}, indent=2) + "\n")
     print(f"load average {load}; wrote {out}")

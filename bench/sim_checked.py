@@ -22,25 +22,16 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import sys
 import time
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from bench.record import environment
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-
-def versions() -> dict[str, str]:
-    out = {}
-    for name in ("numpy", "scipy", "numba", "matplotlib", "mitl-planner"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
 
 
 def job_cost(repeats: int) -> dict[str, Any]:
@@ -138,9 +129,8 @@ def main() -> None:
     out = Path(__file__).resolve().parent / "results" / args.output
     load = os.getloadavg() if hasattr(os, "getloadavg") else None
     out.write_text(json.dumps({
-        "benchmark": "sim_checked", "python": platform.python_version(),
-        "machine": platform.machine(), "cpus": os.cpu_count(), "load_average": load,
-        "versions": versions(), "paper_job": cost, "sweep": rows}, indent=2) + "\n")
+        "benchmark": "sim_checked", **environment(), "load_average": load, "paper_job": cost,
+        "sweep": rows}, indent=2) + "\n")
     print(f"load average {load}; wrote {out}")
 
 

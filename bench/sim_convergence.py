@@ -35,8 +35,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import sys
 import time
 from fractions import Fraction
@@ -45,6 +43,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from bench.record import environment
 from planner import TimedRun, Visit
 from sim.control.options import ControllerOptions
 from sim.model.paper import PAPER_FORMULA, paper_initial_state, paper_run, paper_workspace
@@ -67,16 +66,6 @@ PEAK_TOL = 0.02
 START_DT = 0.0005
 MIN_DT = 1e-6
 
-
-def _versions() -> dict[str, str]:
-    import mujoco
-    import numba
-    import numpy
-    import scipy
-
-    return {"python": platform.python_version(), "numpy": numpy.__version__,
-            "scipy": scipy.__version__, "numba": numba.__version__,
-            "mujoco": mujoco.__version__}
 
 
 def _cut(run: TimedRun, horizon: float) -> TimedRun:
@@ -229,8 +218,7 @@ def main() -> None:
             "confirm": args.confirm,
             "weld_timeconst_s": WELD_TIMECONST, "start_dt_s": START_DT,
             "failure_tol_of_horizon": FAILURE_TOL, "peak_tol": PEAK_TOL,
-            "versions": _versions(),
-            "machine": {"cpus": os.cpu_count(), "load": os.getloadavg()[0]},
+            **environment(),
             "studies": [_public(st) for st in studies]}, indent=1, default=str) + "\n",
             encoding="utf-8")
     print(f"\n{'case':<31} {'verdict':<14} {'at dt':>10}  finding (at that dt)")

@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import statistics
 import sys
 import time
@@ -37,6 +35,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from fractions import Fraction
 
+from bench.record import environment
 from planner import TimedRun, Visit, Workspace
 from sim.control.controller import PPCController
 from sim.control.options import ControllerOptions
@@ -70,16 +69,6 @@ CASES = [("lumped, paper gains", None, False, 0.0, ""),
 """(name, robots (None: the lumped plant), feedforward, engine timestep, the per-step law:
 ``"compiled"`` (the default) or ``"reference"`` (the pure-Python loop, the baseline))."""
 
-
-def _versions() -> dict[str, str]:
-    import mujoco
-    import numba
-    import numpy
-    import scipy
-
-    return {"python": platform.python_version(), "numpy": numpy.__version__,
-            "scipy": scipy.__version__, "numba": numba.__version__,
-            "mujoco": mujoco.__version__}
 
 
 def mujoco_rows(repeats: int = 3) -> list[dict[str, object]]:
@@ -213,10 +202,7 @@ def main() -> None:
               f"{r['stopped_at'] if r['stopped_at'] is not None else '-':>11}")
     out = Path(__file__).resolve().parent / "results" / "sim_robots.json"
     out.write_text(json.dumps({"bench": "sim_robots", "repeats": args.repeats,
-                               "machine": {"python": platform.python_version(),
-                                           "cpus": os.cpu_count(),
-                                           "load": os.getloadavg()[0]},
-                               "versions": _versions(),
+                               **environment(),
                                "goal_x_real_time_paper_robots": 10.0,
                                "loop_ratio": loop, "rows": rows},
                               indent=1) + "\n", encoding="utf-8")

@@ -51,6 +51,8 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
+from bench.record import environment  # noqa: E402
+
 W1 = "G F a & G F b & G F c & G !o"
 
 
@@ -233,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
               f"(ratio {served['first_over_next']:.2f})")
     out = {
         "bench": "startup",
-        "python": platform.python_version(),
+        **environment(),
         "machine": platform.machine(),
         "cpus": os.cpu_count(),
         "load_average": load_start,
