@@ -41,7 +41,8 @@ def live(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
     proc = serve(data / "data", port, data / "logs", planning_workers=2, planning_wait_s=30,
                  job_workers=2, max_event_streams=4, max_downloads=3,
                  max_downloads_per_client=2, download_chunk_bytes=65536,
-                 verify_time_budget_s=1, max_parse_answer_bytes=20_000)
+                 verify_time_budget_s=1, verify_max_work=2_000_000,
+                 max_body_bytes=12_000_000, max_parse_answer_bytes=20_000)
     try:
         yield {"port": port, "url": f"http://127.0.0.1:{port}", "pid": proc.pid,
                "store": data / "data" / "jobs.sqlite"}
@@ -138,15 +139,20 @@ def test_a_freed_slot_goes_to_the_other_client_whatever_x_forwarded_for_says(
 
 
 def test_verify_runs_under_a_time_and_a_size_budget(live: dict[str, Any]) -> None:
-    word = [{"labels": ["p"] if i % 2 else ["q"], "time": str(i / 10)} for i in range(20_000)]
+    # 250,000 positions of a size-5 formula (1.25 M steps, under this server's size budget
+    # of 2 M; a body of about 10 MB, under its 12 MB limit): the checking alone takes 2 s on an
+    # idle core (0.16-0.21 s per 20,000, measured), the body's validation in the worker more,
+    # so this server's time budget (1 s) ends it on any machine, loaded or not
+    word = [{"labels": ["p"] if i % 2 else ["q"], "time": str(i / 10)} for i in range(250_000)]
     slow = replay(live["url"], "POST", "/v1/verify",
                   {"formula": "G (p -> F[0,5] q)", "word": word}, timeout=60)
     assert slow.status == 422, (slow.status, slow.body[:300])
     assert slow.problem["type"] == "urn:mitl-planner:problem:budget-exceeded"
     assert slow.problem["budget"] == "verify_time_budget_s" and slow.problem["limit"] == 1
     assert not slow.stalled, slow.health
+    # size 239: 9,000 positions are 2.15 M steps, over the size budget before any is checked
     big = " & ".join(f"G (p{i} -> F[0,{i + 1}] q)" for i in range(40))
-    refused = replay(live["url"], "POST", "/v1/verify", {"formula": big, "word": word[:2000]})
+    refused = replay(live["url"], "POST", "/v1/verify", {"formula": big, "word": word[:9000]})
     assert refused.status == 422, (refused.status, refused.body[:300])
     assert refused.problem["budget"] == "verify_max_work"
     # a malformed body is still a validation problem, as FastAPI gave it

@@ -68,13 +68,14 @@ def live_server(data_dir: Path, ready: bool = True, **env: str) -> Iterator[str]
             proc.kill()
             proc.wait()
 
-def slow_plan(n: int = 20, responses: int = 4, max_seconds: float = 15) -> dict[str, Any]:
+def slow_plan(n: int = 30, responses: int = 6, max_seconds: float = 15) -> dict[str, Any]:
     """A plan that holds its planning slot until its budget ``max_seconds`` runs out (422
     budget-exceeded): ``responses`` timed responses ``G (p_i -> F[0,3n+i] q_i)`` with their
     triggers recurrent, on an ``n x n`` grid. Their distinct deadlines make the clock zones
-    multiply: at n = 20 with 4 responses the search stores 390,000 product states in 30 s
-    with no end in sight (at n = 12 it answers in about a second). Small ``n`` and
-    ``responses`` give a quick feasible plan."""
+    multiply: at n = 30 with 6 responses the search stores 384,000 product states in 30 s
+    with no end in sight, on an idle machine (since the free split's goal-directed cycle
+    search, n = 20 with 4 responses answers feasible in 6.5 s, and n = 20 with 6 is still
+    searching at 8 s). Small ``n`` and ``responses`` give a quick feasible plan."""
     rng = random.Random(1)
     labels: dict[str, list[str]] = {}
     for i in range(responses):
