@@ -18,7 +18,10 @@ STEPS: list[tuple[str, list[str]]] = [
     # The compiled caches once, before the servers of the tests start their workers (each would
     # otherwise wait on the build lock while one compiles: a minute on a fresh install).
     ("warm", [sys.executable, "-m", "app", "warm"]),
-    ("pytest", [sys.executable, "-m", "pytest", "-n", os.environ.get("TEST_WORKERS", "2")]),
+    # worksteal: an idle worker takes queued tests from the busy one, so the long ones at the
+    # end of a file do not leave a core idle.
+    ("pytest", [sys.executable, "-m", "pytest", "-n", os.environ.get("TEST_WORKERS", "2"),
+                "--dist", "worksteal"]),
 ]
 
 

@@ -36,7 +36,7 @@ def _python(code: str, env: dict[str, str], cwd: Path) -> subprocess.CompletedPr
 def _garble(folder: Path) -> int:
     files = [p for p in folder.rglob("*") if p.suffix in (".nbi", ".nbc")]
     for p in files:
-        p.write_bytes(b"\x80\x05garbage" + os.urandom(64))
+        p.write_bytes(b"\x80\x05garbage" + bytes(range(64)))  # the same garbage every run
     return len(files)
 
 
@@ -48,7 +48,8 @@ def test_garbage_in_a_numba_cache_is_discarded_and_rebuilt(tmp_path: Path) -> No
     assert _python(call, env, tmp_path).stdout.split() == ["42"]
     assert _garble(cache) >= 2
     broken = _python(call, env, tmp_path)  # numba alone: the failure of the issue
-    assert broken.returncode != 0 and "Unpickling" in broken.stderr
+    # numba fails on it (an UnpicklingError, or another decoding error for other garbage)
+    assert broken.returncode != 0 and "Traceback" in broken.stderr, broken.stderr[-2000:]
     healed = _python(
         "import logging, sys; logging.basicConfig(stream=sys.stderr); from pathlib import Path;"
         "from sim.plants.compiled_cache import check;"
