@@ -217,7 +217,7 @@ def test_an_unexpected_error_is_plain_words_and_4(monkeypatch: pytest.MonkeyPatc
 
 def test_simulate_says_what_was_simulated_of_a_stopped_run(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    # the paper's robots without feedforward leave the velocity funnel within a second (one
+    # the paper's robots without feedforward leave the velocity funnel early (one
     # run, numerics fast: that exit is not converged in the step, docs/robots.md)
     body = {"workspace": {"cells": [4, 4], "l_hat": "1.5", "l0": "0.5"},
             "run": {"prefix": [{"region": 1, "time": 0}], "cycle": [{"region": 2, "time": 5}],
@@ -227,7 +227,7 @@ def test_simulate_says_what_was_simulated_of_a_stopped_run(
     assert _run(tmp_path, "simulate", body) == EXIT_VIOLATED
     report = json.loads(capsys.readouterr().out)
     assert report["planned_time"] == 5.0
-    assert 0.0 < report["simulated_time"] < 2.0
+    assert 0.0 < report["simulated_time"] < 2.0  # the exit: 1.8 s at the 0.25 ms default
 
 
 def test_the_robots_demo_is_the_printed_run_by_the_paper_robots() -> None:
